@@ -1,0 +1,15 @@
+//! Geometry shared by every stage: rigid motions, Euler conventions, the camera model
+//! with its lens distortion.
+//!
+//! Frames follow `DESIGN.md`: camera frames use the OpenCV optical convention
+//! (x right, y down, z forward); poses are `Isometry3<f64>` named `a_from_b`.
+
+pub mod camera;
+pub mod distortion;
+pub mod euler;
+pub mod se3;
+
+pub use camera::{homogeneous, Camera, Intrinsics};
+pub use distortion::PlumbBob;
+pub use euler::EulerConvention;
+pub use se3::{axis_angle, rodrigues, rotation_angle, skew, twist_exp, twist_log, Twist};

@@ -1,0 +1,7 @@
+//! servocell: a simulated robot workcell that positions an eye-in-hand camera by
+//! Image-Based Visual Servoing along image paths planned off-line (thesis
+//! "Path Planning for Image Based Visual Servoing"; equation numbers are the thesis').
+//!
+//! One module per stage of the data flow described in `DESIGN.md`.
+
+pub mod geometry;
