@@ -4,4 +4,13 @@
 //!
 //! One module per stage of the data flow described in `DESIGN.md`.
 
+pub mod control;
 pub mod geometry;
+pub mod offline;
+pub mod planning;
+pub mod platform;
+pub mod record;
+pub mod run;
+pub mod scenario;
+pub mod sensing;
+pub mod twoview;

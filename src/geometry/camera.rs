@@ -26,7 +26,9 @@ pub struct Intrinsics {
 impl Intrinsics {
     /// The matrix `K` of (2.26).
     pub fn matrix(&self) -> Matrix3<f64> {
-        Matrix3::new(self.fx, self.skew, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0)
+        Matrix3::new(
+            self.fx, self.skew, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0,
+        )
     }
 
     /// `K⁻¹` in closed form (upper triangular).
@@ -48,12 +50,21 @@ impl Intrinsics {
     /// Intrinsics from a matrix of the form (2.26) (the last row must be `[0, 0, 1]`
     /// and the lower-left entries zero up to rounding, which this does not check).
     pub fn from_matrix(k: &Matrix3<f64>) -> Self {
-        Self { fx: k[(0, 0)], fy: k[(1, 1)], skew: k[(0, 1)], cx: k[(0, 2)], cy: k[(1, 2)] }
+        Self {
+            fx: k[(0, 0)],
+            fy: k[(1, 1)],
+            skew: k[(0, 1)],
+            cx: k[(0, 2)],
+            cy: k[(1, 2)],
+        }
     }
 
     /// (2.27): `p = K m̃`, for a non-homogeneous normalized point.
     pub fn normalized_to_pixel(&self, m: Vector2<f64>) -> Vector2<f64> {
-        Vector2::new(self.fx * m.x + self.skew * m.y + self.cx, self.fy * m.y + self.cy)
+        Vector2::new(
+            self.fx * m.x + self.skew * m.y + self.cx,
+            self.fy * m.y + self.cy,
+        )
     }
 
     /// Inverse of (2.27): `m̃ = K⁻¹ p`.
@@ -78,10 +89,16 @@ impl Intrinsics {
             }
         }
         if self.fx <= 0.0 {
-            return Err(format!("fx must be positive (K would be singular or mirrored), got {}", self.fx));
+            return Err(format!(
+                "fx must be positive (K would be singular or mirrored), got {}",
+                self.fx
+            ));
         }
         if self.fy <= 0.0 {
-            return Err(format!("fy must be positive (K would be singular or mirrored), got {}", self.fy));
+            return Err(format!(
+                "fy must be positive (K would be singular or mirrored), got {}",
+                self.fy
+            ));
         }
         Ok(())
     }
@@ -136,7 +153,10 @@ impl Camera {
     pub fn border_margin(&self, p: Vector2<f64>) -> f64 {
         let w = self.width as f64;
         let h = self.height as f64;
-        (p.x + 0.5).min(w - 0.5 - p.x).min(p.y + 0.5).min(h - 0.5 - p.y)
+        (p.x + 0.5)
+            .min(w - 0.5 - p.x)
+            .min(p.y + 0.5)
+            .min(h - 0.5 - p.y)
     }
 }
 
@@ -151,12 +171,24 @@ mod tests {
     use proptest::prelude::*;
 
     fn k61() -> Intrinsics {
-        Intrinsics { fx: 458.0, fy: 462.0, skew: 0.01, cx: 323.0, cy: 237.0 }
+        Intrinsics {
+            fx: 458.0,
+            fy: 462.0,
+            skew: 0.01,
+            cx: 323.0,
+            cy: 237.0,
+        }
     }
 
     #[test]
     fn inverse_is_inverse() {
-        let k = Intrinsics { fx: 468.2, fy: 427.2, skew: 1.0, cx: 310.0, cy: 230.0 };
+        let k = Intrinsics {
+            fx: 468.2,
+            fy: 427.2,
+            skew: 1.0,
+            cx: 310.0,
+            cy: 230.0,
+        };
         assert!((k.matrix() * k.inverse() - Matrix3::identity()).norm() < 1e-14);
     }
 
@@ -185,7 +217,12 @@ mod tests {
 
     #[test]
     fn projection_of_point_behind_is_none() {
-        let cam = Camera { intrinsics: k61(), width: 640, height: 480, distortion: None };
+        let cam = Camera {
+            intrinsics: k61(),
+            width: 640,
+            height: 480,
+            distortion: None,
+        };
         assert!(cam.project(&Point3::new(0.0, 0.0, -1.0)).is_none());
         let p = cam.project(&Point3::new(0.0, 0.0, 2.0)).unwrap();
         assert_eq!(p, Vector2::new(323.0, 237.0));

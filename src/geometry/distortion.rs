@@ -75,7 +75,10 @@ impl PlumbBob {
                 return Ok(m);
             }
         }
-        Err(UndistortError::NotConverged { iterations: max_iter, last_step: step })
+        Err(UndistortError::NotConverged {
+            iterations: max_iter,
+            last_step: step,
+        })
     }
 }
 
@@ -98,9 +101,18 @@ mod tests {
 
     #[test]
     fn iteration_cap_is_reported() {
-        let d = PlumbBob { c1: -0.9, c2: 0.5, c3: 0.0, p1: 0.0, p2: 0.0 };
+        let d = PlumbBob {
+            c1: -0.9,
+            c2: 0.5,
+            c3: 0.0,
+            p1: 0.0,
+            p2: 0.0,
+        };
         let r = d.undistort(Vector2::new(1.5, 1.5), 1e-15, 3);
-        assert!(matches!(r, Err(UndistortError::NotConverged { iterations: 3, .. })));
+        assert!(matches!(
+            r,
+            Err(UndistortError::NotConverged { iterations: 3, .. })
+        ));
     }
 
     #[test]

@@ -132,7 +132,12 @@ mod tests {
     #[test]
     fn singular_configurations_round_trip() {
         for conv in [EulerConvention::Zyz, EulerConvention::Rpy] {
-            for theta in [0.0, std::f64::consts::PI, std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
+            for theta in [
+                0.0,
+                std::f64::consts::PI,
+                std::f64::consts::FRAC_PI_2,
+                -std::f64::consts::FRAC_PI_2,
+            ] {
                 let r = conv.to_matrix([0.3, theta, -0.7]);
                 let r2 = conv.to_matrix(conv.from_matrix(&r));
                 assert!((r - r2).norm() < 1e-9, "{conv:?} θ={theta}");

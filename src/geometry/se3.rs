@@ -17,8 +17,12 @@ pub fn skew(u: &Vector3<f64>) -> Matrix3<f64> {
 pub fn rotation_angle(r: &Matrix3<f64>) -> f64 {
     let c = 0.5 * (r.trace() - 1.0);
     let s = 0.5
-        * Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)])
-            .norm();
+        * Vector3::new(
+            r[(2, 1)] - r[(1, 2)],
+            r[(0, 2)] - r[(2, 0)],
+            r[(1, 0)] - r[(0, 1)],
+        )
+        .norm();
     s.atan2(c)
 }
 
@@ -31,7 +35,11 @@ pub fn rotation_angle(r: &Matrix3<f64>) -> f64 {
 /// Returns `None` for the axis when θ is 0 (any axis is valid).
 pub fn axis_angle(r: &Matrix3<f64>) -> (Option<Vector3<f64>>, f64) {
     let theta = rotation_angle(r);
-    let anti = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let anti = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
     if theta < 1e-12 {
         return (None, theta);
     }

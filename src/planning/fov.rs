@@ -1,0 +1,557 @@
+//! Field-of-view prediction of planned image trajectories and the choice of the helix
+//! variant by image margin (`THESIS-ERRATA.md`: predict each variant and choose by margin
+//! rather than by the §4.3.3 rules).
+
+use nalgebra::{Matrix3, Vector2, Vector3};
+use serde::Serialize;
+
+use super::{
+    HelixParameters, HelixVariant, ImagePlan, PlanningError, QuinticTimeLaw, ReferencePath,
+    ThesisRule, VariantChoice,
+};
+use crate::geometry::{homogeneous, Camera};
+
+/// Margin recorded for a point behind the planned camera (depth ratio ≤ 0): far below
+/// any real pixel margin, and finite so that the reports stay valid JSON.
+pub const BEHIND_CAMERA_MARGIN_PX: f64 = -1.0e9;
+
+/// Time samples (uniform in `t`, both ends included) used by [`choose_plan`]. With the
+/// quintic law the largest step in `s` is `15/8 / (FOV_SAMPLES − 1)` ≈ 0.0019.
+pub const FOV_SAMPLES: usize = 1001;
+
+/// Tolerance of the input checks of [`choose_plan`]: `‖RᵀR − I‖`, `| |n_i| − 1 |`.
+pub const INPUT_TOL: f64 = 1e-6;
+
+/// Minimum margins closer than this (pixels) count as a tie in the automatic choice.
+pub const MARGIN_TIE_PX: f64 = 1e-6;
+
+/// What one variant's planned image trajectories do w.r.t. the image borders.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FovReport {
+    /// The variant predicted.
+    pub variant: HelixVariant,
+    /// Minimum over time samples and points of `camera.border_margin(pixel)` (positive
+    /// inside the image); [`BEHIND_CAMERA_MARGIN_PX`] if a point goes behind the camera.
+    pub min_margin_px: f64,
+    /// Index of the point reaching the minimum margin.
+    pub worst_point: usize,
+    /// Time (seconds from the start of the plan) of the minimum margin.
+    pub worst_time_s: f64,
+    /// Minimum over samples and points of `Z_d / Z_i`; ≤ 0 means behind the camera.
+    pub min_depth_ratio: f64,
+    /// All points in front of the camera and at least `required_margin_px` inside the
+    /// image at every sample.
+    pub feasible: bool,
+    /// Length of the scaled translation path (units of `d_i`).
+    pub path_length_scaled: f64,
+    /// The margin required for feasibility, in pixels.
+    pub required_margin_px: f64,
+    /// Number of time samples evaluated.
+    pub samples: usize,
+    /// The helix this variant builds.
+    pub helix: HelixParameters,
+}
+
+/// Predict where the planned points go: sample `t` uniformly over `[0, t_f]` (`samples`
+/// times, at least 2), project each planned point with `camera.normalized_to_pixel`
+/// (through the lens distortion when there is one) and record the smallest border margin.
+/// A point with depth ratio ≤ 0 is behind the planned camera: the plan is infeasible and
+/// its margin is [`BEHIND_CAMERA_MARGIN_PX`]. With no points the margin is `+∞`.
+pub fn predict_fov(plan: &ImagePlan, camera: &Camera, samples: usize, margin_px: f64) -> FovReport {
+    let samples = samples.max(2);
+    let tf = plan.duration();
+    let mut min_margin = f64::INFINITY;
+    let mut worst_point = 0;
+    let mut worst_time = 0.0;
+    let mut min_depth = f64::INFINITY;
+    for k in 0..samples {
+        let t = tf * k as f64 / (samples - 1) as f64;
+        let depths = plan.depth_ratios(t);
+        let features = plan.features(t);
+        for (j, (depth, m)) in depths.iter().zip(&features).enumerate() {
+            min_depth = min_depth.min(*depth);
+            let margin = if *depth > 0.0 {
+                camera.border_margin(camera.normalized_to_pixel(*m))
+            } else {
+                BEHIND_CAMERA_MARGIN_PX
+            };
+            let margin = if margin.is_nan() {
+                BEHIND_CAMERA_MARGIN_PX
+            } else {
+                margin
+            };
+            if margin < min_margin {
+                min_margin = margin;
+                worst_point = j;
+                worst_time = t;
+            }
+        }
+    }
+    FovReport {
+        variant: plan.path.variant(),
+        min_margin_px: min_margin,
+        worst_point,
+        worst_time_s: worst_time,
+        min_depth_ratio: min_depth,
+        feasible: min_depth > 0.0 && min_margin >= margin_px,
+        path_length_scaled: plan.path.path_length_scaled(),
+        required_margin_px: margin_px,
+        samples,
+        helix: plan.path.parameters(),
+    }
+}
+
+/// The chosen plan with the evidence for the choice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanChoice {
+    /// The plan to execute.
+    pub plan: ImagePlan,
+    /// One report per variant, in the order of [`HelixVariant::ALL`].
+    pub reports: Vec<FovReport>,
+    /// Why this variant, in words (includes what the thesis' rules would pick).
+    pub reason: String,
+    /// What the §4.3.3 rules would have picked.
+    pub thesis_rule: ThesisRule,
+}
+
+impl PlanChoice {
+    /// The report of the chosen variant.
+    pub fn chosen(&self) -> &FovReport {
+        let v = self.plan.path.variant();
+        self.reports
+            .iter()
+            .find(|r| r.variant == v)
+            .expect("every variant is reported")
+    }
+
+    /// True when the chosen plan keeps every point in view with the required margin.
+    pub fn feasible(&self) -> bool {
+        self.chosen().feasible
+    }
+}
+
+/// Build the plan for every helix variant, predict their fields of view and pick one.
+///
+/// `Auto` takes, among the variants that keep all points in front of the camera and at
+/// least `margin_px` inside the image, the one with the largest minimum margin (ties
+/// within [`MARGIN_TIE_PX`] go to the shorter scaled path, then to the order of
+/// [`HelixVariant::ALL`]). When no variant is feasible it returns the one with the
+/// largest margin, reported infeasible (the caller decides whether to refuse). `Fixed`
+/// is honoured whatever the prediction. The inputs are checked first: finite values, a
+/// proper rotation, a unit normal, at least one point, every point on the visible side of
+/// the plane (`n_iᵀ m̃_i > 0`, corrected (3.51)/(3.67)) and a usable camera.
+#[allow(clippy::too_many_arguments)]
+pub fn choose_plan(
+    r_f_i: &Matrix3<f64>,
+    ts_f_i: &Vector3<f64>,
+    n_i: &Vector3<f64>,
+    m_i: &[Vector2<f64>],
+    time_law: QuinticTimeLaw,
+    camera: &Camera,
+    margin_px: f64,
+    requested: VariantChoice,
+) -> Result<PlanChoice, PlanningError> {
+    validate(r_f_i, ts_f_i, n_i, m_i, camera, margin_px)?;
+    let plans: Vec<ImagePlan> = HelixVariant::ALL
+        .iter()
+        .map(|v| ImagePlan::new(ReferencePath::new(r_f_i, ts_f_i, n_i, *v), time_law, m_i))
+        .collect();
+    let reports: Vec<FovReport> = plans
+        .iter()
+        .map(|p| predict_fov(p, camera, FOV_SAMPLES, margin_px))
+        .collect();
+    let thesis_rule = ThesisRule::evaluate(r_f_i, ts_f_i, n_i);
+    let auto = auto_pick(&reports);
+    let chosen = match requested {
+        VariantChoice::Auto => auto,
+        VariantChoice::Fixed(v) => HelixVariant::ALL.iter().position(|x| *x == v).unwrap_or(0),
+    };
+    let reason = explain(requested, chosen, auto, &reports, &thesis_rule, camera);
+    let plan = plans.into_iter().nth(chosen).expect("one plan per variant");
+    Ok(PlanChoice {
+        plan,
+        reports,
+        reason,
+        thesis_rule,
+    })
+}
+
+fn validate(
+    r: &Matrix3<f64>,
+    ts: &Vector3<f64>,
+    n: &Vector3<f64>,
+    m_i: &[Vector2<f64>],
+    camera: &Camera,
+    margin_px: f64,
+) -> Result<(), PlanningError> {
+    if !r.iter().all(|x| x.is_finite()) {
+        return Err(PlanningError::NonFinite { what: "R_f^i" });
+    }
+    if !ts.iter().all(|x| x.is_finite()) {
+        return Err(PlanningError::NonFinite { what: "ts_f^i" });
+    }
+    if !n.iter().all(|x| x.is_finite()) {
+        return Err(PlanningError::NonFinite { what: "n_i" });
+    }
+    if !m_i.iter().all(|m| m.x.is_finite() && m.y.is_finite()) {
+        return Err(PlanningError::NonFinite {
+            what: "initial points m_i",
+        });
+    }
+    if !margin_px.is_finite() {
+        return Err(PlanningError::InvalidMargin(margin_px));
+    }
+    let orthogonality_error = (r.transpose() * r - Matrix3::identity()).norm();
+    let det = r.determinant();
+    if orthogonality_error > INPUT_TOL || det <= 0.0 {
+        return Err(PlanningError::NotARotation {
+            orthogonality_error,
+            det,
+        });
+    }
+    if (n.norm() - 1.0).abs() > INPUT_TOL {
+        return Err(PlanningError::NormalNotUnit(n.norm()));
+    }
+    if m_i.is_empty() {
+        return Err(PlanningError::NoPoints);
+    }
+    for (index, m) in m_i.iter().enumerate() {
+        let value = n.dot(&homogeneous(*m));
+        if value <= 0.0 {
+            return Err(PlanningError::PointNotOnPlane { index, value });
+        }
+    }
+    camera
+        .intrinsics
+        .check()
+        .map_err(PlanningError::InvalidCamera)?;
+    if camera.width == 0 || camera.height == 0 {
+        return Err(PlanningError::InvalidCamera(format!(
+            "image size must be positive, got {}x{}",
+            camera.width, camera.height
+        )));
+    }
+    Ok(())
+}
+
+/// `a` ranks before `b`: larger margin, then (within [`MARGIN_TIE_PX`]) shorter path.
+fn better(a: &FovReport, b: &FovReport) -> bool {
+    if a.min_margin_px > b.min_margin_px + MARGIN_TIE_PX {
+        return true;
+    }
+    let tie = (a.min_margin_px - b.min_margin_px).abs() <= MARGIN_TIE_PX;
+    let len_tol = 1e-9 * b.path_length_scaled.max(1.0);
+    tie && a.path_length_scaled < b.path_length_scaled - len_tol
+}
+
+/// Index of the automatic choice among `reports` (in the order of `HelixVariant::ALL`,
+/// so that replacing only on a strictly better report breaks remaining ties by order).
+fn auto_pick(reports: &[FovReport]) -> usize {
+    let any_feasible = reports.iter().any(|r| r.feasible);
+    let mut best: Option<usize> = None;
+    for (i, r) in reports.iter().enumerate() {
+        if any_feasible && !r.feasible {
+            continue;
+        }
+        best = match best {
+            Some(b) if !better(r, &reports[b]) => Some(b),
+            _ => Some(i),
+        };
+    }
+    best.unwrap_or(0)
+}
+
+fn margin_text(r: &FovReport) -> String {
+    if r.min_depth_ratio <= 0.0 {
+        format!("{}: a point goes behind the camera", r.variant)
+    } else {
+        let verdict = if r.feasible { "feasible" } else { "infeasible" };
+        format!("{}: {:.1} px ({verdict})", r.variant, r.min_margin_px)
+    }
+}
+
+fn explain(
+    requested: VariantChoice,
+    chosen: usize,
+    auto: usize,
+    reports: &[FovReport],
+    thesis: &ThesisRule,
+    camera: &Camera,
+) -> String {
+    let c = &reports[chosen];
+    let a = &reports[auto];
+    let margins: Vec<String> = reports.iter().map(margin_text).collect();
+    let margins = margins.join(", ");
+    let worst = format!("point {} at t = {:.2} s", c.worst_point, c.worst_time_s);
+    let image = format!("{}x{} image", camera.width, camera.height);
+    let head = match requested {
+        VariantChoice::Auto if c.feasible => {
+            let ties = reports
+                .iter()
+                .filter(|r| {
+                    r.feasible
+                        && r.variant != c.variant
+                        && (r.min_margin_px - c.min_margin_px).abs() <= MARGIN_TIE_PX
+                })
+                .count();
+            let tie = if ties > 0 { " (tie broken by path length, then order)" } else { "" };
+            format!(
+                "auto: chose {} because it keeps all points in front of the camera and at least {} px inside the {image} with the largest minimum margin, {:.1} px ({worst}){tie}",
+                c.variant, c.required_margin_px, c.min_margin_px
+            )
+        }
+        VariantChoice::Auto => format!(
+            "auto: NO helix variant keeps all points in front of the camera and {} px inside the {image}; {} is the least bad, minimum margin {:.1} px ({worst}); the plan is infeasible",
+            c.required_margin_px, c.variant, c.min_margin_px
+        ),
+        VariantChoice::Fixed(v) => {
+            let verdict = if c.feasible { "feasible" } else { "INFEASIBLE" };
+            format!(
+                "fixed: {v} as requested; predicted {verdict}, minimum margin {:.1} px ({worst}); auto would have chosen {}",
+                c.min_margin_px, a.variant
+            )
+        }
+    };
+    format!(
+        "{head}. Margins: {margins}. For comparison, {}.",
+        thesis.describe()
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::fixtures::{camera_6_1, simulation_i, simulation_ii, TwoView};
+
+    fn choose(sim: &TwoView, margin_px: f64, requested: VariantChoice) -> PlanChoice {
+        let law = QuinticTimeLaw::new(10.0).unwrap();
+        choose_plan(
+            &sim.r_f_i,
+            &sim.ts_f_i,
+            &sim.n_i,
+            &sim.m_i,
+            law,
+            &camera_6_1(),
+            margin_px,
+            requested,
+        )
+        .unwrap()
+    }
+
+    fn report(c: &PlanChoice, v: HelixVariant) -> &FovReport {
+        c.reports.iter().find(|r| r.variant == v).unwrap()
+    }
+
+    /// Simulation I: the original helix (the screw motion) takes a point out of the image
+    /// (about 10 px past the border); the long way keeps all in view, and auto takes it.
+    #[test]
+    fn auto_avoids_the_original_helix_when_it_leaves_the_image() {
+        let c = choose(&simulation_i(), 0.0, VariantChoice::Auto);
+        let orig = report(&c, HelixVariant::Original);
+        assert!(!orig.feasible);
+        assert!(orig.min_margin_px < -5.0, "{}", orig.min_margin_px);
+        assert_eq!(c.plan.path.variant(), HelixVariant::LongWay, "{}", c.reason);
+        assert!(c.feasible());
+        assert!(c.chosen().min_margin_px > 20.0);
+        assert!(c
+            .reports
+            .iter()
+            .all(|r| r.min_margin_px <= c.chosen().min_margin_px));
+        assert!(c.reason.starts_with("auto: chose long_way"), "{}", c.reason);
+        // The thesis' rules pick the convexity flip here, which leaves the image too.
+        assert_eq!(c.thesis_rule.variant, HelixVariant::ConvexityFlip);
+        assert!(!report(&c, c.thesis_rule.variant).feasible);
+        assert!(
+            c.reason.contains("would pick convexity_flip"),
+            "{}",
+            c.reason
+        );
+        // Regression values (FOV_SAMPLES samples), also quoted in the planning report.
+        for (v, m) in [
+            (HelixVariant::Original, -10.64),
+            (HelixVariant::LongWay, 25.73),
+        ] {
+            assert!((report(&c, v).min_margin_px - m).abs() < 0.01, "{v}");
+        }
+    }
+
+    /// Simulation II: the original helix stays in view and is chosen; the thesis' rules
+    /// (long way, since the goal optical axis meets the plane behind the camera, plus the
+    /// flip) would take a point behind the camera.
+    #[test]
+    fn simulation_ii_keeps_the_original_helix() {
+        let c = choose(&simulation_ii(), 0.0, VariantChoice::Auto);
+        assert_eq!(
+            c.plan.path.variant(),
+            HelixVariant::Original,
+            "{}",
+            c.reason
+        );
+        assert!(c.feasible());
+        assert!((c.chosen().min_margin_px - 55.89).abs() < 0.01);
+        assert!(c.thesis_rule.goal_axis_meets_plane_behind);
+        assert!(!c.thesis_rule.initial_axis_meets_plane_behind);
+        assert_eq!(c.thesis_rule.variant, HelixVariant::LongWayConvexityFlip);
+        let behind = report(&c, HelixVariant::LongWayConvexityFlip);
+        assert!(behind.min_depth_ratio < 0.0 && !behind.feasible);
+        assert_eq!(behind.min_margin_px, BEHIND_CAMERA_MARGIN_PX);
+    }
+
+    #[test]
+    fn fixed_choice_is_honoured_and_reported() {
+        let c = choose(
+            &simulation_i(),
+            0.0,
+            VariantChoice::Fixed(HelixVariant::Original),
+        );
+        assert_eq!(c.plan.path.variant(), HelixVariant::Original);
+        assert!(!c.feasible());
+        assert_eq!(c.reports.len(), 4);
+        assert!(
+            c.reason
+                .contains("fixed: original as requested; predicted INFEASIBLE"),
+            "{}",
+            c.reason
+        );
+        assert!(
+            c.reason.contains("auto would have chosen long_way"),
+            "{}",
+            c.reason
+        );
+    }
+
+    #[test]
+    fn no_feasible_variant_returns_the_largest_margin_marked_infeasible() {
+        let c = choose(&simulation_i(), 100.0, VariantChoice::Auto);
+        assert!(c.reports.iter().all(|r| !r.feasible));
+        assert_eq!(c.plan.path.variant(), HelixVariant::LongWay);
+        assert!(!c.feasible());
+        assert!(c.reason.contains("NO helix variant"), "{}", c.reason);
+    }
+
+    #[test]
+    fn worst_point_and_time_reproduce_the_margin() {
+        let cam = camera_6_1();
+        for sim in [simulation_i(), simulation_ii()] {
+            let c = choose(&sim, 0.0, VariantChoice::Auto);
+            for (r, v) in c.reports.iter().zip(HelixVariant::ALL) {
+                assert_eq!(r.variant, v);
+                if r.min_depth_ratio <= 0.0 {
+                    continue;
+                }
+                let plan = ImagePlan::new(
+                    ReferencePath::new(&sim.r_f_i, &sim.ts_f_i, &sim.n_i, v),
+                    c.plan.time_law,
+                    &sim.m_i,
+                );
+                let m = plan.features(r.worst_time_s)[r.worst_point];
+                let margin = cam.border_margin(cam.normalized_to_pixel(m));
+                assert!((margin - r.min_margin_px).abs() < 1e-9);
+                // A finer sampling finds no margin much below the reported one.
+                let fine = predict_fov(&plan, &cam, 20001, 0.0);
+                assert!(fine.min_margin_px > r.min_margin_px - 0.5, "{v}");
+                assert!(fine.min_margin_px <= r.min_margin_px);
+            }
+        }
+    }
+
+    #[test]
+    fn ties_go_to_the_shorter_path_then_to_the_order_of_all() {
+        let c = choose(&simulation_i(), 0.0, VariantChoice::Auto);
+        let mut reports = c.reports.clone();
+        for r in &mut reports {
+            r.feasible = true;
+            r.min_margin_px = 10.0;
+        }
+        // Original and convexity flip have the same length; the long way is longer.
+        assert_eq!(auto_pick(&reports), 0);
+        reports[1].path_length_scaled = reports[0].path_length_scaled * 0.5;
+        assert_eq!(auto_pick(&reports), 1);
+        reports[3].min_margin_px = 10.5;
+        assert_eq!(auto_pick(&reports), 3);
+        reports[3].feasible = false;
+        assert_eq!(auto_pick(&reports), 1);
+    }
+
+    #[test]
+    fn identical_variants_of_a_pure_translation_resolve_to_original() {
+        let m_i: Vec<Vector2<f64>> = [(-0.1, -0.1), (0.1, -0.1), (0.1, 0.1), (-0.1, 0.1)]
+            .map(|(x, y)| Vector2::new(x, y))
+            .to_vec();
+        let law = QuinticTimeLaw::new(5.0).unwrap();
+        let c = choose_plan(
+            &Matrix3::identity(),
+            &Vector3::new(0.05, 0.0, -0.2),
+            &Vector3::z(),
+            &m_i,
+            law,
+            &camera_6_1(),
+            5.0,
+            VariantChoice::Auto,
+        )
+        .unwrap();
+        assert_eq!(c.plan.path.variant(), HelixVariant::Original);
+        assert!(c
+            .reports
+            .iter()
+            .all(|r| r.min_margin_px == c.reports[0].min_margin_px));
+        assert!(c.reason.contains("tie broken"), "{}", c.reason);
+        assert!(c.reason.contains("no helix"), "{}", c.reason);
+    }
+
+    #[test]
+    fn bad_inputs_are_rejected_with_a_reason() {
+        let sim = simulation_i();
+        let law = QuinticTimeLaw::new(10.0).unwrap();
+        let cam = camera_6_1();
+        let go = |r: &Matrix3<f64>,
+                  ts: &Vector3<f64>,
+                  n: &Vector3<f64>,
+                  m: &[Vector2<f64>],
+                  margin: f64| {
+            choose_plan(r, ts, n, m, law, &cam, margin, VariantChoice::Auto).map(|_| ())
+        };
+        let (r, ts, n, m) = (&sim.r_f_i, &sim.ts_f_i, &sim.n_i, &sim.m_i[..]);
+        assert!(matches!(
+            go(r, ts, &(n * 1.1), m, 0.0),
+            Err(PlanningError::NormalNotUnit(_))
+        ));
+        let nan = Vector3::new(f64::NAN, 0.0, 0.0);
+        assert_eq!(
+            go(r, &nan, n, m, 0.0),
+            Err(PlanningError::NonFinite { what: "ts_f^i" })
+        );
+        assert!(matches!(
+            go(&(r * 1.01), ts, n, m, 0.0),
+            Err(PlanningError::NotARotation { .. })
+        ));
+        assert!(matches!(
+            go(&(-r), ts, n, m, 0.0),
+            Err(PlanningError::NotARotation { .. })
+        ));
+        assert_eq!(go(r, ts, n, &[], 0.0), Err(PlanningError::NoPoints));
+        assert_eq!(
+            go(r, ts, n, m, f64::INFINITY),
+            Err(PlanningError::InvalidMargin(f64::INFINITY))
+        );
+        assert!(matches!(
+            go(r, ts, &(-n), m, 0.0),
+            Err(PlanningError::PointNotOnPlane { index: 0, .. })
+        ));
+        let mut bad_cam = cam.clone();
+        bad_cam.intrinsics.fx = 0.0;
+        let e = choose_plan(r, ts, n, m, law, &bad_cam, 0.0, VariantChoice::Auto).unwrap_err();
+        assert!(e.to_string().contains("fx must be positive"), "{e}");
+    }
+
+    #[test]
+    fn reports_serialize_with_file_names() {
+        let c = choose(&simulation_ii(), 0.0, VariantChoice::Auto);
+        let json = serde_json::to_value(&c.reports).unwrap();
+        assert_eq!(json[2]["variant"], "long_way");
+        assert_eq!(json[0]["helix"]["case"], "general");
+        assert!(json[3]["min_margin_px"].is_number());
+        let rule = serde_json::to_value(c.thesis_rule).unwrap();
+        assert_eq!(rule["variant"], "long_way_convexity_flip");
+    }
+}

@@ -1,0 +1,193 @@
+//! The planned image trajectories of §4.3, (4.42)–(4.43), and their time derivatives.
+
+use nalgebra::{DVector, Vector2, Vector3};
+
+use super::{QuinticTimeLaw, ReferencePath};
+use crate::geometry::homogeneous;
+
+/// A complete off-line plan: the reference path, the time law and the initial image
+/// points. Eq. (4.43): `m̃_d(t) ∝ H_d(s(t)) m̃_i` for each point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImagePlan {
+    /// The reference motion and homography `H_d(s)`.
+    pub path: ReferencePath,
+    /// The time law `s(t)`.
+    pub time_law: QuinticTimeLaw,
+    /// Homogeneous normalized initial points `m̃_i = [x, y, 1]`.
+    pub initial_points: Vec<Vector3<f64>>,
+}
+
+impl ImagePlan {
+    /// A plan through the normalized initial points `m_i` (non-homogeneous).
+    pub fn new(path: ReferencePath, time_law: QuinticTimeLaw, m_i: &[Vector2<f64>]) -> Self {
+        Self {
+            path,
+            time_law,
+            initial_points: m_i.iter().map(|m| homogeneous(*m)).collect(),
+        }
+    }
+
+    /// Number of feature points `n`.
+    pub fn point_count(&self) -> usize {
+        self.initial_points.len()
+    }
+
+    /// The planning time `t_f` in seconds.
+    pub fn duration(&self) -> f64 {
+        self.time_law.duration()
+    }
+
+    /// `q = H_d(s) m̃_i` for every point.
+    fn mapped(&self, s: f64) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        let h = self.path.homography(s);
+        self.initial_points.iter().map(move |m| h * m)
+    }
+
+    /// Eq. (4.43): the planned normalized points `m_d(t)`, the perspective division of
+    /// `H_d(s(t)) m̃_i`. For a point behind the planned camera (see
+    /// [`Self::depth_ratios`]) this is the mirrored projection.
+    pub fn features(&self, t: f64) -> Vec<Vector2<f64>> {
+        self.mapped(self.time_law.s(t))
+            .map(|q| Vector2::new(q.x / q.z, q.y / q.z))
+            .collect()
+    }
+
+    /// `ṁ_d(t) = ṡ(t) d/ds [q_xy / q_z]` with `q = H_d(s) m̃_i`, `q' = H_d'(s) m̃_i`:
+    /// `d/ds (q_x/q_z) = (q'_x q_z − q_x q'_z) / q_z²` (same for y). Exact; zero at
+    /// `t = 0` and `t = t_f` where `ṡ = 0`.
+    pub fn feature_velocities(&self, t: f64) -> Vec<Vector2<f64>> {
+        let s = self.time_law.s(t);
+        let s_dot = self.time_law.s_dot(t);
+        let h = self.path.homography(s);
+        let dh = self.path.homography_derivative(s);
+        self.initial_points
+            .iter()
+            .map(|m| {
+                let q = h * m;
+                let dq = dh * m;
+                let z2 = q.z * q.z;
+                Vector2::new(dq.x * q.z - q.x * dq.z, dq.y * q.z - q.y * dq.z) * (s_dot / z2)
+            })
+            .collect()
+    }
+
+    /// `Z_d / Z_i = (H_d(s(t)) m̃_i)_3` for every point: the planned depth over the
+    /// initial depth. From (3.16) applied to the planned view: a plane point
+    /// `P_i = Z_i m̃_i` has `P_d = R_dᵀ(P_i − d_i ts_d) = Z_i H_d m̃_i` (using
+    /// `n_iᵀP_i = d_i`), so the third component of `H_d m̃_i` is `Z_d / Z_i`. Positive
+    /// means the point is in front of the planned camera.
+    pub fn depth_ratios(&self, t: f64) -> Vec<f64> {
+        self.mapped(self.time_law.s(t)).map(|q| q.z).collect()
+    }
+
+    /// Eq. (4.42): `x_d(t) = [m_d1ᵀ … m_dnᵀ]ᵀ ∈ ℝ^{2n}`.
+    pub fn x_d(&self, t: f64) -> DVector<f64> {
+        stack(&self.features(t))
+    }
+
+    /// `ẋ_d(t)`, stacked like (4.42).
+    pub fn x_d_dot(&self, t: f64) -> DVector<f64> {
+        stack(&self.feature_velocities(t))
+    }
+}
+
+fn stack(points: &[Vector2<f64>]) -> DVector<f64> {
+    DVector::from_iterator(points.len() * 2, points.iter().flat_map(|p| [p.x, p.y]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::fixtures::{configuration, simulation_i, simulation_ii};
+    use crate::planning::HelixVariant;
+    use nalgebra::Point3;
+    use proptest::prelude::*;
+
+    fn plan(sim: &crate::planning::fixtures::TwoView, v: HelixVariant, tf: f64) -> ImagePlan {
+        let path = ReferencePath::new(&sim.r_f_i, &sim.ts_f_i, &sim.n_i, v);
+        ImagePlan::new(path, QuinticTimeLaw::new(tf).unwrap(), &sim.m_i)
+    }
+
+    #[test]
+    fn planned_points_join_the_true_initial_and_goal_images() {
+        for sim in [simulation_i(), simulation_ii()] {
+            for v in HelixVariant::ALL {
+                let p = plan(&sim, v, 12.0);
+                for (a, b) in p.features(0.0).iter().zip(&sim.m_i) {
+                    assert!((a - b).norm() < 1e-15);
+                }
+                for (a, b) in p.features(12.0).iter().zip(&sim.m_f) {
+                    assert!((a - b).norm() < 1e-12, "{v}: {a} vs {b}");
+                }
+                let x0 = p.x_d(0.0);
+                assert_eq!(x0.len(), 2 * sim.m_i.len());
+                assert_eq!((x0[2], x0[3]), (sim.m_i[1].x, sim.m_i[1].y));
+            }
+        }
+    }
+
+    #[test]
+    fn reference_velocity_vanishes_at_both_ends() {
+        let sim = simulation_i();
+        for v in HelixVariant::ALL {
+            let p = plan(&sim, v, 10.0);
+            assert_eq!(p.x_d_dot(0.0).norm(), 0.0);
+            assert_eq!(p.x_d_dot(10.0).norm(), 0.0);
+            assert!(p.x_d_dot(5.0).norm() > 1e-3);
+        }
+    }
+
+    /// The planned points and depth ratios equal those of the 3D plane points seen from
+    /// the planned scaled camera pose (an independent check of (4.49) and of (3.16)).
+    #[test]
+    fn depth_ratios_and_points_match_the_planned_camera() {
+        let sim = simulation_ii();
+        for v in HelixVariant::ALL {
+            let p = plan(&sim, v, 10.0);
+            for k in 0..=10 {
+                let t = k as f64;
+                let s = p.time_law.s(t);
+                let cam = p.path.scaled_pose(s);
+                let ratios = p.depth_ratios(t);
+                let features = p.features(t);
+                for (j, m) in p.initial_points.iter().enumerate() {
+                    // Scaled units: d_i = 1, so Z_i = 1 / (n_iᵀ m̃_i).
+                    let z_i = 1.0 / sim.n_i.dot(m);
+                    let pd = cam.inverse() * Point3::from(m * z_i);
+                    assert!((pd.z / z_i - ratios[j]).abs() < 1e-12, "{v} t={t}");
+                    if pd.z.abs() > 1e-6 {
+                        let md = Vector2::new(pd.x / pd.z, pd.y / pd.z);
+                        assert!((md - features[j]).norm() < 1e-9 * (1.0 + md.norm()));
+                    }
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn feature_velocities_match_finite_differences(
+            (r, ts, n, v) in configuration(0.05..std::f64::consts::PI),
+            frac in 0.0..1.0f64,
+            tf in 1.0..20.0f64,
+            pts in proptest::collection::vec((-0.5..0.5f64, -0.5..0.5f64), 1..6),
+        ) {
+            let m_i: Vec<Vector2<f64>> = pts.iter().map(|(x, y)| Vector2::new(*x, *y)).collect();
+            let p = ImagePlan::new(ReferencePath::new(&r, &ts, &n, v), QuinticTimeLaw::new(tf).unwrap(), &m_i);
+            let t = frac * tf;
+            let h = 1e-6 * tf;
+            let z = p.depth_ratios(t);
+            let (zp, zm) = (p.depth_ratios(t + h), p.depth_ratios(t - h));
+            // Stay away from points crossing the plane at infinity of the planned view
+            // (skipped rather than rejected: they are common with random normals).
+            if !z.iter().chain(&zp).chain(&zm).all(|q| q.abs() > 0.05) {
+                return Ok(());
+            }
+            let fd = (p.x_d(t + h) - p.x_d(t - h)) / (2.0 * h);
+            let exact = p.x_d_dot(t);
+            // Relative: near-grazing points move fast, and the O(h²) error grows with them.
+            let scale = 1.0 + exact.norm() + p.x_d(t).norm() / tf;
+            prop_assert!((&fd - &exact).norm() < 1e-5 * scale, "fd {fd} exact {exact}");
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! `summary.json`: one document per run. Field names are part of the file format that
+//! regression tests read; see `docs/scenarios.md` ("The summary").
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::planning::{FovReport, HelixParameters};
+use crate::run::Status;
+use crate::sensing::LossReason;
+
+/// The whole summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub status: Status,
+    /// Why the run ended that way, in words.
+    pub status_detail: String,
+    pub platform: String,
+    pub sensing: String,
+    pub seed: u64,
+    pub final_error: FinalError,
+    pub image_error_px: ImageErrorSummary,
+    pub plan: PlanSummary,
+    pub reconstruction: Option<ReconstructionSummary>,
+    pub depth: DepthSummary,
+    /// Set when the run ended with `features_lost`.
+    pub lost_feature: Option<LostFeature>,
+    /// Control steps executed.
+    pub steps: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+}
+
+/// Final pose error, thesis (6.6)–(6.7), camera w.r.t. the target frame.
+#[derive(Debug, Clone, Serialize)]
+pub struct FinalError {
+    /// `e_p = t_goal − t_reached` (mm), in the target frame.
+    pub translation_mm: [f64; 3],
+    /// `e_a = φ_goal − φ_reached` (deg) in `euler`, each wrapped to (−180, 180].
+    pub rotation_deg: [f64; 3],
+    /// The convention of `rotation_deg` (the goal pose's).
+    pub euler: String,
+    pub translation_norm_mm: f64,
+    /// Angle of the relative rotation `R_goalᵀ R_reached` (deg).
+    pub rotation_angle_deg: f64,
+}
+
+/// Image errors in pixels.
+#[derive(Debug, Clone, Serialize)]
+pub struct ImageErrorSummary {
+    /// RMS over the points of `‖p − p_d‖` at the last step.
+    pub final_rms: f64,
+    /// Largest `‖p − p_d‖` of any point at any step (`p_d` = planned position; the goal
+    /// position without planning).
+    pub max_tracking: f64,
+    /// Largest `‖p − p_d‖` after the planned duration (the settling phase).
+    pub max_after_plan: f64,
+}
+
+/// The plan that was executed.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanSummary {
+    pub enabled: bool,
+    /// Helix variant executed (`none` without planning).
+    pub variant: String,
+    /// How it was requested (`auto` or a name).
+    pub requested: String,
+    /// Smallest predicted distance of a planned point to the image border (px).
+    pub min_margin_px: Option<f64>,
+    pub feasible: Option<bool>,
+    pub duration_s: Option<f64>,
+    pub reason: String,
+    pub helix: Option<HelixParameters>,
+    /// The prediction of every variant.
+    pub variants: Vec<FovReport>,
+}
+
+/// The two-view reconstruction against ground truth.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReconstructionSummary {
+    /// `general`, `pure_rotation` or `pure_translation`.
+    pub motion: String,
+    /// Angle between the estimated and the true `R_f^i` (deg).
+    pub rotation_error_deg: f64,
+    /// Angle between the estimated and the true plane normal `n_i` (deg).
+    pub normal_error_deg: f64,
+    /// `‖ts_est − ts_true‖ / ‖ts_true‖` (0 when there is no translation).
+    pub scaled_translation_rel_error: f64,
+    /// How much worse the rejected decomposition matched the auxiliary view's normals
+    /// (deg); absent when the positive-depth test alone left one candidate.
+    pub disambiguation_margin_deg: Option<f64>,
+    /// Angle between `n_i` from (I_i, I_f) and from (I_i, I_a) (deg): 0 on exact data.
+    pub normal_consistency_deg: Option<f64>,
+    /// Physically valid decompositions after the positive-depth test (1 or 2).
+    pub candidates: usize,
+    /// RMS transfer error of the pixel homography (px).
+    pub transfer_rms_px: f64,
+}
+
+/// Depth estimation and the scale it reveals (thesis §6.1.2.1).
+#[derive(Debug, Clone, Serialize)]
+pub struct DepthSummary {
+    pub adaptive: bool,
+    /// Estimate of the unknown distance `d_i` of the initial camera from the target
+    /// plane (m), from the final depth estimates.
+    pub scale_estimate: f64,
+    /// The true `d_i` (m).
+    pub true_scale: f64,
+    pub scale_error_percent: f64,
+    /// Estimated largest distance between two target points (m) = real target size.
+    pub target_size_estimate_m: f64,
+    pub target_size_true_m: f64,
+    /// Largest `|Z_j − Ẑ_j|` at the last step (m).
+    pub final_depth_error_max_m: f64,
+    /// Whether the camera translated enough for depth to be observable.
+    pub observable: bool,
+}
+
+/// The feature that ended a run with `features_lost`.
+#[derive(Debug, Clone, Serialize)]
+pub struct LostFeature {
+    /// Name of the feature (`point 2`).
+    pub feature: String,
+    pub index: usize,
+    pub frame: u64,
+    pub time_s: f64,
+    pub reason: LossReason,
+}
+
+impl Summary {
+    /// Write as pretty JSON.
+    pub fn write(&self, path: &Path) -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        std::fs::write(path, text + "\n")
+    }
+
+    /// The one line `servocell run` prints.
+    pub fn one_line(&self) -> String {
+        format!(
+            "{}: {} after {:.2} s sim ({:.2} s wall) — |e_p| = {:.4} mm, rotation {:.5}°, final image rms {:.2e} px, max tracking {:.3} px, plan {}",
+            self.scenario,
+            self.status.name(),
+            self.sim_time_s,
+            self.wall_time_s,
+            self.final_error.translation_norm_mm,
+            self.final_error.rotation_angle_deg,
+            self.image_error_px.final_rms,
+            self.image_error_px.max_tracking,
+            self.plan.variant,
+        )
+    }
+}

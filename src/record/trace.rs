@@ -1,0 +1,73 @@
+//! Per-step record of a run and its CSV form (`trace.csv`).
+
+use std::io::Write;
+use std::path::Path;
+
+use nalgebra::Isometry3;
+
+use crate::geometry::Twist;
+
+/// One control step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepRecord {
+    pub time_s: f64,
+    /// Planner progress `s(t)` (1 without planning).
+    pub s: f64,
+    /// Measured pixels of every point.
+    pub measured_px: Vec<[f64; 2]>,
+    /// Planned pixels of every point.
+    pub planned_px: Vec<[f64; 2]>,
+    /// The commanded camera twist.
+    pub twist: Twist,
+    pub depth_estimates: Vec<f64>,
+    pub depth_true: Vec<f64>,
+    /// True camera pose.
+    pub target_from_camera: Isometry3<f64>,
+}
+
+/// Write the trace: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy, qz`.
+pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let n = trace.first().map(|r| r.measured_px.len()).unwrap_or(0);
+    let mut header = vec!["t_s".to_owned(), "s".to_owned()];
+    for j in 0..n {
+        header.extend([
+            format!("u{j}_px"),
+            format!("v{j}_px"),
+            format!("ud{j}_px"),
+            format!("vd{j}_px"),
+        ]);
+    }
+    header.extend(["vx", "vy", "vz", "wx", "wy", "wz"].map(String::from));
+    for j in 0..n {
+        header.extend([format!("zhat{j}_m"), format!("z{j}_m")]);
+    }
+    header.extend(
+        [
+            "cam_x_m", "cam_y_m", "cam_z_m", "cam_qw", "cam_qx", "cam_qy", "cam_qz",
+        ]
+        .map(String::from),
+    );
+    writeln!(f, "{}", header.join(","))?;
+    for r in trace {
+        let mut row = vec![r.time_s, r.s];
+        for j in 0..n {
+            row.extend([
+                r.measured_px[j][0],
+                r.measured_px[j][1],
+                r.planned_px[j][0],
+                r.planned_px[j][1],
+            ]);
+        }
+        row.extend(r.twist.iter());
+        for j in 0..n {
+            row.extend([r.depth_estimates[j], r.depth_true[j]]);
+        }
+        let t = r.target_from_camera.translation.vector;
+        let q = r.target_from_camera.rotation;
+        row.extend([t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+        writeln!(f, "{}", cells.join(","))?;
+    }
+    f.flush()
+}

@@ -1,0 +1,533 @@
+//! The clocked on-line loop (thesis §4.3, "On-Line Steps"; DESIGN.md data flow): at each
+//! visual period, measure → update depth estimates → planned `x_d(t)`, `ẋ_d(t)` → the
+//! IBVS law (4.32) → the platform holds the twist for one period.
+
+use std::time::Instant;
+
+use nalgebra::{Isometry3, Vector2};
+use serde::Serialize;
+
+use crate::control::{ControlError, DepthEstimator, IbvsLaw};
+use crate::geometry::{rotation_angle, EulerConvention};
+use crate::offline::{normalize_points, prepare, OfflineError, OfflineTask};
+use crate::platform::{FreeCamera, Platform};
+use crate::record::{
+    DepthSummary, FinalError, ImageErrorSummary, LostFeature, PlanSummary, ReconstructionSummary,
+    StepRecord, Summary,
+};
+use crate::scenario::Scenario;
+use crate::sensing::{FeatureLost, LossReason, ProjectedSensor, Sensor};
+use crate::twoview::MotionKind;
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// After the planned duration the RMS image error stayed below `stop.image_rms_px`
+    /// for `stop.settle_s`.
+    Converged,
+    /// `stop.max_time_s` was reached first.
+    Timeout,
+    /// A feature left the image or went behind the camera (`lost_feature` says which).
+    FeaturesLost,
+    /// The commanded twist exceeded `control.max_linear_speed` or `max_angular_speed`,
+    /// or became non-finite.
+    Diverged,
+    /// The interaction matrix lost rank (condition number above `control.max_condition`).
+    Singular,
+    /// The two-view reconstruction failed (degenerate views, ambiguous decomposition).
+    ReconstructionFailed,
+    /// The planner refused its inputs.
+    PlanningFailed,
+}
+
+impl Status {
+    /// Every status name, as written in `summary.json`.
+    pub const NAMES: [&'static str; 7] = [
+        "converged",
+        "timeout",
+        "features_lost",
+        "diverged",
+        "singular",
+        "reconstruction_failed",
+        "planning_failed",
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Converged => "converged",
+            Status::Timeout => "timeout",
+            Status::FeaturesLost => "features_lost",
+            Status::Diverged => "diverged",
+            Status::Singular => "singular",
+            Status::ReconstructionFailed => "reconstruction_failed",
+            Status::PlanningFailed => "planning_failed",
+        }
+    }
+}
+
+/// Switches given on the command line.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Run without planning: `x_d = x_f`, `ẋ_d = 0`.
+    pub no_plan: bool,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    pub summary: Summary,
+    pub trace: Vec<StepRecord>,
+    /// The off-line stage, when it succeeded.
+    pub offline: Option<OfflineTask>,
+}
+
+/// Seeds of the independent random streams of a run, derived from the scenario seed.
+fn stream_seed(seed: u64, stream: u64) -> u64 {
+    // SplitMix64 step: decorrelates the streams of neighbouring seeds.
+    let mut z = seed.wrapping_add(stream.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The sensor of the off-line views (goal, auxiliary, initial), with the off-line noise
+/// and its own random stream; `servocell plan` and `servocell run` see the same views.
+pub fn acquisition_sensor(scenario: &Scenario) -> ProjectedSensor {
+    let sensing = scenario.sensing();
+    let sigma = sensing
+        .offline_pixel_noise_px
+        .unwrap_or(sensing.pixel_noise_px);
+    ProjectedSensor::new(
+        scenario.camera.clone(),
+        scenario.points.clone(),
+        sigma,
+        stream_seed(scenario.file.seed, 0),
+    )
+}
+
+/// Run a scenario end to end. Never panics on a valid [`Scenario`]: every failure ends
+/// with a [`Status`] in the summary.
+pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
+    let wall = Instant::now();
+    let sensing = scenario.sensing();
+    let seed = scenario.file.seed;
+    let mut acquisition = acquisition_sensor(scenario);
+    let planning = scenario.planner().enabled && !options.no_plan;
+    let mut run = Runner::new(scenario, planning);
+    let offline = match prepare(scenario, &mut acquisition, planning) {
+        Ok(o) => o,
+        Err(e) => {
+            let status = match &e {
+                OfflineError::Lost { .. } | OfflineError::Undistort { .. } => Status::FeaturesLost,
+                OfflineError::Reconstruction(_) => Status::ReconstructionFailed,
+                OfflineError::Planning(_) => Status::PlanningFailed,
+            };
+            run.end(status, e.to_string());
+            let summary = run.summary(None, wall.elapsed().as_secs_f64());
+            return RunOutput {
+                summary,
+                trace: run.trace,
+                offline: None,
+            };
+        }
+    };
+    let mut sensor = ProjectedSensor::new(
+        scenario.camera.clone(),
+        scenario.points.clone(),
+        sensing.pixel_noise_px,
+        stream_seed(seed, 1),
+    );
+    run.servo(&offline, &mut sensor);
+    let summary = run.summary(Some(&offline), wall.elapsed().as_secs_f64());
+    RunOutput {
+        summary,
+        trace: run.trace,
+        offline: Some(offline),
+    }
+}
+
+/// State of one run.
+struct Runner<'a> {
+    scenario: &'a Scenario,
+    planning: bool,
+    platform: FreeCamera,
+    trace: Vec<StepRecord>,
+    status: Status,
+    detail: String,
+    lost: Option<LostFeature>,
+    steps: u64,
+    time_s: f64,
+    max_tracking_px: f64,
+    max_after_plan_px: f64,
+    final_rms_px: f64,
+    depth_estimates: Vec<f64>,
+}
+
+impl<'a> Runner<'a> {
+    fn new(scenario: &'a Scenario, planning: bool) -> Self {
+        Self {
+            scenario,
+            planning,
+            platform: FreeCamera::new(scenario.target_from_initial),
+            trace: Vec::new(),
+            status: Status::Timeout,
+            detail: String::new(),
+            lost: None,
+            steps: 0,
+            time_s: 0.0,
+            max_tracking_px: 0.0,
+            max_after_plan_px: 0.0,
+            final_rms_px: f64::NAN,
+            depth_estimates: Vec::new(),
+        }
+    }
+
+    fn end(&mut self, status: Status, detail: String) {
+        self.status = status;
+        self.detail = detail;
+        self.platform.stop();
+    }
+
+    fn lose(&mut self, lost: FeatureLost, frame: u64, t: f64) {
+        let what = match lost.reason {
+            LossReason::OutOfView => "left the image",
+            LossReason::BehindCamera => "went behind the camera",
+        };
+        self.lost = Some(LostFeature {
+            feature: format!("point {}", lost.feature),
+            index: lost.feature,
+            frame,
+            time_s: t,
+            reason: lost.reason,
+        });
+        self.end(
+            Status::FeaturesLost,
+            format!(
+                "point {} {what} at frame {frame} (t = {t:.3} s)",
+                lost.feature
+            ),
+        );
+    }
+
+    /// The on-line loop.
+    fn servo(&mut self, offline: &OfflineTask, sensor: &mut dyn Sensor) {
+        let sc = self.scenario;
+        let camera = &sc.camera;
+        let control = sc.control();
+        let stop = sc.stop();
+        let dt = 1.0 / control.rate_hz;
+        let law = IbvsLaw {
+            gain: control.gain,
+            max_condition: control.max_condition,
+        };
+        let mut depth =
+            DepthEstimator::new(&offline.reconstruction.scaled_depths_initial, *sc.depth());
+        let plan = offline.plan.as_ref().map(|c| &c.plan);
+        let t_plan = plan.map(|p| p.duration()).unwrap_or(0.0);
+        let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
+        let n = sc.points.len();
+        let zero = vec![Vector2::zeros(); n];
+        let mut settled = 0u64;
+        let mut previous: Option<(Vec<Vector2<f64>>, Isometry3<f64>)> = None;
+        let mut k: u64 = 0;
+        loop {
+            let t = k as f64 * dt;
+            self.time_s = t;
+            self.steps = k;
+            let pose = self.platform.target_from_camera();
+            let px = match sensor.measure(&pose) {
+                Ok(px) => px,
+                Err(lost) => {
+                    self.lose(lost, k, t);
+                    return;
+                }
+            };
+            let x = match normalize_points(camera, &px, "current") {
+                Ok(x) => x,
+                Err(e) => {
+                    self.end(Status::FeaturesLost, format!("frame {k}: {e}"));
+                    return;
+                }
+            };
+            if let Some((x_prev, motion)) = &previous {
+                depth.update(x_prev, &x, motion);
+            }
+            let (x_d, x_d_dot, s) = match plan {
+                Some(p) => (p.features(t), p.feature_velocities(t), p.time_law.s(t)),
+                None => (offline.goal_normalized.clone(), zero.clone(), 1.0),
+            };
+            let depths = depth.depths();
+            self.depth_estimates = depths.clone();
+            // Image error in pixels (ideal pixels of the normalized points).
+            let planned_px: Vec<Vector2<f64>> =
+                x_d.iter().map(|m| camera.normalized_to_pixel(*m)).collect();
+            let dist: Vec<f64> = px
+                .iter()
+                .zip(&planned_px)
+                .map(|(a, b)| (a - b).norm())
+                .collect();
+            let worst = dist.iter().copied().fold(0.0, f64::max);
+            let rms = (dist.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
+            self.max_tracking_px = self.max_tracking_px.max(worst);
+            if t >= t_plan {
+                self.max_after_plan_px = self.max_after_plan_px.max(worst);
+            }
+            self.final_rms_px = rms;
+            let out = law.compute(&x, &x_d, &x_d_dot, &depths);
+            let camera_from_target = pose.inverse();
+            let depth_true: Vec<f64> = sc
+                .points
+                .iter()
+                .map(|p| (camera_from_target * p).z)
+                .collect();
+            let twist = out
+                .as_ref()
+                .map(|o| o.twist)
+                .unwrap_or_else(|_| nalgebra::Vector6::zeros());
+            self.trace.push(StepRecord {
+                time_s: t,
+                s,
+                measured_px: px.iter().map(|p| [p.x, p.y]).collect(),
+                planned_px: planned_px.iter().map(|p| [p.x, p.y]).collect(),
+                twist,
+                depth_estimates: depths,
+                depth_true,
+                target_from_camera: pose,
+            });
+            let out = match out {
+                Ok(o) => o,
+                Err(ControlError::Singular { condition, limit }) => {
+                    self.end(Status::Singular, format!("interaction matrix condition number {condition:.3e} > {limit:.1e} at t = {t:.3} s"));
+                    return;
+                }
+                Err(ControlError::InvalidInput(why)) => {
+                    self.end(
+                        Status::Diverged,
+                        format!("control input became invalid at t = {t:.3} s: {why}"),
+                    );
+                    return;
+                }
+            };
+            if t >= t_plan && rms < stop.image_rms_px {
+                settled += 1;
+                if settled >= settle_steps {
+                    self.end(
+                        Status::Converged,
+                        format!(
+                            "image RMS error {rms:.2e} px < {:.1e} px for {:.2} s",
+                            stop.image_rms_px, stop.settle_s
+                        ),
+                    );
+                    return;
+                }
+            } else {
+                settled = 0;
+            }
+            if t >= stop.max_time_s {
+                self.end(
+                    Status::Timeout,
+                    format!(
+                        "stop.max_time_s = {} s reached with image RMS error {rms:.3e} px",
+                        stop.max_time_s
+                    ),
+                );
+                return;
+            }
+            let v = out.twist.fixed_rows::<3>(0).norm();
+            let w = out.twist.fixed_rows::<3>(3).norm();
+            if !(v <= control.max_linear_speed && w <= control.max_angular_speed) {
+                self.end(
+                    Status::Diverged,
+                    format!(
+                        "commanded twist |v| = {v:.3} m/s, |ω| = {w:.3} rad/s exceeds the limits ({} m/s, {} rad/s) at t = {t:.3} s",
+                        control.max_linear_speed, control.max_angular_speed
+                    ),
+                );
+                return;
+            }
+            let motion = self.platform.apply_twist(&out.twist, dt);
+            previous = Some((x, motion));
+            k += 1;
+        }
+    }
+
+    fn summary(&self, offline: Option<&OfflineTask>, wall_time_s: f64) -> Summary {
+        let sc = self.scenario;
+        let reached = self.platform.target_from_camera();
+        let goal = sc.target_from_goal;
+        Summary {
+            scenario: sc.name.clone(),
+            status: self.status,
+            status_detail: self.detail.clone(),
+            platform: sc.file.platform.name().to_owned(),
+            sensing: sc.sensing().kind.name().to_owned(),
+            seed: sc.file.seed,
+            final_error: final_error(&goal, &reached, sc.goal_euler),
+            image_error_px: ImageErrorSummary {
+                final_rms: self.final_rms_px,
+                max_tracking: self.max_tracking_px,
+                max_after_plan: self.max_after_plan_px,
+            },
+            plan: plan_summary(sc, offline, self.planning),
+            reconstruction: offline.map(|o| reconstruction_summary(sc, o)),
+            depth: self.depth_summary(offline),
+            lost_feature: self.lost.clone(),
+            steps: self.steps,
+            sim_time_s: self.time_s,
+            wall_time_s,
+        }
+    }
+
+    fn depth_summary(&self, offline: Option<&OfflineTask>) -> DepthSummary {
+        let sc = self.scenario;
+        let (_, true_scale) = sc.true_initial_plane();
+        let target_size_true_m =
+            max_pairwise(&sc.points.iter().map(|p| p.coords).collect::<Vec<_>>());
+        let Some(o) = offline else {
+            return DepthSummary {
+                adaptive: sc.depth().adaptive,
+                scale_estimate: f64::NAN,
+                true_scale,
+                scale_error_percent: f64::NAN,
+                target_size_estimate_m: f64::NAN,
+                target_size_true_m,
+                final_depth_error_max_m: f64::NAN,
+                observable: false,
+            };
+        };
+        let rec = &o.reconstruction;
+        let h = rec.homography;
+        // ζ_f = ζ_i (H m̃_i)_3 (from (3.16)); at the goal Ẑ_j / ζ_f^j estimates d_i.
+        let ratios: Vec<f64> = o
+            .initial_normalized
+            .iter()
+            .zip(&rec.scaled_depths_initial)
+            .zip(&self.depth_estimates)
+            .map(|((m, zeta), z)| z / (zeta * (h * crate::geometry::homogeneous(*m)).z))
+            .collect();
+        let scale_estimate = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
+        let scaled_points: Vec<_> = o
+            .initial_normalized
+            .iter()
+            .zip(&rec.scaled_depths_initial)
+            .map(|(m, zeta)| crate::geometry::homogeneous(*m) * *zeta)
+            .collect();
+        let last = self.trace.last();
+        let final_depth_error_max_m = last
+            .map(|r| {
+                r.depth_estimates
+                    .iter()
+                    .zip(&r.depth_true)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
+            .unwrap_or(f64::NAN);
+        let observable = rec.solution.ts_initial_from_goal().norm() > 1e-6;
+        DepthSummary {
+            adaptive: sc.depth().adaptive,
+            scale_estimate,
+            true_scale,
+            scale_error_percent: 100.0 * (scale_estimate - true_scale) / true_scale,
+            target_size_estimate_m: max_pairwise(&scaled_points) * scale_estimate,
+            target_size_true_m,
+            final_depth_error_max_m,
+            observable,
+        }
+    }
+}
+
+fn max_pairwise(p: &[nalgebra::Vector3<f64>]) -> f64 {
+    let mut best: f64 = 0.0;
+    for a in 0..p.len() {
+        for b in a + 1..p.len() {
+            best = best.max((p[a] - p[b]).norm());
+        }
+    }
+    best
+}
+
+/// Thesis (6.6)–(6.7) for camera poses w.r.t. the target.
+pub fn final_error(
+    goal: &Isometry3<f64>,
+    reached: &Isometry3<f64>,
+    euler: EulerConvention,
+) -> FinalError {
+    let ep = (goal.translation.vector - reached.translation.vector) * 1000.0;
+    let rg = goal.rotation.to_rotation_matrix().into_inner();
+    let rr = reached.rotation.to_rotation_matrix().into_inner();
+    let ag = euler.from_matrix(&rg);
+    let ar = euler.from_matrix(&rr);
+    let ea = [0, 1, 2].map(|i| crate::geometry::euler::wrap_angle(ag[i] - ar[i]).to_degrees());
+    FinalError {
+        translation_mm: [ep.x, ep.y, ep.z],
+        rotation_deg: ea,
+        euler: euler.name().to_owned(),
+        translation_norm_mm: ep.norm(),
+        rotation_angle_deg: rotation_angle(&(rg.transpose() * rr)).to_degrees(),
+    }
+}
+
+fn plan_summary(sc: &Scenario, offline: Option<&OfflineTask>, planning: bool) -> PlanSummary {
+    let requested = sc.planner().variant.to_string();
+    match offline.and_then(|o| o.plan.as_ref()) {
+        Some(choice) => {
+            let chosen = choice.chosen();
+            PlanSummary {
+                enabled: true,
+                variant: chosen.variant.name().to_owned(),
+                requested,
+                min_margin_px: Some(chosen.min_margin_px),
+                feasible: Some(chosen.feasible),
+                duration_s: Some(choice.plan.duration()),
+                reason: choice.reason.clone(),
+                helix: Some(chosen.helix.clone()),
+                variants: choice.reports.clone(),
+            }
+        }
+        None => PlanSummary {
+            enabled: false,
+            variant: "none".to_owned(),
+            requested,
+            min_margin_px: None,
+            feasible: None,
+            duration_s: None,
+            reason: if planning {
+                "the off-line stage failed before planning".to_owned()
+            } else {
+                "planning disabled: x_d = x_f, ẋ_d = 0".to_owned()
+            },
+            helix: None,
+            variants: Vec::new(),
+        },
+    }
+}
+
+fn reconstruction_summary(sc: &Scenario, o: &OfflineTask) -> ReconstructionSummary {
+    let initial_from_goal = sc.target_from_initial.inverse() * sc.target_from_goal;
+    let r_true = initial_from_goal.rotation.to_rotation_matrix().into_inner();
+    let (n_true, d_i) = sc.true_initial_plane();
+    let ts_true = initial_from_goal.translation.vector / d_i;
+    let sol = &o.reconstruction.solution;
+    let r_est = sol.rotation_initial_from_goal();
+    let ts_est = sol.ts_initial_from_goal();
+    ReconstructionSummary {
+        motion: match o.reconstruction.motion {
+            MotionKind::General => "general",
+            MotionKind::PureRotation => "pure_rotation",
+            MotionKind::PureTranslation => "pure_translation",
+        }
+        .to_owned(),
+        rotation_error_deg: rotation_angle(&(r_true.transpose() * r_est)).to_degrees(),
+        normal_error_deg: sol.normal_initial.angle(&n_true).to_degrees(),
+        scaled_translation_rel_error: if ts_true.norm() > 0.0 {
+            (ts_est - ts_true).norm() / ts_true.norm()
+        } else {
+            ts_est.norm()
+        },
+        disambiguation_margin_deg: o.reconstruction.normal_margin_rad.map(f64::to_degrees),
+        normal_consistency_deg: o.reconstruction.normal_angle_error_rad.map(f64::to_degrees),
+        candidates: o.reconstruction.candidates,
+        transfer_rms_px: o.reconstruction.transfer_rms_px,
+    }
+}

@@ -1,0 +1,257 @@
+//! The scenario file format (TOML). Every table rejects unknown fields; every field is
+//! documented in `docs/scenarios.md`. Units: metres, seconds, pixels, degrees in files.
+
+use serde::{Deserialize, Serialize};
+
+use crate::control::DepthSettings;
+use crate::geometry::{EulerConvention, PlumbBob};
+use crate::planning::VariantChoice;
+use crate::platform::PlatformKind;
+use crate::sensing::SensingKind;
+
+/// A whole scenario file, as written.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Name used for the output folder and the summary (default: the file's stem).
+    pub name: Option<String>,
+    /// Free text.
+    pub description: Option<String>,
+    /// Seed of every random draw of the run (pixel noise).
+    #[serde(default)]
+    pub seed: u64,
+    /// Free-flying camera or robot.
+    #[serde(default)]
+    pub platform: PlatformKind,
+    pub camera: CameraSpec,
+    pub target: TargetSpec,
+    pub poses: PosesSpec,
+    #[serde(default)]
+    pub sensing: SensingSpec,
+    #[serde(default)]
+    pub planner: PlannerSpec,
+    #[serde(default)]
+    pub control: ControlSpec,
+    #[serde(default)]
+    pub depth: DepthSettings,
+    #[serde(default)]
+    pub stop: StopSpec,
+    /// Tolerances a regression test checks against the summary.
+    pub expect: Option<ExpectSpec>,
+}
+
+/// `[camera]`: intrinsics of (2.26), image size, optional distortion (2.28)–(2.29).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    pub fx: f64,
+    pub fy: f64,
+    #[serde(default)]
+    pub skew: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub width: u32,
+    pub height: u32,
+    pub distortion: Option<PlumbBob>,
+}
+
+/// What kind of target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetKind {
+    /// Coplanar points in the plane z = 0 of the target frame.
+    Planar,
+}
+
+/// `[target]`: the feature points in the target frame.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    pub kind: TargetKind,
+    /// Explicit points `[x, y, z]` in metres (z must be 0 for planar targets).
+    pub points: Option<Vec<[f64; 3]>>,
+    /// Shortcut: the four corners of a square of this side, centred at the origin,
+    /// in the order (−,−), (+,−), (+,+), (−,+).
+    pub square_side_m: Option<f64>,
+}
+
+/// One camera pose w.r.t. the target frame.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Origin of the camera frame in the target frame (m).
+    pub position_m: [f64; 3],
+    /// The convention of `angles_deg`: `zyz` or `rpy`.
+    pub euler: EulerConvention,
+    /// `(φ, θ, ψ)` in degrees.
+    pub angles_deg: [f64; 3],
+}
+
+/// `[poses]`: camera w.r.t. the target (thesis §6.1.1 convention).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PosesSpec {
+    pub initial: PoseSpec,
+    pub goal: PoseSpec,
+    /// The third view that disambiguates the planar decomposition (§3.3.3).
+    pub auxiliary: Option<PoseSpec>,
+}
+
+/// `[sensing]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensingSpec {
+    pub kind: SensingKind,
+    /// Standard deviation of the Gaussian noise on every pixel coordinate, on-line.
+    pub pixel_noise_px: f64,
+    /// Standard deviation of the noise in the goal, initial and auxiliary views used by
+    /// the off-line planning (default: the same as on-line).
+    pub offline_pixel_noise_px: Option<f64>,
+}
+
+impl Default for SensingSpec {
+    fn default() -> Self {
+        Self {
+            kind: SensingKind::Projected,
+            pixel_noise_px: 0.0,
+            offline_pixel_noise_px: None,
+        }
+    }
+}
+
+/// `[planner]` (§4.3).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerSpec {
+    /// false: no planning, `x_d = x_f`, `ẋ_d = 0` (same as `--no-plan`).
+    pub enabled: bool,
+    /// Duration `t_f` of the quintic time law (4.44), seconds.
+    pub duration_s: f64,
+    /// `auto` or one named helix variant (§4.3.3): `original`, `convexity_flip`,
+    /// `long_way`, `long_way_convexity_flip`.
+    pub variant: VariantChoice,
+    /// Points must stay this many pixels inside the image along the planned paths.
+    pub fov_margin_px: f64,
+}
+
+impl Default for PlannerSpec {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            duration_s: 10.0,
+            variant: VariantChoice::Auto,
+            fov_margin_px: 10.0,
+        }
+    }
+}
+
+/// `[control]` (§4.2.2.2).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlSpec {
+    /// The gain `k` of (4.32), 1/s.
+    pub gain: f64,
+    /// Rate of the visual loop, Hz (thesis §6.2: 60 Hz).
+    pub rate_hz: f64,
+    /// Above this linear speed (m/s) the run stops as `diverged`.
+    pub max_linear_speed: f64,
+    /// Above this angular speed (rad/s) the run stops as `diverged`.
+    pub max_angular_speed: f64,
+    /// Largest condition number of the interaction matrix before `singular`.
+    pub max_condition: f64,
+}
+
+impl Default for ControlSpec {
+    fn default() -> Self {
+        Self {
+            gain: 1.0,
+            rate_hz: 60.0,
+            max_linear_speed: 5.0,
+            max_angular_speed: 10.0,
+            max_condition: 1e8,
+        }
+    }
+}
+
+/// `[stop]`: when a run ends.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StopSpec {
+    /// The run ends as `timeout` at this simulated time (s).
+    pub max_time_s: f64,
+    /// Converged when, after the planned duration, the RMS image error stays below this
+    /// (pixels) ...
+    pub image_rms_px: f64,
+    /// ... for this long (s).
+    pub settle_s: f64,
+}
+
+impl Default for StopSpec {
+    fn default() -> Self {
+        Self {
+            max_time_s: 40.0,
+            image_rms_px: 1e-4,
+            settle_s: 0.5,
+        }
+    }
+}
+
+/// `[expect]`: what a regression test checks (see [`ExpectSpec::check`]).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpectSpec {
+    /// Expected status (default `converged`).
+    pub status: Option<String>,
+    /// Upper bound on `final_error.translation_norm_mm`.
+    pub translation_norm_mm: Option<f64>,
+    /// Upper bound on `final_error.rotation_angle_deg`.
+    pub rotation_angle_deg: Option<f64>,
+    /// Upper bound on `image_error_px.max_tracking`.
+    pub max_tracking_px: Option<f64>,
+}
+
+impl ExpectSpec {
+    /// Compare a run's summary with the expectations; one message per failed check.
+    pub fn check(&self, summary: &crate::record::Summary) -> Result<(), Vec<String>> {
+        let mut failures = Vec::new();
+        let status = self.status.as_deref().unwrap_or("converged");
+        if summary.status.name() != status {
+            failures.push(format!(
+                "status is `{}` ({}), expected `{status}`",
+                summary.status.name(),
+                summary.status_detail
+            ));
+        }
+        let checks = [
+            (
+                "final_error.translation_norm_mm",
+                summary.final_error.translation_norm_mm,
+                self.translation_norm_mm,
+            ),
+            (
+                "final_error.rotation_angle_deg",
+                summary.final_error.rotation_angle_deg,
+                self.rotation_angle_deg,
+            ),
+            (
+                "image_error_px.max_tracking",
+                summary.image_error_px.max_tracking,
+                self.max_tracking_px,
+            ),
+        ];
+        for (name, value, bound) in checks {
+            if let Some(bound) = bound {
+                if !(value <= bound) {
+                    failures.push(format!(
+                        "{name} = {value:.6} exceeds the expected bound {bound}"
+                    ));
+                }
+            }
+        }
+        if failures.is_empty() {
+            Ok(())
+        } else {
+            Err(failures)
+        }
+    }
+}

@@ -1,0 +1,507 @@
+//! Scenario files: parsing (serde, unknown fields rejected) and validation into a
+//! [`Scenario`] the run can use. Every error names the file, the field and the reason.
+
+pub mod file;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::control::DepthSettings;
+use crate::geometry::{Camera, EulerConvention, Intrinsics};
+use crate::platform::PlatformKind;
+use crate::sensing::{ProjectedSensor, SensingKind};
+
+pub use file::{
+    CameraSpec, ControlSpec, ExpectSpec, PlannerSpec, PoseSpec, ScenarioFile, SensingSpec,
+    StopSpec, TargetKind, TargetSpec,
+};
+
+/// One problem with one field.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FieldError {
+    /// Dotted path of the field, e.g. `camera.fx` or `poses.goal`.
+    pub field: String,
+    pub reason: String,
+}
+
+/// Why a scenario cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{file}: cannot read the scenario: {source}")]
+    Io {
+        file: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{file}: {message}")]
+    Parse { file: PathBuf, message: String },
+    #[error("{file}: {}", ScenarioError::list(.errors))]
+    Invalid {
+        file: PathBuf,
+        errors: Vec<FieldError>,
+    },
+}
+
+impl ScenarioError {
+    fn list(errors: &[FieldError]) -> String {
+        let lines: Vec<String> = errors
+            .iter()
+            .map(|e| format!("field `{}`: {}", e.field, e.reason))
+            .collect();
+        if lines.len() == 1 {
+            lines[0].clone()
+        } else {
+            format!("{} problems:\n  {}", lines.len(), lines.join("\n  "))
+        }
+    }
+}
+
+impl fmt::Display for FieldError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "field `{}`: {}", self.field, self.reason)
+    }
+}
+
+/// A checked scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub source: PathBuf,
+    pub file: ScenarioFile,
+    pub camera: Camera,
+    /// Target points in the target frame.
+    pub points: Vec<Point3<f64>>,
+    pub target_from_initial: Isometry3<f64>,
+    pub target_from_goal: Isometry3<f64>,
+    pub target_from_auxiliary: Option<Isometry3<f64>>,
+    /// Convention in which the final attitude error is reported (the goal pose's).
+    pub goal_euler: EulerConvention,
+}
+
+impl Scenario {
+    /// Read, parse and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Parse and validate scenario text; `path` names it in errors and gives the
+    /// default name.
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: path.to_owned(),
+            message: parse_message(&e, text),
+        })?;
+        Self::from_file(file, path)
+    }
+
+    /// Validate a parsed file.
+    pub fn from_file(file: ScenarioFile, path: &Path) -> Result<Self, ScenarioError> {
+        let mut errs = Vec::new();
+        let name = file.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scenario".into())
+        });
+        if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+            errs.push(fe("name", format!("`{name}` cannot name an output folder")));
+        }
+        let camera = check_camera(&file.camera, &mut errs);
+        let points = check_target(&file.target, &mut errs);
+        let initial = check_pose(&file.poses.initial, "poses.initial", &mut errs);
+        let goal = check_pose(&file.poses.goal, "poses.goal", &mut errs);
+        let auxiliary = file
+            .poses
+            .auxiliary
+            .as_ref()
+            .map(|p| check_pose(p, "poses.auxiliary", &mut errs));
+        if file.poses.auxiliary.is_none() && file.target.kind == TargetKind::Planar {
+            errs.push(fe(
+                "poses.auxiliary",
+                "missing: a planar target needs a third view to choose between the two decompositions of the homography (thesis §3.3.3)".into(),
+            ));
+        }
+        check_numbers(&file, &mut errs);
+        if file.platform == PlatformKind::Robot {
+            errs.push(fe(
+                "platform",
+                "`robot` is not available in this build yet (only `free_camera`)".into(),
+            ));
+        }
+        if file.sensing.kind == SensingKind::Rendered {
+            errs.push(fe(
+                "sensing.kind",
+                "`rendered` is not available in this build yet (only `projected`)".into(),
+            ));
+        }
+        // Visibility of the target in the three views.
+        if let (Some(camera), Some(points)) = (&camera, &points) {
+            let views = [
+                ("poses.initial", initial),
+                ("poses.goal", goal),
+                ("poses.auxiliary", auxiliary.flatten()),
+            ];
+            for (field, pose) in views {
+                if let Some(pose) = pose {
+                    let s = ProjectedSensor::new(camera.clone(), points.clone(), 0.0, 0);
+                    if let Err(lost) = s.project_exact(&pose) {
+                        errs.push(fe(
+                            field,
+                            format!(
+                                "target point {} is {} in this view",
+                                lost.feature,
+                                match lost.reason {
+                                    crate::sensing::LossReason::OutOfView => "outside the image",
+                                    crate::sensing::LossReason::BehindCamera => "behind the camera",
+                                }
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        if !errs.is_empty() {
+            return Err(ScenarioError::Invalid {
+                file: path.to_owned(),
+                errors: errs,
+            });
+        }
+        Ok(Scenario {
+            name,
+            source: path.to_owned(),
+            goal_euler: file.poses.goal.euler,
+            camera: camera.expect("checked"),
+            points: points.expect("checked"),
+            target_from_initial: initial.expect("checked"),
+            target_from_goal: goal.expect("checked"),
+            target_from_auxiliary: auxiliary.flatten(),
+            file,
+        })
+    }
+
+    /// Ground truth of the initial view's plane (planar targets lie in z = 0 of the
+    /// target frame): the unit normal `n_i` in `C_i` with `n_iᵀ P = d_i > 0` for plane
+    /// points `P`, and the distance `d_i` (m), the scale the reconstruction cannot see.
+    pub fn true_initial_plane(&self) -> (Vector3<f64>, f64) {
+        let c = self.target_from_initial.translation.vector;
+        let n_target = if c.z < 0.0 {
+            Vector3::z()
+        } else {
+            -Vector3::z()
+        };
+        (
+            self.target_from_initial.rotation.inverse() * n_target,
+            c.z.abs(),
+        )
+    }
+
+    pub fn planner(&self) -> &PlannerSpec {
+        &self.file.planner
+    }
+    pub fn control(&self) -> &ControlSpec {
+        &self.file.control
+    }
+    pub fn depth(&self) -> &DepthSettings {
+        &self.file.depth
+    }
+    pub fn stop(&self) -> &StopSpec {
+        &self.file.stop
+    }
+    pub fn sensing(&self) -> &SensingSpec {
+        &self.file.sensing
+    }
+}
+
+/// Build the pose `target_from_camera` of a pose spec (no checks).
+pub fn pose_of(p: &PoseSpec) -> Isometry3<f64> {
+    let a = p.angles_deg.map(f64::to_radians);
+    let r = p.euler.to_matrix(a);
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+    Isometry3::from_parts(
+        Translation3::new(p.position_m[0], p.position_m[1], p.position_m[2]),
+        q,
+    )
+}
+
+fn fe(field: &str, reason: String) -> FieldError {
+    FieldError {
+        field: field.to_owned(),
+        reason,
+    }
+}
+
+/// toml's message names the offending key; add the line, the column and the table it
+/// sits in, so that the user can find it.
+fn parse_message(e: &toml::de::Error, text: &str) -> String {
+    let msg = e.message().trim().to_owned();
+    let Some(span) = e.span() else {
+        return format!("parse error: {msg}");
+    };
+    let start = span.start.min(text.len());
+    let before = &text[..start];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    let table = before
+        .lines()
+        .rev()
+        .map(|l| l.split('#').next().unwrap_or("").trim())
+        .find(|l| l.starts_with('[') && l.ends_with(']'))
+        .map(|l| format!(" in table {l}"))
+        .unwrap_or_default();
+    format!("parse error at line {line}, column {column}{table}: {msg}")
+}
+
+fn check_camera(c: &CameraSpec, errs: &mut Vec<FieldError>) -> Option<Camera> {
+    let k = Intrinsics {
+        fx: c.fx,
+        fy: c.fy,
+        skew: c.skew,
+        cx: c.cx,
+        cy: c.cy,
+    };
+    let mut ok = true;
+    for (name, v) in [
+        ("fx", c.fx),
+        ("fy", c.fy),
+        ("skew", c.skew),
+        ("cx", c.cx),
+        ("cy", c.cy),
+    ] {
+        if !v.is_finite() {
+            errs.push(fe(
+                &format!("camera.{name}"),
+                format!("must be a finite number, got {v}"),
+            ));
+            ok = false;
+        }
+    }
+    for (name, v) in [("fx", c.fx), ("fy", c.fy)] {
+        if v.is_finite() && v <= 0.0 {
+            errs.push(fe(
+                &format!("camera.{name}"),
+                format!("must be positive (K would be singular or mirrored), got {v}"),
+            ));
+            ok = false;
+        }
+    }
+    for (name, v) in [("width", c.width), ("height", c.height)] {
+        if v == 0 {
+            errs.push(fe(
+                &format!("camera.{name}"),
+                "must be at least 1 pixel".into(),
+            ));
+            ok = false;
+        }
+    }
+    if let Some(d) = &c.distortion {
+        for (name, v) in [
+            ("c1", d.c1),
+            ("c2", d.c2),
+            ("c3", d.c3),
+            ("p1", d.p1),
+            ("p2", d.p2),
+        ] {
+            if !v.is_finite() {
+                errs.push(fe(
+                    &format!("camera.distortion.{name}"),
+                    format!("must be finite, got {v}"),
+                ));
+                ok = false;
+            }
+        }
+    }
+    ok.then(|| Camera {
+        intrinsics: k,
+        width: c.width,
+        height: c.height,
+        distortion: c.distortion.filter(|d| !d.is_identity()),
+    })
+}
+
+fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3<f64>>> {
+    let points: Vec<Point3<f64>> = match (&t.points, t.square_side_m) {
+        (Some(_), Some(_)) => {
+            errs.push(fe(
+                "target",
+                "give either `points` or `square_side_m`, not both".into(),
+            ));
+            return None;
+        }
+        (None, None) => {
+            errs.push(fe("target", "missing `points` (or `square_side_m`)".into()));
+            return None;
+        }
+        (None, Some(side)) => {
+            if !(side.is_finite() && side > 0.0) {
+                errs.push(fe(
+                    "target.square_side_m",
+                    format!("must be a positive finite length, got {side}"),
+                ));
+                return None;
+            }
+            let h = side / 2.0;
+            vec![
+                Point3::new(-h, -h, 0.0),
+                Point3::new(h, -h, 0.0),
+                Point3::new(h, h, 0.0),
+                Point3::new(-h, h, 0.0),
+            ]
+        }
+        (Some(pts), None) => pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
+    };
+    let before = errs.len();
+    for (j, p) in points.iter().enumerate() {
+        if !p.coords.iter().all(|v| v.is_finite()) {
+            errs.push(fe(
+                &format!("target.points[{j}]"),
+                "coordinates must be finite".into(),
+            ));
+        } else if t.kind == TargetKind::Planar && p.z != 0.0 {
+            errs.push(fe(
+                &format!("target.points[{j}]"),
+                format!(
+                    "planar targets lie in z = 0 of the target frame, got z = {}",
+                    p.z
+                ),
+            ));
+        }
+    }
+    if errs.len() > before {
+        return None;
+    }
+    if points.len() < 4 {
+        errs.push(fe(
+            "target.points",
+            format!("at least 4 points are needed, got {}", points.len()),
+        ));
+        return None;
+    }
+    let scale = points
+        .iter()
+        .map(|p| p.coords.norm())
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    for a in 0..points.len() {
+        for b in a + 1..points.len() {
+            if (points[a] - points[b]).norm() < 1e-9 * scale.max(1.0) {
+                errs.push(fe(
+                    &format!("target.points[{b}]"),
+                    format!("duplicates point {a}"),
+                ));
+                return None;
+            }
+        }
+    }
+    // No three points collinear (§4.3: "without any point collinear with other two").
+    for a in 0..points.len() {
+        for b in a + 1..points.len() {
+            for c in b + 1..points.len() {
+                let area = (points[b] - points[a])
+                    .cross(&(points[c] - points[a]))
+                    .norm();
+                if area < 1e-9 * scale * scale {
+                    errs.push(fe(
+                        "target.points",
+                        format!("points {a}, {b} and {c} are collinear"),
+                    ));
+                    return None;
+                }
+            }
+        }
+    }
+    Some(points)
+}
+
+fn check_pose(p: &PoseSpec, field: &str, errs: &mut Vec<FieldError>) -> Option<Isometry3<f64>> {
+    if !p.position_m.iter().all(|v| v.is_finite()) {
+        errs.push(fe(&format!("{field}.position_m"), "must be finite".into()));
+        return None;
+    }
+    if !p.angles_deg.iter().all(|v| v.is_finite()) {
+        errs.push(fe(&format!("{field}.angles_deg"), "must be finite".into()));
+        return None;
+    }
+    Some(pose_of(p))
+}
+
+fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
+    let positive = |errs: &mut Vec<FieldError>, field: &str, v: f64| {
+        if !(v.is_finite() && v > 0.0) {
+            errs.push(fe(
+                field,
+                format!("must be a positive finite number, got {v}"),
+            ));
+        }
+    };
+    let non_negative = |errs: &mut Vec<FieldError>, field: &str, v: f64| {
+        if !(v.is_finite() && v >= 0.0) {
+            errs.push(fe(field, format!("must be a finite number ≥ 0, got {v}")));
+        }
+    };
+    positive(errs, "planner.duration_s", f.planner.duration_s);
+    non_negative(errs, "planner.fov_margin_px", f.planner.fov_margin_px);
+    positive(errs, "control.gain", f.control.gain);
+    positive(errs, "control.rate_hz", f.control.rate_hz);
+    positive(errs, "control.max_linear_speed", f.control.max_linear_speed);
+    positive(
+        errs,
+        "control.max_angular_speed",
+        f.control.max_angular_speed,
+    );
+    positive(errs, "control.max_condition", f.control.max_condition);
+    if f.control.gain.is_finite()
+        && f.control.rate_hz.is_finite()
+        && f.control.gain / f.control.rate_hz >= 1.0
+    {
+        errs.push(fe(
+            "control.gain",
+            format!(
+                "gain × period = {:.3} must be below 1 for the sampled loop to be stable",
+                f.control.gain / f.control.rate_hz
+            ),
+        ));
+    }
+    positive(errs, "depth.gain", f.depth.gain);
+    if f.depth.gain.is_finite() && f.depth.gain > 1.0 {
+        errs.push(fe(
+            "depth.gain",
+            format!("must be in (0, 1], got {}", f.depth.gain),
+        ));
+    }
+    non_negative(errs, "depth.regularization", f.depth.regularization);
+    positive(errs, "depth.initial_scale", f.depth.initial_scale);
+    positive(errs, "depth.min_depth", f.depth.min_depth);
+    positive(errs, "stop.max_time_s", f.stop.max_time_s);
+    positive(errs, "stop.image_rms_px", f.stop.image_rms_px);
+    non_negative(errs, "stop.settle_s", f.stop.settle_s);
+    non_negative(errs, "sensing.pixel_noise_px", f.sensing.pixel_noise_px);
+    if let Some(v) = f.sensing.offline_pixel_noise_px {
+        non_negative(errs, "sensing.offline_pixel_noise_px", v);
+    }
+    if let Some(e) = &f.expect {
+        if let Some(s) = &e.status {
+            if !crate::run::Status::NAMES.contains(&s.as_str()) {
+                errs.push(fe(
+                    "expect.status",
+                    format!(
+                        "unknown status `{s}`; one of {}",
+                        crate::run::Status::NAMES.join(", ")
+                    ),
+                ));
+            }
+        }
+        for (name, v) in [
+            ("expect.translation_norm_mm", e.translation_norm_mm),
+            ("expect.rotation_angle_deg", e.rotation_angle_deg),
+            ("expect.max_tracking_px", e.max_tracking_px),
+        ] {
+            if let Some(v) = v {
+                positive(errs, name, v);
+            }
+        }
+    }
+}

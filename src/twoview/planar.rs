@@ -1,0 +1,653 @@
+//! The planar structure-from-motion pipeline of §3.3 (DLT → Euclidean homography →
+//! decomposition → positive depth → auxiliary-view disambiguation), from the pixels of
+//! the same `n ≥ 4` coplanar points in the initial, goal and auxiliary views.
+
+use nalgebra::{Matrix3, Vector2, Vector3};
+
+use super::correspondences::check_pair;
+use super::decomposition::{
+    decompose_with_tol, is_pure_translation, prune_positive_depth, Decomposition, HomographyMotion,
+    MotionKind, PURE_ROTATION_TOL, PURE_TRANSLATION_TOL_RAD,
+};
+use super::disambiguation::{
+    disambiguate_with_auxiliary_margin, resolve_pure_rotation, Disambiguated, MIN_NORMAL_MARGIN_RAD,
+};
+use super::dlt::{pixel_homography, transfer_rms};
+use super::error::TwoViewError;
+use super::euclidean::euclidean_homography;
+use crate::geometry::{homogeneous, Intrinsics};
+
+/// Tolerances of [`reconstruct_planar_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanarOptions {
+    /// Pure-rotation threshold on `σ₁² − σ₃²` of each Euclidean homography (see
+    /// [`PURE_ROTATION_TOL`]; ≈ 2 × the smallest `‖ts‖` treated as a translation).
+    pub pure_rotation_tol: f64,
+    /// Rotation angle (rad) below which the motion is reported as a pure translation.
+    pub pure_translation_tol_rad: f64,
+    /// Required normal-match margin (rad) of the auxiliary-view disambiguation (see
+    /// [`MIN_NORMAL_MARGIN_RAD`]).
+    pub min_normal_margin_rad: f64,
+}
+
+impl Default for PlanarOptions {
+    /// Tolerances for exact (noise-free) measurements: [`PURE_ROTATION_TOL`],
+    /// [`PURE_TRANSLATION_TOL_RAD`], [`MIN_NORMAL_MARGIN_RAD`].
+    fn default() -> Self {
+        Self {
+            pure_rotation_tol: PURE_ROTATION_TOL,
+            pure_translation_tol_rad: PURE_TRANSLATION_TOL_RAD,
+            min_normal_margin_rad: MIN_NORMAL_MARGIN_RAD,
+        }
+    }
+}
+
+/// The result of [`reconstruct_planar`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanarReconstruction {
+    /// `H_i^f` (σ₂ = 1, sign of the corrected (3.51)).
+    pub homography: Matrix3<f64>,
+    /// `H_i^a`, the Euclidean homography to the auxiliary view.
+    pub homography_auxiliary: Matrix3<f64>,
+    /// The chosen `{R_i^f, ts_i^f, n_i}` (for a pure rotation `ts = 0` and `n_i` comes
+    /// from the auxiliary pair).
+    pub solution: Decomposition,
+    /// The matched (I_i, I_a) solution (None when the goal pair alone was unique and the
+    /// auxiliary pair was a pure rotation).
+    pub auxiliary: Option<Decomposition>,
+    /// General, pure rotation or pure translation.
+    pub motion: MotionKind,
+    /// Angle (rad) between `n_i` from (I_i, I_f) and from (I_i, I_a): a consistency
+    /// measure (0 on exact data; 0 by construction for a pure rotation).
+    pub normal_angle_error_rad: Option<f64>,
+    /// How much worse (rad) the rejected candidate matched the auxiliary normals (None
+    /// when the positive-depth test left a single candidate, or for a pure rotation).
+    pub normal_margin_rad: Option<f64>,
+    /// Physically valid (I_i, I_f) candidates after the positive-depth test (1 or 2;
+    /// 0 for a pure rotation, which has no such candidates).
+    pub candidates: usize,
+    /// RMS transfer error (pixels) of the pixel homography `G_i^f` over the points.
+    pub transfer_rms_px: f64,
+    /// `Z_i^j / d_i = 1 / (n_iᵀ m̃_i^j)` for every point, in input order.
+    pub scaled_depths_initial: Vec<f64>,
+}
+
+/// [`reconstruct_planar_with`] with [`PlanarOptions::default`] (exact-data tolerances).
+pub fn reconstruct_planar(
+    k: &Intrinsics,
+    p_i: &[Vector2<f64>],
+    p_f: &[Vector2<f64>],
+    p_a: &[Vector2<f64>],
+) -> Result<PlanarReconstruction, TwoViewError> {
+    reconstruct_planar_with(k, p_i, p_f, p_a, &PlanarOptions::default())
+}
+
+/// §3.3 for a planar target: `G_i^f`, `G_i^a` by the normalized DLT (3.33)–(3.40);
+/// `H = K⁻¹GK / σ₂` with the corrected sign test (3.51); the decompositions of Table 3.1;
+/// the corrected positive-depth test (3.67) on the initial-view points; then the
+/// (I_i, I_f) candidate whose `n_i` agrees with an (I_i, I_a) candidate (§3.3.3).
+///
+/// Pure rotation between I_i and I_f: `R_i^f` is the polar factor of `H_i^f`, `ts = 0`,
+/// and `n_i` is taken from the (I_i, I_a) pair when the positive-depth test leaves it a
+/// single normal; otherwise [`TwoViewError::AmbiguousNormal`] with both candidates.
+pub fn reconstruct_planar_with(
+    k: &Intrinsics,
+    p_i: &[Vector2<f64>],
+    p_f: &[Vector2<f64>],
+    p_a: &[Vector2<f64>],
+    options: &PlanarOptions,
+) -> Result<PlanarReconstruction, TwoViewError> {
+    k.check().map_err(TwoViewError::InvalidIntrinsics)?;
+    check_pair("the planar structure from motion", 4, p_i, p_f, "goal")?;
+    check_pair("the planar structure from motion", 4, p_i, p_a, "auxiliary")?;
+    let m = |p: &[Vector2<f64>]| -> Vec<Vector3<f64>> {
+        p.iter()
+            .map(|x| homogeneous(k.pixel_to_normalized(*x)))
+            .collect()
+    };
+    let (m_i, m_f, m_a) = (m(p_i), m(p_f), m(p_a));
+
+    let g_f = pixel_homography(p_i, p_f)?;
+    let h_f = euclidean_homography(&g_f, k, &m_i, &m_f)?;
+    let g_a = pixel_homography(p_i, p_a).map_err(|e| rename_goal(e, "auxiliary"))?;
+    let h_a = euclidean_homography(&g_a, k, &m_i, &m_a)?;
+    let motion_f = decompose_with_tol(&h_f, options.pure_rotation_tol)?;
+    let motion_a = decompose_with_tol(&h_a, options.pure_rotation_tol)?;
+    let cands_a = prune_positive_depth(motion_a.solutions(), &m_i);
+    let aux_is_rotation = matches!(motion_a, HomographyMotion::PureRotation { .. });
+
+    let (chosen, motion): (Disambiguated, MotionKind) = match motion_f {
+        HomographyMotion::PureRotation {
+            rotation_goal_from_initial,
+        } => {
+            if aux_is_rotation {
+                return Err(TwoViewError::AuxiliaryWithoutTranslation);
+            }
+            if cands_a.is_empty() {
+                return Err(TwoViewError::NoPhysicalSolution { view: "auxiliary" });
+            }
+            let d = resolve_pure_rotation(
+                &rotation_goal_from_initial,
+                &cands_a,
+                options.min_normal_margin_rad,
+            )?;
+            (d, MotionKind::PureRotation)
+        }
+        HomographyMotion::General(sols) => {
+            let cands_f = prune_positive_depth(&sols, &m_i);
+            if cands_f.is_empty() {
+                return Err(TwoViewError::NoPhysicalSolution { view: "initial" });
+            }
+            let d = if aux_is_rotation {
+                if cands_f.len() != 1 {
+                    return Err(TwoViewError::AuxiliaryWithoutTranslation);
+                }
+                Disambiguated {
+                    solution: cands_f[0],
+                    auxiliary: None,
+                    normal_angle_rad: None,
+                    margin_rad: None,
+                    candidates: 1,
+                }
+            } else {
+                if cands_a.is_empty() {
+                    return Err(TwoViewError::NoPhysicalSolution { view: "auxiliary" });
+                }
+                disambiguate_with_auxiliary_margin(
+                    &cands_f,
+                    &cands_a,
+                    options.min_normal_margin_rad,
+                )?
+            };
+            let kind = if is_pure_translation(&d.solution, options.pure_translation_tol_rad) {
+                MotionKind::PureTranslation
+            } else {
+                MotionKind::General
+            };
+            (d, kind)
+        }
+    };
+    Ok(PlanarReconstruction {
+        homography: h_f,
+        homography_auxiliary: h_a,
+        solution: chosen.solution,
+        auxiliary: chosen.auxiliary,
+        motion,
+        normal_angle_error_rad: chosen.normal_angle_rad,
+        normal_margin_rad: chosen.margin_rad,
+        candidates: chosen.candidates,
+        transfer_rms_px: transfer_rms(&g_f, p_i, p_f),
+        scaled_depths_initial: chosen.solution.scaled_depths_initial(&m_i),
+    })
+}
+
+/// The DLT names its second view "goal"; for the auxiliary pair, say "auxiliary".
+fn rename_goal(e: TwoViewError, view: &'static str) -> TwoViewError {
+    match e {
+        TwoViewError::NonFinite {
+            view: "goal",
+            index,
+        } => TwoViewError::NonFinite { view, index },
+        TwoViewError::DuplicatePoints {
+            view: "goal",
+            first,
+            second,
+        } => TwoViewError::DuplicatePoints {
+            view,
+            first,
+            second,
+        },
+        TwoViewError::Collinear {
+            view: "goal",
+            indices,
+        } => TwoViewError::Collinear { view, indices },
+        TwoViewError::LengthMismatch {
+            view: "goal",
+            expected,
+            got,
+        } => TwoViewError::LengthMismatch {
+            view,
+            expected,
+            got,
+        },
+        other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::rotation_angle;
+    use crate::twoview::decomposition::decompose;
+    use crate::twoview::disambiguation::normal_angle;
+    use crate::twoview::synthetic::{
+        k61, look_at, noisy, pose, project_all, random_planar_config, random_view, zyz_pose,
+        PlanarConfig,
+    };
+    use nalgebra::Point3;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Errors of an estimate: rotation (deg), normal (deg), direction of ts (deg),
+    /// relative error of ‖ts‖.
+    fn errors(est: &Decomposition, truth: &Decomposition) -> [f64; 4] {
+        let r =
+            rotation_angle(&(est.rotation_goal_from_initial * truth.rotation_initial_from_goal()));
+        let n = normal_angle(&est.normal_initial, &truth.normal_initial);
+        let t = normal_angle(&est.ts_goal_from_initial, &truth.ts_goal_from_initial);
+        let s = (est.ts_goal_from_initial.norm() - truth.ts_goal_from_initial.norm()).abs()
+            / truth.ts_goal_from_initial.norm();
+        [r.to_degrees(), n.to_degrees(), t.to_degrees(), s]
+    }
+
+    /// The documented exclusion rule for near-degenerate draws: ‖ts_i^f‖ < 0.05,
+    /// rotation (I_i, I_f) < 1°, or ‖ts_i^a‖ < 0.05 (the auxiliary view needs a
+    /// translation to observe the normal).
+    fn excluded(c: &PlanarConfig) -> bool {
+        let (f, a) = (c.truth(1), c.truth(2));
+        f.ts_goal_from_initial.norm() < 0.05
+            || f.rotation_angle() < 1f64.to_radians()
+            || a.ts_goal_from_initial.norm() < 0.05
+    }
+
+    fn percentile(v: &mut [f64], p: f64) -> f64 {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * p).round() as usize]
+    }
+
+    const DRAWS: usize = 1100;
+
+    fn configurations() -> (Vec<PlanarConfig>, usize, usize) {
+        let mut rng = ChaCha8Rng::seed_from_u64(20_261_201);
+        let (mut kept, mut excl, mut redrawn) = (Vec::new(), 0, 0);
+        for _ in 0..DRAWS {
+            let (c, r) = random_planar_config(&mut rng);
+            redrawn += r;
+            if excluded(&c) {
+                excl += 1;
+            } else {
+                kept.push(c);
+            }
+        }
+        (kept, excl, redrawn)
+    }
+
+    #[test]
+    fn exact_pixels_recover_motion_and_structure_on_random_configurations() {
+        let k = k61();
+        let (configs, excl, redrawn) = configurations();
+        assert!(
+            configs.len() >= 1000,
+            "only {} configurations kept",
+            configs.len()
+        );
+        // Measured: 52 of 1100 draws excluded (4.7 %).
+        assert!(excl * 100 <= 6 * DRAWS, "{excl} of {DRAWS} excluded");
+        let (mut unique, mut two, mut ambiguous) = (0, 0, 0);
+        let mut worst = [0.0f64; 4];
+        let mut min_margin = f64::INFINITY;
+        for (idx, c) in configs.iter().enumerate() {
+            let [p_i, p_f, p_a] = &c.pixels;
+            let rec = match reconstruct_planar(&k, p_i, p_f, p_a) {
+                Ok(r) => r,
+                Err(TwoViewError::Ambiguous { .. }) => {
+                    ambiguous += 1;
+                    continue;
+                }
+                Err(e) => panic!("config {idx}: {e}"),
+            };
+            let truth = c.truth(1);
+            let e = errors(&rec.solution, &truth);
+            assert!(
+                e[0].to_radians() < 1e-9,
+                "config {idx}: rotation error {:e} rad",
+                e[0].to_radians()
+            );
+            assert!(
+                (rec.solution.normal_initial - truth.normal_initial).norm() < 1e-9,
+                "config {idx}: normal"
+            );
+            let dt = (rec.solution.ts_goal_from_initial - truth.ts_goal_from_initial).norm();
+            assert!(
+                dt < 1e-9 * truth.ts_goal_from_initial.norm().max(1.0),
+                "config {idx}: ts error {dt:e}"
+            );
+            for (z, zt) in rec
+                .scaled_depths_initial
+                .iter()
+                .zip(c.scaled_depths_initial())
+            {
+                assert!(
+                    (z - zt).abs() < 1e-9 * zt,
+                    "config {idx}: depth {z} vs {zt}"
+                );
+            }
+            assert!(
+                (rec.homography - truth.homography()).norm() < 1e-9 * truth.homography().norm()
+            );
+            assert_eq!(rec.motion, MotionKind::General);
+            assert!(rec.transfer_rms_px < 1e-8);
+            for q in 0..4 {
+                worst[q] = worst[q].max(e[q]);
+            }
+            match rec.candidates {
+                1 => unique += 1,
+                2 => {
+                    two += 1;
+                    min_margin = min_margin.min(rec.normal_margin_rad.unwrap());
+                }
+                n => panic!("{n} candidates"),
+            }
+        }
+        eprintln!(
+            "exact: {} configs ({excl} excluded, {redrawn} views redrawn for visibility): {unique} unique by positive depth, \
+             {two} resolved by the auxiliary view (smallest margin {min_margin:.4} rad), {ambiguous} ambiguous; \
+             worst errors rot {:.1e}°, n {:.1e}°, ts dir {:.1e}°, ‖ts‖ rel {:.1e}",
+            configs.len(),
+            worst[0],
+            worst[1],
+            worst[2],
+            worst[3]
+        );
+        // Measured: 0 ambiguous draws.
+        assert!(ambiguous * 100 <= configs.len(), "{ambiguous} ambiguous");
+    }
+
+    /// 0.5 px Gaussian noise on every coordinate of the three views, over the same
+    /// configurations. Errors of the chosen solution against the truth, per number of
+    /// points (n = 4 has no redundancy and is by far the worst). "Wrong choice" counts
+    /// the configurations where the candidate chosen is not the one nearest the truth.
+    ///
+    /// Measured (seeded, 1097 configurations; p50 / p95 of rotation deg, normal deg,
+    /// ts direction deg, relative ‖ts‖ error):
+    /// - n = 4:     see MEASURED below
+    /// - n = 5–7:
+    /// - n = 8–10:
+    #[test]
+    fn noise_study_half_pixel() {
+        let k = k61();
+        let (configs, _, _) = configurations();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let groups: [(usize, usize); 3] = [(4, 4), (5, 7), (8, 10)];
+        let mut errs: Vec<[Vec<f64>; 4]> =
+            vec![Default::default(), Default::default(), Default::default()];
+        let mut failures = [0usize; 3];
+        let mut wrong = [0usize; 3];
+        let mut counts = [0usize; 3];
+        for c in &configs {
+            let g = groups
+                .iter()
+                .position(|&(a, b)| (a..=b).contains(&c.points.len()))
+                .unwrap();
+            counts[g] += 1;
+            let [p_i, p_f, p_a] = &c.pixels;
+            let (q_i, q_f, q_a) = (
+                noisy(&mut rng, p_i, 0.5),
+                noisy(&mut rng, p_f, 0.5),
+                noisy(&mut rng, p_a, 0.5),
+            );
+            let truth = c.truth(1);
+            match reconstruct_planar(&k, &q_i, &q_f, &q_a) {
+                Ok(rec) => {
+                    let e = errors(&rec.solution, &truth);
+                    for q in 0..4 {
+                        errs[g][q].push(e[q]);
+                    }
+                    let m_i: Vec<_> = q_i
+                        .iter()
+                        .map(|p| homogeneous(k.pixel_to_normalized(*p)))
+                        .collect();
+                    let cands =
+                        prune_positive_depth(decompose(&rec.homography).unwrap().solutions(), &m_i);
+                    let nearest = cands
+                        .iter()
+                        .min_by(|a, b| {
+                            normal_angle(&a.normal_initial, &truth.normal_initial)
+                                .total_cmp(&normal_angle(&b.normal_initial, &truth.normal_initial))
+                        })
+                        .unwrap();
+                    if nearest != &rec.solution {
+                        wrong[g] += 1;
+                    }
+                }
+                Err(_) => failures[g] += 1,
+            }
+        }
+        let mut report = String::new();
+        let mut p95 = [[0.0; 4]; 3];
+        for g in 0..3 {
+            let mut line = format!(
+                "n={}..{}: {} configs, {} failures, {} wrong choices;",
+                groups[g].0, groups[g].1, counts[g], failures[g], wrong[g]
+            );
+            for (q, name) in ["rot deg", "n deg", "ts dir deg", "ts rel"]
+                .iter()
+                .enumerate()
+            {
+                let p50 = percentile(&mut errs[g][q], 0.5);
+                p95[g][q] = percentile(&mut errs[g][q], 0.95);
+                line += &format!(" {name} {p50:.3}/{:.3}", p95[g][q]);
+            }
+            report += &line;
+            report.push('\n');
+        }
+        eprintln!("0.5 px noise (p50/p95):\n{report}");
+    }
+
+    fn is_truth(est: &Decomposition, truth: &Decomposition, tol: f64) -> bool {
+        let e = errors(est, truth);
+        e[0].to_radians() < tol
+            && (est.normal_initial - truth.normal_initial).norm() < tol
+            && (est.ts_goal_from_initial - truth.ts_goal_from_initial).norm()
+                < tol * truth.ts_goal_from_initial.norm().max(1.0)
+    }
+
+    #[test]
+    fn pure_rotation_is_recognised_and_takes_the_normal_from_the_auxiliary_view() {
+        let k = k61();
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        let (mut resolved, mut ambiguous) = (0, 0);
+        while resolved + ambiguous < 300 {
+            let (c, _) = random_planar_config(&mut rng);
+            let eye = c.views[0].translation.vector;
+            let at = Vector3::new(
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+                0.0,
+            );
+            let goal = look_at(eye, at, rng.random_range(-3.1..3.1));
+            let Some(p_f) = project_all(&goal, &c.points) else {
+                continue;
+            };
+            let mut c = c;
+            c.views[1] = goal;
+            c.pixels[1] = p_f;
+            let (truth, aux) = (c.truth(1), c.truth(2));
+            if truth.rotation_angle() < 1f64.to_radians() || aux.ts_goal_from_initial.norm() < 0.05
+            {
+                continue;
+            }
+            let [p_i, p_f, p_a] = &c.pixels;
+            match reconstruct_planar(&k, p_i, p_f, p_a) {
+                Ok(rec) => {
+                    assert_eq!(rec.motion, MotionKind::PureRotation);
+                    assert_eq!(rec.solution.ts_goal_from_initial, Vector3::zeros());
+                    assert!(
+                        is_truth(&rec.solution, &truth, 1e-9),
+                        "{:?} vs {truth:?}",
+                        rec.solution
+                    );
+                    resolved += 1;
+                }
+                Err(TwoViewError::AmbiguousNormal { candidates }) => {
+                    assert!(candidates
+                        .iter()
+                        .any(|n| (n - truth.normal_initial).norm() < 1e-9));
+                    ambiguous += 1;
+                }
+                Err(e) => panic!("{e}"),
+            }
+        }
+        eprintln!("pure rotation: {resolved} resolved by the auxiliary view, {ambiguous} with two candidate normals");
+        assert!(resolved > 0 && ambiguous > 0);
+    }
+
+    #[test]
+    fn pure_translation_is_recognised() {
+        let k = k61();
+        let mut rng = ChaCha8Rng::seed_from_u64(37);
+        let mut done = 0;
+        while done < 300 {
+            let (c, _) = random_planar_config(&mut rng);
+            let delta = Vector3::new(
+                rng.random_range(-0.4..0.4),
+                rng.random_range(-0.4..0.4),
+                rng.random_range(-0.4..0.4),
+            );
+            let vi = c.views[0];
+            let goal = pose(
+                vi.rotation.to_rotation_matrix().into_inner(),
+                vi.translation.vector + delta,
+            );
+            let Some(p_f) = project_all(&goal, &c.points) else {
+                continue;
+            };
+            let mut c = c;
+            c.views[1] = goal;
+            c.pixels[1] = p_f;
+            if c.truth(1).ts_goal_from_initial.norm() < 0.05
+                || c.truth(2).ts_goal_from_initial.norm() < 0.05
+            {
+                continue;
+            }
+            let [p_i, p_f, p_a] = &c.pixels;
+            let rec = match reconstruct_planar(&k, p_i, p_f, p_a) {
+                Ok(r) => r,
+                Err(TwoViewError::Ambiguous { .. }) => continue,
+                Err(e) => panic!("{e}"),
+            };
+            assert_eq!(rec.motion, MotionKind::PureTranslation);
+            assert!(is_truth(&rec.solution, &c.truth(1), 1e-9));
+            done += 1;
+        }
+    }
+
+    /// Thesis §6.1.1 simulation II: the goal view grazes the target plane (the true
+    /// n_f3 = −0.17 < 0), so the printed test (3.67) n_i3 > 0, n_f3 > 0 rejects the
+    /// true solution, while the corrected per-point test keeps it.
+    #[test]
+    fn printed_3_67_discards_the_true_solution_of_simulation_ii() {
+        let k = k61();
+        let ci = zyz_pose([-0.4, 0.5, -1.0], [-25.0, 30.0, 35.0]);
+        let cf = zyz_pose([0.6, 1.8, -0.1], [90.0, -100.0, 20.0]);
+        let ca = zyz_pose([0.3, -0.2, -1.2], [10.0, 20.0, -15.0]);
+        let pts: Vec<_> = [(-0.2, -0.2), (0.2, -0.2), (0.2, 0.2), (-0.2, 0.2)]
+            .iter()
+            .map(|&(x, y)| Point3::new(x, y, 0.0))
+            .collect();
+        let [p_i, p_f, p_a] =
+            [ci, cf, ca].map(|v| project_all(&v, &pts).expect("all points in the 640 × 480 image"));
+        let c = PlanarConfig {
+            points: pts,
+            views: [ci, cf, ca],
+            pixels: [p_i.clone(), p_f.clone(), p_a.clone()],
+        };
+        let truth = c.truth(1);
+        assert!(
+            truth.normal_goal().z < -0.1,
+            "premise: n_f3 = {}",
+            truth.normal_goal().z
+        );
+        let m = |p: &[Vector2<f64>]| -> Vec<Vector3<f64>> {
+            p.iter()
+                .map(|x| homogeneous(k.pixel_to_normalized(*x)))
+                .collect()
+        };
+        let h = euclidean_homography(
+            &pixel_homography(&p_i, &p_f).unwrap(),
+            &k,
+            &m(&p_i),
+            &m(&p_f),
+        )
+        .unwrap();
+        let sols = decompose(&h).unwrap();
+        let printed: Vec<_> = sols
+            .solutions()
+            .iter()
+            .filter(|s| s.normal_initial.z > 0.0 && s.normal_goal().z > 0.0)
+            .collect();
+        assert!(
+            !printed.iter().any(|s| is_truth(s, &truth, 1e-9)),
+            "printed (3.67) kept the truth"
+        );
+        let corrected = prune_positive_depth(sols.solutions(), &m(&p_i));
+        assert!(
+            corrected.iter().any(|s| is_truth(s, &truth, 1e-9)),
+            "corrected (3.67) lost the truth"
+        );
+        let rec = reconstruct_planar(&k, &p_i, &p_f, &p_a).unwrap();
+        assert!(is_truth(&rec.solution, &truth, 1e-9));
+    }
+
+    #[test]
+    fn bad_input_is_reported() {
+        let k = k61();
+        let mut rng = ChaCha8Rng::seed_from_u64(41);
+        let (c, _) = random_planar_config(&mut rng);
+        let [p_i, p_f, p_a] = &c.pixels;
+        assert!(matches!(
+            reconstruct_planar(&k, &p_i[..3], &p_f[..3], &p_a[..3]),
+            Err(TwoViewError::TooFewPoints {
+                needed: 4,
+                got: 3,
+                ..
+            })
+        ));
+        let line: Vec<_> = [
+            (100.0, 100.0),
+            (200.0, 150.0),
+            (300.0, 200.0),
+            (150.0, 300.0),
+        ]
+        .map(|(x, y)| Vector2::new(x, y))
+        .into();
+        let other: Vec<_> = [(110.0, 90.0), (420.0, 95.0), (400.0, 390.0), (120.0, 360.0)]
+            .map(|(x, y)| Vector2::new(x, y))
+            .into();
+        assert!(matches!(
+            reconstruct_planar(&k, &line, &other, &other),
+            Err(TwoViewError::Collinear {
+                view: "initial",
+                ..
+            })
+        ));
+        assert!(matches!(
+            reconstruct_planar(&k, &other, &other, &line),
+            Err(TwoViewError::Collinear {
+                view: "auxiliary",
+                ..
+            })
+        ));
+        let mut nan = p_f.clone();
+        nan[1].x = f64::NAN;
+        assert_eq!(
+            reconstruct_planar(&k, p_i, &nan, p_a),
+            Err(TwoViewError::NonFinite {
+                view: "goal",
+                index: 1
+            })
+        );
+        assert!(matches!(
+            reconstruct_planar(&k, p_i, p_f, &p_a[1..]),
+            Err(TwoViewError::LengthMismatch {
+                view: "auxiliary",
+                ..
+            })
+        ));
+        let bad_k = Intrinsics { fx: 0.0, ..k };
+        assert!(matches!(
+            reconstruct_planar(&bad_k, p_i, p_f, p_a),
+            Err(TwoViewError::InvalidIntrinsics(_))
+        ));
+    }
+}

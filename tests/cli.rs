@@ -1,0 +1,262 @@
+//! The command line: exit codes, outputs, and error messages that name the file, the
+//! field and the reason.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn servocell(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_servocell"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("servocell-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A copy of sim1 with `from` replaced by `to`, written to a temp file.
+fn variant_of_sim1(tag: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scenario("sim1_planar.toml")).unwrap();
+    assert!(text.contains(from), "sim1 has no `{from}`");
+    let path = tmpdir(tag).join("bad.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    path
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn run_writes_summary_and_trace() {
+    let dir = tmpdir("run");
+    let o = servocell(&[
+        "run",
+        scenario("sim2_planar.toml").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("converged") && stdout.contains("expectations of [expect]: met"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in ["scenario", "status", "sim_time_s", "wall_time_s"] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(summary["status"], "converged");
+    assert_eq!(
+        summary["final_error"]["translation_mm"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    assert_eq!(
+        summary["final_error"]["rotation_deg"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    assert!(
+        summary["final_error"]["translation_norm_mm"]
+            .as_f64()
+            .unwrap()
+            < 0.1
+    );
+    assert!(summary["image_error_px"]["final_rms"].as_f64().is_some());
+    assert!(summary["image_error_px"]["max_tracking"].as_f64().unwrap() < 1.0);
+    assert!(summary["plan"]["variant"].is_string() && summary["plan"]["min_margin_px"].is_number());
+    assert!(summary["depth"]["scale_estimate"].is_number());
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let rows = trace.lines().count() - 1;
+    assert_eq!(rows as u64, summary["steps"].as_u64().unwrap() + 1);
+}
+
+#[test]
+fn plan_writes_trajectories_and_fov_report() {
+    let dir = tmpdir("plan");
+    let o = servocell(&[
+        "plan",
+        scenario("sim1_planar.toml").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fov: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fov.json")).unwrap()).unwrap();
+    assert_eq!(fov["variants"].as_array().unwrap().len(), 4);
+    assert_eq!(fov["chosen"], "long_way");
+    let traj = std::fs::read_to_string(dir.join("trajectories.csv")).unwrap();
+    // Header + 601 samples × 4 points; the first row starts at the initial view.
+    assert_eq!(traj.lines().count(), 1 + 601 * 4);
+    for v in [
+        "original",
+        "convexity_flip",
+        "long_way",
+        "long_way_convexity_flip",
+    ] {
+        assert!(dir.join("variants").join(format!("{v}.csv")).exists());
+    }
+    let path = std::fs::read_to_string(dir.join("camera_path.csv")).unwrap();
+    let last: Vec<f64> = path
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    assert!((last[1] - 1.0).abs() < 1e-12, "s(t_f) = 1");
+}
+
+#[test]
+fn validate_accepts_shipped_scenarios() {
+    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")).unwrap()
+    {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            let o = servocell(&["validate", p.to_str().unwrap()]);
+            assert!(o.status.success(), "{}: {}", p.display(), stderr(&o));
+        }
+    }
+}
+
+/// Each bad input: exit code 2, no panic, and a message with the file, field and reason.
+#[test]
+fn bad_inputs_name_file_field_and_reason() {
+    let cases = [
+        (
+            "unknown",
+            "seed = 1",
+            "seed = 1\nspeed = 3",
+            &["speed", "unknown field"][..],
+        ),
+        (
+            "nan",
+            "fx = 458.0",
+            "fx = nan",
+            &["camera.fx", "finite"][..],
+        ),
+        (
+            "zero_fx",
+            "fx = 458.0",
+            "fx = 0.0",
+            &["camera.fx", "positive"][..],
+        ),
+        (
+            "zero_width",
+            "width = 640",
+            "width = 0",
+            &["camera.width", "at least 1 pixel"][..],
+        ),
+        (
+            "negative_side",
+            "square_side_m = 0.4",
+            "square_side_m = -0.4",
+            &["target.square_side_m", "positive"][..],
+        ),
+        (
+            "missing_goal",
+            "[poses.goal]",
+            "[poses.goal_pose]",
+            &["goal"][..],
+        ),
+        (
+            "behind",
+            "position_m = [-0.6, 0.7, -1.0]",
+            "position_m = [-0.6, 0.7, 1.0]",
+            &["poses.initial", "behind the camera"][..],
+        ),
+        (
+            "out_of_view",
+            "position_m = [-0.6, 0.7, -1.0]",
+            "position_m = [-3.6, 0.7, -1.0]",
+            &["poses.initial", "outside the image"][..],
+        ),
+        (
+            "euler",
+            "euler = \"zyz\"",
+            "euler = \"xyz\"",
+            &["euler", "zyz"][..],
+        ),
+        (
+            "gain",
+            "gain = 2.0",
+            "gain = 90.0",
+            &["control.gain", "below 1"][..],
+        ),
+        ("malformed", "[camera]", "[camera", &["parse error"][..]),
+        (
+            "variant",
+            "variant = \"auto\"",
+            "variant = \"sideways\"",
+            &["sideways", "expected auto"][..],
+        ),
+        (
+            "three_points",
+            "square_side_m = 0.4",
+            "points = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            &["target.points", "at least 4"][..],
+        ),
+        (
+            "collinear",
+            "square_side_m = 0.4",
+            "points = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            &["target.points", "collinear"][..],
+        ),
+        (
+            "duplicate",
+            "square_side_m = 0.4",
+            "points = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]",
+            &["target.points[2]", "duplicates point 1"][..],
+        ),
+        (
+            "not_planar",
+            "square_side_m = 0.4",
+            "points = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.1, 0.1, 0.05], [0.0, 0.1, 0.0]]",
+            &["target.points[2]", "z = 0"][..],
+        ),
+    ];
+    for (tag, from, to, needles) in cases {
+        let path = variant_of_sim1(tag, from, to);
+        for cmd in ["validate", "run", "plan"] {
+            let mut args = vec![cmd, path.to_str().unwrap()];
+            let out_dir = path.parent().unwrap().join("out");
+            if cmd != "validate" {
+                args.extend(["--out", out_dir.to_str().unwrap()]);
+            }
+            let o = servocell(&args);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{tag} {cmd}: {err}");
+            assert!(!err.contains("panicked"), "{tag} {cmd}: {err}");
+            assert!(
+                err.contains(path.to_str().unwrap()),
+                "{tag} {cmd}: message does not name the file: {err}"
+            );
+            for n in needles {
+                assert!(err.contains(n), "{tag} {cmd}: message lacks `{n}`: {err}");
+            }
+        }
+    }
+}
+
+#[test]
+fn missing_file_is_an_error_not_a_panic() {
+    let o = servocell(&["validate", "/nonexistent/scenario.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/nonexistent/scenario.toml"));
+}
