@@ -54,6 +54,14 @@ enum Command {
     Validate { scenario: PathBuf },
 }
 
+/// Print a line to stdout; a closed pipe (`servocell run … | head`) is not an error.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match dispatch(cli.command) {
@@ -80,7 +88,7 @@ fn dispatch(command: Command) -> Result<ExitCode> {
     match command {
         Command::Validate { scenario } => {
             let s = load(&scenario, None)?;
-            println!(
+            say!(
                 "{}: ok ({} points, platform {}, sensing {}, target in view in all {} views)",
                 scenario.display(),
                 s.points.len(),
@@ -113,13 +121,13 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             let trace_path = dir.join("trace.csv");
             write_trace_csv(&trace_path, &output.trace)
                 .with_context(|| format!("{}: cannot write", trace_path.display()))?;
-            println!("{}", output.summary.one_line());
+            say!("{}", output.summary.one_line());
             let expectations = s.file.expect.as_ref().map(|e| e.check(&output.summary));
             match &expectations {
-                Some(Ok(())) => println!("expectations of [expect]: met"),
+                Some(Ok(())) => say!("expectations of [expect]: met"),
                 Some(Err(failures)) => {
                     for f in failures {
-                        println!("expectation not met: {f}");
+                        say!("expectation not met: {f}");
                     }
                 }
                 None => {}
@@ -149,7 +157,7 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             )
             .with_context(|| format!("{}: cannot write the plan", out.display()))?;
             let c = choice.chosen();
-            println!(
+            say!(
                 "{}: variant {} (min margin {:.1} px, {}) — wrote {}",
                 s.name,
                 c.variant.name(),
@@ -157,7 +165,7 @@ fn dispatch(command: Command) -> Result<ExitCode> {
                 if c.feasible { "feasible" } else { "INFEASIBLE" },
                 out.display()
             );
-            println!("{}", choice.reason);
+            say!("{}", choice.reason);
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -221,15 +221,21 @@ impl<'a> Runner<'a> {
             gain: control.gain,
             max_condition: control.max_condition,
         };
-        let mut depth =
-            DepthEstimator::new(&offline.reconstruction.scaled_depths_initial, *sc.depth());
+        let focal = 0.5 * (camera.intrinsics.fx + camera.intrinsics.fy);
+        let mut depth = DepthEstimator::new(
+            &offline.initial_normalized,
+            &offline.reconstruction.scaled_depths_initial,
+            *sc.depth(),
+            sc.sensing().pixel_noise_px,
+            focal,
+        );
         let plan = offline.plan.as_ref().map(|c| &c.plan);
         let t_plan = plan.map(|p| p.duration()).unwrap_or(0.0);
         let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
         let n = sc.points.len();
         let zero = vec![Vector2::zeros(); n];
         let mut settled = 0u64;
-        let mut previous: Option<(Vec<Vector2<f64>>, Isometry3<f64>)> = None;
+        let mut previous: Option<Isometry3<f64>> = None;
         let mut k: u64 = 0;
         loop {
             let t = k as f64 * dt;
@@ -250,8 +256,8 @@ impl<'a> Runner<'a> {
                     return;
                 }
             };
-            if let Some((x_prev, motion)) = &previous {
-                depth.update(x_prev, &x, motion);
+            if let Some(motion) = &previous {
+                depth.update(&x, motion, dt);
             }
             let (x_d, x_d_dot, s) = match plan {
                 Some(p) => (p.features(t), p.feature_velocities(t), p.time_law.s(t)),
@@ -347,7 +353,7 @@ impl<'a> Runner<'a> {
                 return;
             }
             let motion = self.platform.apply_twist(&out.twist, dt);
-            previous = Some((x, motion));
+            previous = Some(motion);
             k += 1;
         }
     }

@@ -465,16 +465,27 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
             ),
         ));
     }
-    positive(errs, "depth.gain", f.depth.gain);
-    if f.depth.gain.is_finite() && f.depth.gain > 1.0 {
+    positive(errs, "depth.initial_scale", f.depth.initial_scale);
+    positive(
+        errs,
+        "depth.initial_uncertainty",
+        f.depth.initial_uncertainty,
+    );
+    non_negative(errs, "depth.process_noise", f.depth.process_noise);
+    if let Some(v) = f.depth.measurement_noise_px {
+        non_negative(errs, "depth.measurement_noise_px", v);
+    }
+    positive(errs, "depth.min_depth", f.depth.min_depth);
+    positive(errs, "depth.max_depth", f.depth.max_depth);
+    if f.depth.min_depth.is_finite()
+        && f.depth.max_depth.is_finite()
+        && f.depth.min_depth >= f.depth.max_depth
+    {
         errs.push(fe(
-            "depth.gain",
-            format!("must be in (0, 1], got {}", f.depth.gain),
+            "depth.max_depth",
+            format!("must exceed depth.min_depth = {}", f.depth.min_depth),
         ));
     }
-    non_negative(errs, "depth.regularization", f.depth.regularization);
-    positive(errs, "depth.initial_scale", f.depth.initial_scale);
-    positive(errs, "depth.min_depth", f.depth.min_depth);
     positive(errs, "stop.max_time_s", f.stop.max_time_s);
     positive(errs, "stop.image_rms_px", f.stop.image_rms_px);
     non_negative(errs, "stop.settle_s", f.stop.settle_s);

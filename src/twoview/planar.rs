@@ -221,8 +221,7 @@ mod tests {
     use crate::twoview::decomposition::decompose;
     use crate::twoview::disambiguation::normal_angle;
     use crate::twoview::synthetic::{
-        k61, look_at, noisy, pose, project_all, random_planar_config, random_view, zyz_pose,
-        PlanarConfig,
+        k61, look_at, noisy, pose, project_all, random_planar_config, zyz_pose, PlanarConfig,
     };
     use nalgebra::Point3;
     use rand::{Rng, SeedableRng};
@@ -355,14 +354,25 @@ mod tests {
 
     /// 0.5 px Gaussian noise on every coordinate of the three views, over the same
     /// configurations. Errors of the chosen solution against the truth, per number of
-    /// points (n = 4 has no redundancy and is by far the worst). "Wrong choice" counts
-    /// the configurations where the candidate chosen is not the one nearest the truth.
+    /// points. "Wrong choice" counts the configurations where the chosen candidate is
+    /// not the positive-depth candidate nearest the truth.
     ///
-    /// Measured (seeded, 1097 configurations; p50 / p95 of rotation deg, normal deg,
-    /// ts direction deg, relative ‖ts‖ error):
-    /// - n = 4:     see MEASURED below
-    /// - n = 5–7:
-    /// - n = 8–10:
+    /// Measured (seeded, 1097 configurations, p50 / p95):
+    ///
+    /// | n    | configs | failures | wrong | rot (deg)   | n_i (deg)   | ts dir (deg) | ‖ts‖ rel     |
+    /// |------|---------|----------|-------|-------------|-------------|--------------|--------------|
+    /// | 4    | 183     | 10       | 19    | 19.9 / 116  | 16.1 / 92.8 | 19.9 / 95.2  | 0.21 / 6.6   |
+    /// | 5–7  | 454     | 3        | 8     | 4.77 / 25.5 | 2.95 / 23.5 | 4.07 / 37.9  | 0.053 / 0.41 |
+    /// | 8–10 | 460     | 0        | 8     | 2.53 / 10.1 | 1.70 / 10.7 | 2.43 / 12.8  | 0.027 / 0.17 |
+    ///
+    /// These are large because the draws include small targets (random points in a
+    /// 0.4 m square seen from up to 1.5 m, often spanning only ~100 px): the homography
+    /// of a narrow field of view separates rotation from translation poorly. The errors
+    /// scale linearly with the noise (checked at 0.005 px: n = 4 median 0.20°, n = 8–10
+    /// median 0.03°), so this is conditioning, not a defect of the pipeline. Failures
+    /// are `InconsistentSign` (the 4-point homography is too wrong for (3.51)) and
+    /// `Ambiguous`. The assertions allow 1.5× the measured percentiles and failure and
+    /// wrong-choice counts of 1.5× + 3.
     #[test]
     fn noise_study_half_pixel() {
         let k = k61();
@@ -432,6 +442,138 @@ mod tests {
             report.push('\n');
         }
         eprintln!("0.5 px noise (p50/p95):\n{report}");
+        const MEASURED: [[[f64; 2]; 4]; 3] = [
+            [
+                [19.909, 115.974],
+                [16.067, 92.793],
+                [19.909, 95.192],
+                [0.207, 6.634],
+            ],
+            [
+                [4.774, 25.482],
+                [2.951, 23.477],
+                [4.070, 37.896],
+                [0.053, 0.407],
+            ],
+            [
+                [2.528, 10.079],
+                [1.701, 10.666],
+                [2.427, 12.805],
+                [0.027, 0.166],
+            ],
+        ];
+        const MEASURED_FAILURES: [usize; 3] = [10, 3, 0];
+        const MEASURED_WRONG: [usize; 3] = [19, 8, 8];
+        for g in 0..3 {
+            for q in 0..4 {
+                let p50 = percentile(&mut errs[g][q], 0.5);
+                assert!(
+                    p50 <= 1.5 * MEASURED[g][q][0],
+                    "group {g} metric {q}: p50 {p50}"
+                );
+                assert!(
+                    p95[g][q] <= 1.5 * MEASURED[g][q][1],
+                    "group {g} metric {q}: p95 {}",
+                    p95[g][q]
+                );
+            }
+            assert!(
+                failures[g] * 2 <= MEASURED_FAILURES[g] * 3 + 6,
+                "group {g}: {} failures",
+                failures[g]
+            );
+            assert!(
+                wrong[g] * 2 <= MEASURED_WRONG[g] * 3 + 6,
+                "group {g}: {} wrong choices",
+                wrong[g]
+            );
+        }
+    }
+
+    /// The thesis' own simulations I and II (§6.1.1: the 0.4 m square's four corners),
+    /// auxiliary view from above, 0.5 px noise, 500 seeded draws each.
+    ///
+    /// Measured (p50 / p95; rotation, n_i, ts direction in degrees, relative ‖ts‖):
+    /// - simulation I (goal 3.6 m away, target ~50 px wide there): 6.4 / 14.1°,
+    ///   5.2 / 10.7°, 1.6 / 3.5°, 0.079 / 0.23; 2 of 500 draws fail;
+    /// - simulation II (grazing goal view): 21.5 / 54.4°, 19.8 / 55.2°, 9.6 / 28.7°,
+    ///   0.23 / 0.92; 3 of 500 draws fail.
+    ///
+    /// Four points at 0.5 px give a poorly conditioned decomposition in both; the
+    /// assertions allow 1.5× the measured 95th percentiles.
+    #[test]
+    fn noise_on_the_thesis_simulations() {
+        let k = k61();
+        let pts: Vec<_> = [(-0.2, -0.2), (0.2, -0.2), (0.2, 0.2), (-0.2, 0.2)]
+            .iter()
+            .map(|&(x, y)| Point3::new(x, y, 0.0))
+            .collect();
+        let sims = [
+            (
+                "I",
+                zyz_pose([-0.6, 0.7, -1.0], [-35.0, 40.0, 65.0]),
+                zyz_pose([1.5, 2.8, -3.0], [90.0, -50.0, 170.0]),
+            ),
+            (
+                "II",
+                zyz_pose([-0.4, 0.5, -1.0], [-25.0, 30.0, 35.0]),
+                zyz_pose([0.6, 1.8, -0.1], [90.0, -100.0, 20.0]),
+            ),
+        ];
+        let ca = zyz_pose([0.1, -0.1, -1.0], [0.0, 0.0, 0.0]);
+        let mut rng = ChaCha8Rng::seed_from_u64(61);
+        let mut out = Vec::new();
+        for (name, ci, cf) in sims {
+            let c = PlanarConfig {
+                points: pts.clone(),
+                views: [ci, cf, ca],
+                pixels: [ci, cf, ca].map(|v| project_all(&v, &pts).expect("visible")),
+            };
+            let truth = c.truth(1);
+            let mut errs: [Vec<f64>; 4] = Default::default();
+            let mut failures = 0;
+            for _ in 0..500 {
+                let q = c.pixels.clone().map(|p| noisy(&mut rng, &p, 0.5));
+                match reconstruct_planar(&k, &q[0], &q[1], &q[2]) {
+                    Ok(rec) => {
+                        for (v, e) in errs.iter_mut().zip(errors(&rec.solution, &truth)) {
+                            v.push(e);
+                        }
+                    }
+                    Err(_) => failures += 1,
+                }
+            }
+            let stats: Vec<[f64; 2]> = errs
+                .iter_mut()
+                .map(|v| [percentile(v, 0.5), percentile(v, 0.95)])
+                .collect();
+            eprintln!("simulation {name}: {failures} failures; rot/n/ts dir (deg), ts rel, p50/p95: {stats:.3?}");
+            out.push((failures, stats));
+        }
+        const MEASURED: [[[f64; 2]; 4]; 2] = [
+            [
+                [6.405, 14.084],
+                [5.243, 10.702],
+                [1.596, 3.534],
+                [0.079, 0.226],
+            ],
+            [
+                [21.456, 54.379],
+                [19.775, 55.183],
+                [9.561, 28.727],
+                [0.226, 0.922],
+            ],
+        ];
+        for (s, (failures, stats)) in out.iter().enumerate() {
+            assert!(*failures <= 10, "simulation {s}: {failures} failures");
+            for q in 0..4 {
+                assert!(
+                    stats[q][1] <= 1.5 * MEASURED[s][q][1],
+                    "simulation {s} metric {q}: {:?}",
+                    stats[q]
+                );
+            }
+        }
     }
 
     fn is_truth(est: &Decomposition, truth: &Decomposition, tol: f64) -> bool {
@@ -540,7 +682,7 @@ mod tests {
         let k = k61();
         let ci = zyz_pose([-0.4, 0.5, -1.0], [-25.0, 30.0, 35.0]);
         let cf = zyz_pose([0.6, 1.8, -0.1], [90.0, -100.0, 20.0]);
-        let ca = zyz_pose([0.3, -0.2, -1.2], [10.0, 20.0, -15.0]);
+        let ca = zyz_pose([0.1, -0.1, -1.0], [0.0, 0.0, 0.0]);
         let pts: Vec<_> = [(-0.2, -0.2), (0.2, -0.2), (0.2, 0.2), (-0.2, 0.2)]
             .iter()
             .map(|&(x, y)| Point3::new(x, y, 0.0))
@@ -580,6 +722,9 @@ mod tests {
             !printed.iter().any(|s| is_truth(s, &truth, 1e-9)),
             "printed (3.67) kept the truth"
         );
+        // It keeps exactly one solution, a wrong one (measured: 112° rotation error).
+        assert_eq!(printed.len(), 1);
+        assert!(errors(printed[0], &truth)[0] > 90.0);
         let corrected = prune_positive_depth(sols.solutions(), &m(&p_i));
         assert!(
             corrected.iter().any(|s| is_truth(s, &truth, 1e-9)),
