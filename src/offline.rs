@@ -9,7 +9,7 @@ use crate::geometry::Camera;
 use crate::planning::{choose_plan, PlanChoice, PlanningError, QuinticTimeLaw};
 use crate::scenario::Scenario;
 use crate::sensing::{FeatureLost, Sensor};
-use crate::twoview::{self, PlanarReconstruction, TwoViewError};
+use crate::twoview::{self, PlanarOptions, PlanarReconstruction, TwoViewError};
 
 /// Pixel coordinates of the target points in the three views (same order).
 #[derive(Debug, Clone, PartialEq)]
@@ -106,11 +106,16 @@ pub fn prepare(
     let ideal = |m: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
         m.iter().map(|p| k.normalized_to_pixel(*p)).collect()
     };
-    let reconstruction = twoview::reconstruct_planar(
+    let options = PlanarOptions {
+        accept_ambiguous_pure_rotation_normal: true,
+        ..Default::default()
+    };
+    let reconstruction = twoview::reconstruct_planar_with(
         k,
         &ideal(&initial_normalized),
         &ideal(&goal_normalized),
         &ideal(&aux_normalized),
+        &options,
     )?;
     let plan = if plan {
         let spec = scenario.planner();

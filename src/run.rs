@@ -487,7 +487,7 @@ fn plan_summary(sc: &Scenario, offline: Option<&OfflineTask>, planning: bool) ->
                 feasible: Some(chosen.feasible),
                 duration_s: Some(choice.plan.duration()),
                 reason: choice.reason.clone(),
-                helix: Some(chosen.helix.clone()),
+                helix: Some(chosen.helix),
                 variants: choice.reports.clone(),
             }
         }
@@ -535,5 +535,6 @@ fn reconstruction_summary(sc: &Scenario, o: &OfflineTask) -> ReconstructionSumma
         normal_consistency_deg: o.reconstruction.normal_angle_error_rad.map(f64::to_degrees),
         candidates: o.reconstruction.candidates,
         transfer_rms_px: o.reconstruction.transfer_rms_px,
+        normal_ambiguous: o.reconstruction.normal_ambiguous,
     }
 }

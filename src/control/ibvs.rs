@@ -115,7 +115,7 @@ impl IbvsLaw {
         } else {
             f64::INFINITY
         };
-        if !(condition <= self.max_condition) {
+        if condition.is_nan() || condition > self.max_condition {
             return Err(ControlError::Singular {
                 condition,
                 limit: self.max_condition,

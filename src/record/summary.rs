@@ -96,6 +96,9 @@ pub struct ReconstructionSummary {
     pub candidates: usize,
     /// RMS transfer error of the pixel homography (px).
     pub transfer_rms_px: f64,
+    /// Pure rotation whose plane normal the views could not determine: the more
+    /// fronto-parallel candidate was used for the initial depths only.
+    pub normal_ambiguous: bool,
 }
 
 /// Depth estimation and the scale it reveals (thesis §6.1.2.1).

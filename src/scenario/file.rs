@@ -241,7 +241,7 @@ impl ExpectSpec {
         ];
         for (name, value, bound) in checks {
             if let Some(bound) = bound {
-                if !(value <= bound) {
+                if value.is_nan() || value > bound {
                     failures.push(format!(
                         "{name} = {value:.6} exceeds the expected bound {bound}"
                     ));

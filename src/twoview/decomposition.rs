@@ -13,8 +13,9 @@ use crate::geometry::rotation_angle;
 
 /// Pure-rotation test of [`decompose`]: `σ₁² − σ₃² <` this (after scaling to σ₂ = 1).
 /// For `H = R + t nᵀ` with small `u = Rᵀt`, `σ₁² − σ₃² ≈ 2‖u‖`, so this treats
-/// `‖ts‖ ≲ 5e-11` as no translation: right for exact (noise-free) data, where a pixel
-/// DLT leaves `σ₁² − σ₃² ~ 1e-13` for a true rotation. With noisy pixels, pass a
+/// `‖ts‖ ≲ 5e-11` as no translation. That suits exact (noise-free) data: on true
+/// rotations the pixel DLT of 4–9 points leaves `σ₁² − σ₃² ≤ 4e-12` (measured over
+/// 2000 random rotations up to 0.4 rad with K of (6.1)). With noisy pixels, pass a
 /// tolerance of about twice the expected error of `ts` to [`decompose_with_tol`].
 pub const PURE_ROTATION_TOL: f64 = 1e-10;
 
@@ -25,10 +26,10 @@ pub const PURE_ROTATION_TOL: f64 = 1e-10;
 pub const SAME_SOLUTION_TOL: f64 = 1e-6;
 
 /// Default rotation angle (rad) below which a motion counts as a pure translation.
-/// On exact data the recovered rotation is exact to ~1e-12 rad, so 1e-6 rad only
-/// catches true pure translations; with pixel noise the rotation error is far larger
-/// (about 0.1° at 0.5 px, see `planar::tests`), so callers classifying noisy motions
-/// must pass a tolerance of that order instead.
+/// On exact data the recovered rotation is exact to ~1e-10 rad, so 1e-6 rad only
+/// catches true pure translations. With pixel noise the rotation error is far larger
+/// (median 2.5° for 8–10 points at 0.5 px in the random study of `planar::tests`), so
+/// callers classifying noisy motions must pass a tolerance of that order instead.
 pub const PURE_TRANSLATION_TOL_RAD: f64 = 1e-6;
 
 /// Iteration cap of the symmetric eigen-solver.
@@ -99,6 +100,9 @@ impl Decomposition {
 }
 
 /// The motion a homography describes.
+// Returned once per view pair and matched on at once; boxing the general variant would
+// only add an allocation.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HomographyMotion {
     /// The four analytic solutions of Table 3.1, in its order.
@@ -173,7 +177,7 @@ pub fn decompose_with_tol(
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
     let lambda2 = eig.eigenvalues[order[1]];
-    if !(lambda2 > 0.0) {
+    if lambda2.is_nan() || lambda2 <= 0.0 {
         return Err(TwoViewError::Degenerate {
             reason: "the homography has rank below 2".into(),
         });

@@ -11,11 +11,12 @@ use super::decomposition::Decomposition;
 use super::error::TwoViewError;
 use crate::geometry::rotation_angle;
 
-/// Default required margin (radians) between the best and the runner-up normal match
-/// (about 0.57°). Below it the auxiliary view does not reliably separate the
-/// candidates at pixel noise of about 0.5 px (see the noise study in
-/// `planar::tests`), unless the candidates themselves are closer than it (translation
-/// nearly along the normal: both are then equally good).
+/// Default required margin (radians, about 0.57°) between the best and the runner-up
+/// normal match. It only rejects near-ties: on exact data over 1097 random planar
+/// configurations (`planar::tests`) the smallest margin was 0.0142 rad and none fell
+/// below this; with 0.5 px noise 5 of the 1097 draws (0.5 %) do. Two candidates that are
+/// themselves closer than it (translation nearly along the normal) are not a tie: both
+/// are equally good and the closer one is returned.
 pub const MIN_NORMAL_MARGIN_RAD: f64 = 0.01;
 
 /// The outcome of a disambiguation, with what a user needs to judge it.

@@ -2,8 +2,8 @@
 //! pixel homography `G_i^f` of a plane from `n ≥ 4` correspondences `p_f ∝ G p_i`.
 //!
 //! Conditioning: both point sets are first normalized with Hartley's similarity
-//! ([`super::normalization`]), the homography of the normalized points is estimated and
-//! then de-normalized, `G = T_f⁻¹ Ĝ T_i`.
+//! (translate to the centroid, scale to mean distance √2), the homography `Ĝ` of the
+//! normalized points is estimated and then de-normalized, `G = T_f⁻¹ Ĝ T_i`.
 
 use nalgebra::{DMatrix, Matrix3, Vector2, Vector3, SVD};
 

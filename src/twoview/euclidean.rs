@@ -69,7 +69,7 @@ pub fn normalize_and_sign(
         }
     }
     let sigma2 = second_singular_value(h_tilde)?;
-    if !(sigma2 > 0.0) {
+    if sigma2.is_nan() || sigma2 <= 0.0 {
         return Err(TwoViewError::Degenerate {
             reason: "σ₂ of the homography is zero".into(),
         });
