@@ -74,9 +74,10 @@ impl Intrinsics {
         Vector2::new(x, y)
     }
 
-    /// A reason when `K` cannot be a camera: non-finite entries, non-positive focal
-    /// lengths (a singular or reflected `K`).
-    pub fn check(&self) -> Result<(), String> {
+    /// Every reason why `K` cannot be a camera, as `(field, reason)`: non-finite
+    /// entries, non-positive focal lengths (a singular or mirrored `K`).
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
+        let mut out = Vec::new();
         for (name, v) in [
             ("fx", self.fx),
             ("fy", self.fy),
@@ -85,22 +86,23 @@ impl Intrinsics {
             ("cy", self.cy),
         ] {
             if !v.is_finite() {
-                return Err(format!("{name} must be finite, got {v}"));
+                out.push((name, format!("must be a finite number, got {v}")));
+            } else if (name == "fx" || name == "fy") && v <= 0.0 {
+                out.push((
+                    name,
+                    format!("must be positive (K would be singular or mirrored), got {v}"),
+                ));
             }
         }
-        if self.fx <= 0.0 {
-            return Err(format!(
-                "fx must be positive (K would be singular or mirrored), got {}",
-                self.fx
-            ));
+        out
+    }
+
+    /// `Ok` when `K` can be a camera, else the first of [`Self::problems`].
+    pub fn check(&self) -> Result<(), String> {
+        match self.problems().into_iter().next() {
+            Some((field, reason)) => Err(format!("{field} {reason}")),
+            None => Ok(()),
         }
-        if self.fy <= 0.0 {
-            return Err(format!(
-                "fy must be positive (K would be singular or mirrored), got {}",
-                self.fy
-            ));
-        }
-        Ok(())
     }
 }
 

@@ -264,29 +264,9 @@ fn check_camera(c: &CameraSpec, errs: &mut Vec<FieldError>) -> Option<Camera> {
         cy: c.cy,
     };
     let mut ok = true;
-    for (name, v) in [
-        ("fx", c.fx),
-        ("fy", c.fy),
-        ("skew", c.skew),
-        ("cx", c.cx),
-        ("cy", c.cy),
-    ] {
-        if !v.is_finite() {
-            errs.push(fe(
-                &format!("camera.{name}"),
-                format!("must be a finite number, got {v}"),
-            ));
-            ok = false;
-        }
-    }
-    for (name, v) in [("fx", c.fx), ("fy", c.fy)] {
-        if v.is_finite() && v <= 0.0 {
-            errs.push(fe(
-                &format!("camera.{name}"),
-                format!("must be positive (K would be singular or mirrored), got {v}"),
-            ));
-            ok = false;
-        }
+    for (field, reason) in k.problems() {
+        errs.push(fe(&format!("camera.{field}"), reason));
+        ok = false;
     }
     for (name, v) in [("width", c.width), ("height", c.height)] {
         if v == 0 {
