@@ -7,7 +7,11 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use servocell::offline::prepare;
-use servocell::record::{write_plan, write_trace_csv};
+use servocell::record::{write_frames, write_plan, write_trace_csv};
+use servocell::render::world::{add_camera, observer};
+use servocell::render::{
+    bench::bench_render, scenario_scene, scenario_settings, BackendChoice, Renderer,
+};
 use servocell::run::{acquisition_sensor, run, RunOptions, Status};
 use servocell::scenario::Scenario;
 use servocell::sensing::SensingKind;
@@ -29,6 +33,45 @@ enum SensingArg {
     Rendered,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum BackendArg {
+    Auto,
+    Vulkan,
+    Gl,
+}
+
+impl From<BackendArg> for BackendChoice {
+    fn from(b: BackendArg) -> Self {
+        match b {
+            BackendArg::Auto => BackendChoice::Auto,
+            BackendArg::Vulkan => BackendChoice::Vulkan,
+            BackendArg::Gl => BackendChoice::Gl,
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PoseArg {
+    Initial,
+    Goal,
+    #[value(alias = "auxiliary")]
+    Aux,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ViewArg {
+    /// The eye-in-hand camera's image.
+    Camera,
+    /// A third-person view of the target and the camera(s).
+    World,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BenchWhat {
+    /// Milliseconds per 640×480 frame including readback (planar and lathe scenes).
+    Render,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario end to end; writes DIR/summary.json and DIR/trace.csv.
@@ -43,6 +86,39 @@ enum Command {
         /// Override the scenario's sensing.
         #[arg(long, value_enum)]
         sensing: Option<SensingArg>,
+        /// Also render the camera at every control step into DIR/frames/000000.png …
+        #[arg(long)]
+        frames: bool,
+        /// Graphics backend for --frames (default: [render] backend, else SERVOCELL_BACKEND, else auto).
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+    },
+    /// Render the camera's image at one of the scenario's poses (or a world view).
+    Render {
+        scenario: PathBuf,
+        #[arg(long, value_enum, default_value = "initial")]
+        pose: PoseArg,
+        /// Output PNG (default: out/<scenario name>/render_<pose>_<view>.png).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "camera")]
+        view: ViewArg,
+        /// Graphics backend (default: [render] backend, else SERVOCELL_BACKEND, else auto).
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        /// Write RGB instead of grey.
+        #[arg(long)]
+        rgb: bool,
+    },
+    /// Benchmarks.
+    Bench {
+        #[arg(value_enum)]
+        what: BenchWhat,
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        /// Frames per scene.
+        #[arg(long, default_value_t = 200)]
+        frames: u32,
     },
     /// Plan off-line only; writes the planned trajectories and the FOV report.
     Plan {
@@ -107,12 +183,20 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             out,
             no_plan,
             sensing,
+            frames,
+            backend,
         } => {
             let s = load(&scenario, sensing)?;
             let dir = out.unwrap_or_else(|| Path::new("out").join(&s.name));
             std::fs::create_dir_all(&dir)
                 .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
-            let output = run(&s, &RunOptions { no_plan });
+            let mut output = run(&s, &RunOptions { no_plan });
+            // Frames first (their adapter goes into the summary), but the summary and the
+            // trace are written even when rendering fails.
+            let rendered = frames.then(|| render_frames(&s, backend, &dir, &output.trace));
+            if let Some(Ok((_, info))) = &rendered {
+                output.summary.render = Some(info.clone());
+            }
             let summary_path = dir.join("summary.json");
             output
                 .summary
@@ -122,6 +206,13 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             write_trace_csv(&trace_path, &output.trace)
                 .with_context(|| format!("{}: cannot write", trace_path.display()))?;
             say!("{}", output.summary.one_line());
+            if let Some(r) = rendered {
+                let (n, info) = r?;
+                say!(
+                    "wrote {n} frames to {} ({info})",
+                    dir.join("frames").display()
+                );
+            }
             let expectations = s.file.expect.as_ref().map(|e| e.check(&output.summary));
             match &expectations {
                 Some(Ok(())) => say!("expectations of [expect]: met"),
@@ -141,6 +232,112 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             } else {
                 ExitCode::from(1)
             })
+        }
+        Command::Render {
+            scenario,
+            pose,
+            out,
+            view,
+            backend,
+            rgb,
+        } => {
+            let s = load(&scenario, None)?;
+            let target_from_camera = match pose {
+                PoseArg::Initial => s.target_from_initial,
+                PoseArg::Goal => s.target_from_goal,
+                PoseArg::Aux => s.target_from_auxiliary.with_context(|| {
+                    format!(
+                        "{}: the scenario has no [poses.auxiliary]",
+                        scenario.display()
+                    )
+                })?,
+            };
+            let pose_name = match pose {
+                PoseArg::Initial => "initial",
+                PoseArg::Goal => "goal",
+                PoseArg::Aux => "aux",
+            };
+            let settings = scenario_settings(&s, backend.map(Into::into))?;
+            let mut scene = scenario_scene(&s);
+            let (camera, view_pose) = match view {
+                ViewArg::Camera => (s.camera.clone(), target_from_camera),
+                ViewArg::World => {
+                    let mut keep: Vec<_> = s.points.clone();
+                    let mut cams = vec![s.target_from_initial, s.target_from_goal];
+                    cams.extend(s.target_from_auxiliary);
+                    keep.extend(
+                        cams.iter()
+                            .map(|c| nalgebra::Point3::from(c.translation.vector)),
+                    );
+                    let depth = 0.15 * (cams[0].translation.vector.norm()).max(0.3);
+                    for (c, colour) in
+                        cams.iter()
+                            .zip([[0.1, 0.4, 1.0], [0.1, 0.8, 0.2], [0.9, 0.6, 0.1]])
+                    {
+                        let highlight = c == &target_from_camera;
+                        let colour = if highlight { [1.0, 0.1, 0.1] } else { colour };
+                        add_camera(&mut scene, &s.camera, c, depth, colour);
+                    }
+                    observer(&keep, &cams, 800, 600)
+                }
+            };
+            let mut renderer = Renderer::new(&camera, &settings)?;
+            let gpu = renderer.upload(&scene)?;
+            let path = out.unwrap_or_else(|| {
+                let view = if view == ViewArg::World {
+                    "world"
+                } else {
+                    "camera"
+                };
+                Path::new("out")
+                    .join(&s.name)
+                    .join(format!("render_{pose_name}_{view}.png"))
+            });
+            if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+                std::fs::create_dir_all(parent)
+                    .with_context(|| format!("{}: cannot create the folder", parent.display()))?;
+            }
+            if rgb {
+                renderer.render_rgb(&gpu, &view_pose)?.save(&path)
+            } else {
+                renderer.render(&gpu, &view_pose)?.save(&path)
+            }
+            .with_context(|| format!("{}: cannot write", path.display()))?;
+            say!(
+                "{}: {} view at the {pose_name} pose → {} ({})",
+                s.name,
+                if view == ViewArg::World {
+                    "world"
+                } else {
+                    "camera"
+                },
+                path.display(),
+                renderer.info()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            what: BenchWhat::Render,
+            backend,
+            frames,
+        } => {
+            let b = bench_render(
+                BackendChoice::resolve(backend.map(Into::into))?,
+                frames.max(1),
+            )?;
+            say!("adapter: {}", b.info);
+            for t in &b.scenes {
+                say!(
+                    "{}×{} {}: {:.3} ms/frame mean, {:.3} ms min ({} frames, incl. readback)",
+                    b.width,
+                    b.height,
+                    t.scene,
+                    t.mean_ms,
+                    t.min_ms,
+                    t.frames
+                );
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Command::Plan { scenario, out } => {
             let s = load(&scenario, None)?;
@@ -169,4 +366,23 @@ fn dispatch(command: Command) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// `run --frames`: the camera at every control step, `DIR/frames/000000.png …`.
+fn render_frames(
+    s: &Scenario,
+    backend: Option<BackendArg>,
+    dir: &Path,
+    trace: &[servocell::record::StepRecord],
+) -> Result<(usize, servocell::render::RenderInfo)> {
+    let settings = scenario_settings(s, backend.map(Into::into))?;
+    let mut renderer = Renderer::new(&s.camera, &settings)?;
+    let scene = renderer.upload(&scenario_scene(s))?;
+    let n = write_frames(
+        &dir.join("frames"),
+        &mut renderer,
+        &scene,
+        trace.iter().map(|r| &r.target_from_camera),
+    )?;
+    Ok((n, renderer.info().clone()))
 }

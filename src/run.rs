@@ -382,6 +382,7 @@ impl<'a> Runner<'a> {
             steps: self.steps,
             sim_time_s: self.time_s,
             wall_time_s,
+            render: None,
         }
     }
 

@@ -5,6 +5,7 @@
 //! (x right, y down, z forward); poses are `Isometry3<f64>` named `a_from_b`.
 
 pub mod camera;
+pub mod conic;
 pub mod distortion;
 pub mod euler;
 pub mod se3;

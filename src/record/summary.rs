@@ -30,6 +30,9 @@ pub struct Summary {
     pub steps: u64,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
+    /// The adapter and backend that rendered the frames (`run --frames`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub render: Option<crate::render::RenderInfo>,
 }
 
 /// Final pose error, thesis (6.6)–(6.7), camera w.r.t. the target frame.

@@ -38,6 +38,56 @@ pub struct ScenarioFile {
     pub stop: StopSpec,
     /// Tolerances a regression test checks against the summary.
     pub expect: Option<ExpectSpec>,
+    /// How camera frames are rendered (`servocell render`, `run --frames`).
+    #[serde(default)]
+    pub render: RenderSpec,
+}
+
+/// `[render]`: the rendered scene and image effects. Colours are linear RGB in [0, 1].
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSpec {
+    /// `auto` (Vulkan, else GL), `vulkan` or `gl`; default: `SERVOCELL_BACKEND`, else auto.
+    pub backend: Option<crate::render::BackendChoice>,
+    /// Radius of the target dots (m); default 1/12 of the smallest point spacing.
+    pub dot_radius_m: Option<f64>,
+    /// Board border around the dots (m); default 3 dot radii.
+    pub board_margin_m: Option<f64>,
+    pub board_colour: [f64; 3],
+    pub dot_colour: [f64; 3],
+    pub background: [f64; 3],
+    /// Direction the light travels, in the target frame.
+    pub light_direction: [f64; 3],
+    pub ambient: f64,
+    pub diffuse: f64,
+    /// σ of the Gaussian noise on each pixel value (8-bit levels).
+    pub image_noise_levels: f64,
+    /// Bend the image through `camera.distortion` (when there is one).
+    pub distortion: bool,
+    /// Clipping planes (m).
+    pub near_m: f64,
+    pub far_m: f64,
+}
+
+impl Default for RenderSpec {
+    fn default() -> Self {
+        let light = crate::render::Light::default();
+        Self {
+            backend: None,
+            dot_radius_m: None,
+            board_margin_m: None,
+            board_colour: [0.9, 0.9, 0.9],
+            dot_colour: [0.05, 0.05, 0.05],
+            background: [0.25, 0.25, 0.25],
+            light_direction: light.direction.into(),
+            ambient: light.ambient,
+            diffuse: light.diffuse,
+            image_noise_levels: 0.0,
+            distortion: true,
+            near_m: 0.01,
+            far_m: 100.0,
+        }
+    }
 }
 
 /// `[camera]`: intrinsics of (2.26), image size, optional distortion (2.28)–(2.29).

@@ -14,8 +14,8 @@ use crate::platform::PlatformKind;
 use crate::sensing::{ProjectedSensor, SensingKind};
 
 pub use file::{
-    CameraSpec, ControlSpec, ExpectSpec, PlannerSpec, PoseSpec, ScenarioFile, SensingSpec,
-    StopSpec, TargetKind, TargetSpec,
+    CameraSpec, ControlSpec, ExpectSpec, PlannerSpec, PoseSpec, RenderSpec, ScenarioFile,
+    SensingSpec, StopSpec, TargetKind, TargetSpec,
 };
 
 /// One problem with one field.
@@ -466,6 +466,7 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
             format!("must exceed depth.min_depth = {}", f.depth.min_depth),
         ));
     }
+    check_render(&f.render, errs);
     positive(errs, "stop.max_time_s", f.stop.max_time_s);
     positive(errs, "stop.image_rms_px", f.stop.image_rms_px);
     non_negative(errs, "stop.settle_s", f.stop.settle_s);
@@ -494,5 +495,75 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
                 positive(errs, name, v);
             }
         }
+    }
+}
+
+fn check_render(r: &RenderSpec, errs: &mut Vec<FieldError>) {
+    for (name, v) in [
+        ("render.dot_radius_m", r.dot_radius_m),
+        ("render.board_margin_m", r.board_margin_m),
+    ] {
+        if let Some(v) = v {
+            let ok = if name.ends_with("margin_m") {
+                v.is_finite() && v >= 0.0
+            } else {
+                v.is_finite() && v > 0.0
+            };
+            if !ok {
+                errs.push(fe(
+                    name,
+                    format!(
+                        "must be a finite length {} 0, got {v}",
+                        if name.ends_with("margin_m") {
+                            "≥"
+                        } else {
+                            ">"
+                        }
+                    ),
+                ));
+            }
+        }
+    }
+    for (name, c) in [
+        ("render.board_colour", r.board_colour),
+        ("render.dot_colour", r.dot_colour),
+        ("render.background", r.background),
+    ] {
+        if !c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {
+            errs.push(fe(
+                name,
+                format!("each channel must be in [0, 1] (linear RGB), got {c:?}"),
+            ));
+        }
+    }
+    let l = r.light_direction;
+    if !l.iter().all(|v| v.is_finite()) || l.iter().all(|v| *v == 0.0) {
+        errs.push(fe(
+            "render.light_direction",
+            format!("must be a finite non-zero vector, got {l:?}"),
+        ));
+    }
+    for (name, v) in [
+        ("render.ambient", r.ambient),
+        ("render.diffuse", r.diffuse),
+        ("render.image_noise_levels", r.image_noise_levels),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            errs.push(fe(name, format!("must be a finite number ≥ 0, got {v}")));
+        }
+    }
+    if !(r.near_m.is_finite() && r.near_m > 0.0) {
+        errs.push(fe(
+            "render.near_m",
+            format!("must be a positive finite distance, got {}", r.near_m),
+        ));
+    } else if !(r.far_m.is_finite() && r.far_m > r.near_m) {
+        errs.push(fe(
+            "render.far_m",
+            format!(
+                "must be finite and exceed render.near_m = {}, got {}",
+                r.near_m, r.far_m
+            ),
+        ));
     }
 }

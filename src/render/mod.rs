@@ -1,0 +1,24 @@
+//! The headless wgpu renderer of the eye-in-hand camera (and of a third-person view of
+//! the workcell): exact pinhole projection from `K` (2.26), planar boards with analytic
+//! anti-aliased dots, solids of revolution with painted circles (thesis §5.1.1), linear
+//! 8-bit readback, optional seeded noise and plumb-bob distortion (2.28)–(2.29).
+//!
+//! Shaders live in `shaders/` and are compiled into the binary.
+
+pub mod bench;
+pub mod device;
+pub mod effects;
+pub mod mesh;
+pub mod projection;
+pub mod renderer;
+pub mod scene;
+pub mod setup;
+pub mod target;
+pub mod world;
+
+pub use device::{BackendChoice, Gpu, RenderError, RenderInfo, BACKEND_ENV};
+pub use mesh::{Mesh, Topology};
+pub use projection::clip_from_camera;
+pub use renderer::{GpuScene, RenderSettings, Renderer};
+pub use scene::{Band, Board, Dot, Lathe, Light, PosedMesh, Rgb, Scene};
+pub use setup::{scenario_scene, scenario_settings};

@@ -1,0 +1,557 @@
+//! The renderer: one device, one pipeline per topology, one offscreen target and its
+//! readback buffer, created once; per frame only uniforms are written. A scene is
+//! uploaded once ([`Renderer::upload`]) and drawn from any camera pose:
+//!
+//! ```no_run
+//! # use servocell::render::{Renderer, RenderSettings, Scene};
+//! # fn f(camera: &servocell::geometry::Camera, points: &[nalgebra::Point3<f64>],
+//! #      target_from_camera: &nalgebra::Isometry3<f64>) -> Result<(), servocell::render::RenderError> {
+//! let mut renderer = Renderer::new(camera, &RenderSettings::default())?;
+//! let scene = renderer.upload(&Scene::planar(points, 0.01))?;
+//! let image = renderer.render(&scene, target_from_camera)?; // &GrayImage, reused
+//! # Ok(()) }
+//! ```
+
+use bytemuck::{Pod, Zeroable};
+use image::{GrayImage, RgbImage};
+use nalgebra::{Isometry3, Matrix4};
+
+use super::device::{BackendChoice, Gpu, RenderError, RenderInfo};
+use super::effects::{luminance, DistortionRemap, PixelNoise};
+use super::mesh::{Mesh, Topology};
+use super::projection::clip_from_camera;
+use super::scene::{Rgb, Scene, MAX_BANDS, MAX_DOTS};
+use super::target::{OffscreenTarget, COLOUR_FORMAT, DEPTH_FORMAT};
+use crate::geometry::Camera;
+
+/// How frames are made.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderSettings {
+    pub backend: BackendChoice,
+    /// Near and far clipping distances along the optical axis (m).
+    pub near: f64,
+    pub far: f64,
+    /// σ of the Gaussian noise on every pixel value, in 8-bit levels (0: none).
+    pub noise_levels: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+    /// Apply the camera's lens distortion (when it has one) by remapping.
+    pub distortion: bool,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            backend: BackendChoice::Auto,
+            near: 0.01,
+            far: 100.0,
+            noise_levels: 0.0,
+            seed: 0,
+            distortion: true,
+        }
+    }
+}
+
+/// Materials of `shaders/surface.wgsl`.
+const MATERIAL_PLAIN: f32 = 0.0;
+const MATERIAL_BOARD: f32 = 1.0;
+const MATERIAL_LATHE: f32 = 2.0;
+const MATERIAL_UNLIT: f32 = 3.0;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FrameUniform {
+    clip_from_view: [[f32; 4]; 4],
+    k_inv: [[f32; 4]; 4],
+    light_dir: [f32; 4],
+    light: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct DrawUniform {
+    view_from_model: [[f32; 4]; 4],
+    base_colour: [f32; 4],
+    paint_colour: [f32; 4],
+    mark_colour: [f32; 4],
+    params: [f32; 4],
+    bands: [[f32; 4]; MAX_BANDS],
+    mark: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Vertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+}
+
+/// One uploaded mesh with its material.
+struct GpuDraw {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+    topology: Topology,
+    uniform: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    target_from_model: Isometry3<f64>,
+    draw: DrawUniform,
+}
+
+/// A scene uploaded to the GPU by [`Renderer::upload`]; draw it with the renderer that
+/// made it.
+pub struct GpuScene {
+    draws: Vec<GpuDraw>,
+    background: Rgb,
+    light: super::scene::Light,
+}
+
+/// The headless renderer of one camera (intrinsics, image size, distortion).
+pub struct Renderer {
+    gpu: Gpu,
+    camera: Camera,
+    /// The pinhole camera actually rasterized (with a margin when distortion is on).
+    raster: Camera,
+    settings: RenderSettings,
+    target: OffscreenTarget,
+    triangles: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+    draw_layout: wgpu::BindGroupLayout,
+    frame_buffer: wgpu::Buffer,
+    frame_group: wgpu::BindGroup,
+    no_dots: wgpu::Buffer,
+    clip: Matrix4<f64>,
+    remap: Option<DistortionRemap>,
+    noise: Option<PixelNoise>,
+    raw: RgbImage,
+    rgb: RgbImage,
+    grey: GrayImage,
+}
+
+impl Renderer {
+    /// Open a device (see [`BackendChoice`]) and create the pipelines and targets.
+    pub fn new(camera: &Camera, settings: &RenderSettings) -> Result<Self, RenderError> {
+        if !(settings.near > 0.0 && settings.far > settings.near && settings.far.is_finite()) {
+            return Err(RenderError::Config(format!(
+                "clipping planes must satisfy 0 < near < far, got near = {}, far = {}",
+                settings.near, settings.far
+            )));
+        }
+        camera.intrinsics.check().map_err(RenderError::Config)?;
+        let gpu = Gpu::new(settings.backend)?;
+        let remap = if settings.distortion {
+            DistortionRemap::new(camera)
+        } else {
+            None
+        };
+        let raster = match &remap {
+            Some(r) => r.ideal.clone(),
+            None => Camera {
+                distortion: None,
+                ..camera.clone()
+            },
+        };
+        let limit = gpu.device.limits().max_texture_dimension_2d;
+        if raster.width > limit || raster.height > limit {
+            return Err(RenderError::Config(format!(
+                "a {}×{} image exceeds the adapter's limit of {limit} pixels",
+                raster.width, raster.height
+            )));
+        }
+        let device = &gpu.device;
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("surface.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/surface.wgsl").into()),
+        });
+        let uniform_entry = |binding, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame"),
+            entries: &[uniform_entry(0, vf)],
+        });
+        let draw_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("draw"),
+            entries: &[
+                uniform_entry(0, vf),
+                uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("surface"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&draw_layout)],
+            immediate_size: 0,
+        });
+        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+        let make_pipeline = |topology| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("surface"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOUR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let triangles = make_pipeline(wgpu::PrimitiveTopology::TriangleList);
+        let lines = make_pipeline(wgpu::PrimitiveTopology::LineList);
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame uniform"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &frame_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buffer.as_entire_binding(),
+            }],
+        });
+        let no_dots = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("no dots"),
+            size: (16 * MAX_DOTS) as u64,
+            usage: wgpu::BufferUsages::UNIFORM,
+            mapped_at_creation: false,
+        });
+        let target = OffscreenTarget::new(device, raster.width, raster.height);
+        let clip = clip_from_camera(
+            &raster.intrinsics,
+            raster.width,
+            raster.height,
+            settings.near,
+            settings.far,
+        );
+        Ok(Renderer {
+            raw: RgbImage::new(raster.width, raster.height),
+            rgb: RgbImage::new(camera.width, camera.height),
+            grey: GrayImage::new(camera.width, camera.height),
+            noise: PixelNoise::new(settings.noise_levels, settings.seed),
+            camera: camera.clone(),
+            raster,
+            settings: *settings,
+            target,
+            triangles,
+            lines,
+            draw_layout,
+            frame_buffer,
+            frame_group,
+            no_dots,
+            clip,
+            remap,
+            gpu,
+        })
+    }
+
+    /// Which adapter and backend render the frames.
+    pub fn info(&self) -> &RenderInfo {
+        &self.gpu.info
+    }
+
+    /// The camera whose images this renderer makes.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    pub fn settings(&self) -> &RenderSettings {
+        &self.settings
+    }
+
+    /// Upload a scene's meshes and materials (once; then draw it from any pose).
+    pub fn upload(&self, scene: &Scene) -> Result<GpuScene, RenderError> {
+        scene.check().map_err(RenderError::Config)?;
+        let mut draws = Vec::new();
+        let base = |colour: Rgb, material: f32| DrawUniform {
+            view_from_model: [[0.0; 4]; 4],
+            base_colour: rgba(colour),
+            paint_colour: [0.0; 4],
+            mark_colour: [0.0; 4],
+            params: [material, 0.0, 0.0, 0.0],
+            bands: [[0.0; 4]; MAX_BANDS],
+            mark: [0.0; 4],
+        };
+        if let Some(board) = &scene.board {
+            let mut d = base(board.colour, MATERIAL_BOARD);
+            d.paint_colour = rgba(board.dot_colour);
+            d.params[1] = board.dots.len() as f32;
+            let mut dots = vec![[0.0f32; 4]; MAX_DOTS];
+            for (slot, dot) in dots.iter_mut().zip(&board.dots) {
+                *slot = [
+                    dot.centre.x as f32,
+                    dot.centre.y as f32,
+                    dot.radius as f32,
+                    0.0,
+                ];
+            }
+            draws.push(self.make_draw(&board.mesh(), Isometry3::identity(), d, Some(&dots)));
+        }
+        if let Some(lathe) = &scene.lathe {
+            let mesh = lathe
+                .mesh()
+                .map_err(|e| RenderError::Config(format!("lathe profile: {e}")))?;
+            let mut d = base(lathe.colour, MATERIAL_LATHE);
+            d.paint_colour = rgba(lathe.band_colour);
+            d.mark_colour = rgba(lathe.mark_colour);
+            d.params[2] = lathe.bands.len() as f32;
+            for (slot, b) in d.bands.iter_mut().zip(&lathe.bands) {
+                *slot = [b.height as f32, b.half_width as f32, 0.0, 0.0];
+            }
+            if let Some((p, r)) = lathe.mark {
+                d.mark = [p.x as f32, p.y as f32, p.z as f32, r as f32];
+            }
+            draws.push(self.make_draw(&mesh, Isometry3::identity(), d, None));
+        }
+        for m in &scene.meshes {
+            let material = if m.lit && m.mesh.topology == Topology::Triangles {
+                MATERIAL_PLAIN
+            } else {
+                MATERIAL_UNLIT
+            };
+            draws.push(self.make_draw(&m.mesh, m.target_from_mesh, base(m.colour, material), None));
+        }
+        Ok(GpuScene {
+            draws,
+            background: scene.background,
+            light: scene.light,
+        })
+    }
+
+    fn make_draw(
+        &self,
+        mesh: &Mesh,
+        target_from_model: Isometry3<f64>,
+        draw: DrawUniform,
+        dots: Option<&[[f32; 4]]>,
+    ) -> GpuDraw {
+        use wgpu::util::DeviceExt;
+        let device = &self.gpu.device;
+        let vertices: Vec<Vertex> = mesh
+            .positions
+            .iter()
+            .zip(&mesh.normals)
+            .map(|(p, n)| Vertex {
+                position: [p.x as f32, p.y as f32, p.z as f32],
+                normal: [n.x as f32, n.y as f32, n.z as f32],
+            })
+            .collect();
+        let vb = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vertices"),
+            contents: bytemuck::cast_slice(&vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let ib = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(&mesh.indices),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("draw uniform"),
+            contents: bytemuck::bytes_of(&draw),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        });
+        let dots_buffer = dots.map(|d| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("dots"),
+                contents: bytemuck::cast_slice(d),
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("draw"),
+            layout: &self.draw_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: dots_buffer
+                        .as_ref()
+                        .unwrap_or(&self.no_dots)
+                        .as_entire_binding(),
+                },
+            ],
+        });
+        GpuDraw {
+            vertices: vb,
+            indices: ib,
+            count: mesh.indices.len() as u32,
+            topology: mesh.topology,
+            uniform,
+            group,
+            target_from_model,
+            draw,
+        }
+    }
+
+    /// Draw the scene seen from `target_from_camera` and read it back into the RGB
+    /// buffer (before distortion and noise).
+    fn draw(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<(), RenderError> {
+        let camera_from_target = target_from_camera.inverse();
+        let light = camera_from_target.rotation * scene.light.direction;
+        let frame = FrameUniform {
+            clip_from_view: self.clip.cast::<f32>().into(),
+            k_inv: {
+                let mut m = Matrix4::<f64>::zeros();
+                m.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&self.raster.intrinsics.inverse());
+                m.cast::<f32>().into()
+            },
+            light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
+            light: [
+                scene.light.ambient as f32,
+                scene.light.diffuse as f32,
+                0.0,
+                0.0,
+            ],
+        };
+        let queue = &self.gpu.queue;
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        for d in &scene.draws {
+            let view_from_model = (camera_from_target * d.target_from_model).to_homogeneous();
+            let mut u = d.draw;
+            u.view_from_model = view_from_model.cast::<f32>().into();
+            queue.write_buffer(&d.uniform, 0, bytemuck::bytes_of(&u));
+        }
+        let mut encoder = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let bg = scene.background;
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.target.colour_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: bg[0],
+                            g: bg[1],
+                            b: bg[2],
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.target.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.frame_group, &[]);
+            for d in &scene.draws {
+                pass.set_pipeline(match d.topology {
+                    Topology::Triangles => &self.triangles,
+                    Topology::Lines => &self.lines,
+                });
+                pass.set_bind_group(1, &d.group, &[]);
+                pass.set_vertex_buffer(0, d.vertices.slice(..));
+                pass.set_index_buffer(d.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..d.count, 0, 0..1);
+            }
+        }
+        self.target.encode_copy(&mut encoder);
+        queue.submit(std::iter::once(encoder.finish()));
+        match &self.remap {
+            None => self.target.read_into(&self.gpu.device, &mut self.rgb),
+            Some(remap) => {
+                self.target.read_into(&self.gpu.device, &mut self.raw)?;
+                remap.apply(&self.raw, rgb8(scene.background), &mut self.rgb);
+                Ok(())
+            }
+        }
+    }
+
+    /// The scene seen from `target_from_camera`, as a linear 8-bit RGB image (buffer
+    /// reused from frame to frame).
+    pub fn render_rgb(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<&RgbImage, RenderError> {
+        self.draw(scene, target_from_camera)?;
+        if let Some(n) = &mut self.noise {
+            n.apply_rgb(&mut self.rgb);
+        }
+        Ok(&self.rgb)
+    }
+
+    /// The scene seen from `target_from_camera`, as a linear 8-bit grey image (Rec. 709
+    /// luminance; buffer reused from frame to frame).
+    pub fn render(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<&GrayImage, RenderError> {
+        self.draw(scene, target_from_camera)?;
+        luminance(&self.rgb, &mut self.grey);
+        if let Some(n) = &mut self.noise {
+            n.apply_grey(&mut self.grey);
+        }
+        Ok(&self.grey)
+    }
+}
+
+fn rgba(c: Rgb) -> [f32; 4] {
+    [c[0] as f32, c[1] as f32, c[2] as f32, 1.0]
+}
+
+fn rgb8(c: Rgb) -> [u8; 3] {
+    c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+}

@@ -1,0 +1,139 @@
+//! The offscreen render target: a linear `Rgba8Unorm` colour texture (no sRGB
+//! conversion: 8-bit values are linear intensities), a `Depth32Float` depth buffer and a
+//! readback buffer whose rows are padded to 256 bytes. All created once per size.
+
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
+
+use image::RgbImage;
+
+use super::device::RenderError;
+
+/// Colour format of the frames: linear 8-bit RGBA.
+pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// Depth format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Colour + depth attachments and the readback buffer of one image size.
+pub struct OffscreenTarget {
+    pub width: u32,
+    pub height: u32,
+    colour: wgpu::Texture,
+    pub colour_view: wgpu::TextureView,
+    pub depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+    mapped: Arc<AtomicU8>,
+}
+
+impl OffscreenTarget {
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Self {
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let colour = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("colour"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOUR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let depth = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth"),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row = (4 * width).div_ceil(align) * align;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: padded_row as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        OffscreenTarget {
+            width,
+            height,
+            colour_view: colour.create_view(&Default::default()),
+            depth_view: depth.create_view(&Default::default()),
+            colour,
+            readback,
+            padded_row,
+            mapped: Arc::new(AtomicU8::new(0)),
+        }
+    }
+
+    /// Record the copy of the colour texture into the readback buffer.
+    pub fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.colour,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// Wait for the copy, then unpack the padded RGBA rows into `out` (same size; its
+    /// buffer is reused).
+    pub fn read_into(&self, device: &wgpu::Device, out: &mut RgbImage) -> Result<(), RenderError> {
+        debug_assert_eq!(out.dimensions(), (self.width, self.height));
+        let slice = self.readback.slice(..);
+        // 0: pending, 1: mapped, 2: failed (an Arc clone, no allocation per frame).
+        self.mapped.store(0, Ordering::SeqCst);
+        let flag = self.mapped.clone();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            flag.store(if r.is_ok() { 1 } else { 2 }, Ordering::SeqCst);
+        });
+        device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        if self.mapped.load(Ordering::SeqCst) != 1 {
+            return Err(RenderError::Readback(
+                "the readback buffer could not be mapped".into(),
+            ));
+        }
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
+            let w = self.width as usize;
+            let dst: &mut [u8] = out;
+            for (row, chunk) in dst.chunks_exact_mut(3 * w).enumerate() {
+                let src = &data[row * self.padded_row as usize..][..4 * w];
+                for (d, s) in chunk.chunks_exact_mut(3).zip(src.chunks_exact(4)) {
+                    d.copy_from_slice(&s[..3]);
+                }
+            }
+        }
+        self.readback.unmap();
+        Ok(())
+    }
+}
