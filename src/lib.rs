@@ -6,8 +6,10 @@
 
 pub mod control;
 pub mod geometry;
+pub mod observe;
 pub mod offline;
 pub mod planning;
+pub mod progress;
 pub mod platform;
 pub mod record;
 pub mod run;

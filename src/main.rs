@@ -7,8 +7,8 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use servocell::offline::prepare;
-use servocell::record::{write_plan, write_trace_csv};
-use servocell::run::{acquisition_sensor, run, RunOptions, Status};
+use servocell::record::{record_run, write_plan, OutputOptions};
+use servocell::run::{acquisition_sensor, RunOptions, Status};
 use servocell::scenario::Scenario;
 use servocell::sensing::SensingKind;
 
@@ -19,6 +19,12 @@ use servocell::sensing::SensingKind;
     about = "IBVS along image paths planned off-line, in a simulated workcell"
 )]
 struct Cli {
+    /// More log output on stderr (-v info, -vv debug, -vvv trace; RUST_LOG overrides).
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// No progress bar.
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -31,12 +37,28 @@ enum SensingArg {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario end to end; writes DIR/summary.json and DIR/trace.csv.
+    /// Run a scenario end to end; writes DIR/summary.json, DIR/trace.csv, DIR/run.mcap
+    /// and DIR/plots/.
     Run {
         scenario: PathBuf,
         /// Output folder (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Write the MCAP recording here instead of DIR/run.mcap.
+        #[arg(long, conflicts_with = "no_mcap")]
+        mcap: Option<PathBuf>,
+        /// Write no MCAP recording.
+        #[arg(long)]
+        no_mcap: bool,
+        /// Write an animated GIF of the camera view with the features and planned paths.
+        #[arg(long)]
+        gif: Option<PathBuf>,
+        /// GIF frames per simulated second.
+        #[arg(long, default_value_t = servocell::record::gif::GIF_FPS)]
+        gif_fps: f64,
+        /// Write no plots.
+        #[arg(long)]
+        no_plots: bool,
         /// Servo without planning (x_d = x_f, ẋ_d = 0).
         #[arg(long)]
         no_plan: bool,
@@ -62,9 +84,26 @@ macro_rules! say {
     }};
 }
 
+fn init_logs(verbose: u8) {
+    let level = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(format!("servocell={level}")));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .without_time()
+        .try_init();
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match dispatch(cli.command) {
+    init_logs(cli.verbose);
+    match dispatch(cli.command, cli.quiet) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -84,7 +123,7 @@ fn load(path: &Path, sensing: Option<SensingArg>) -> Result<Scenario> {
     Ok(Scenario::from_file(file, path)?)
 }
 
-fn dispatch(command: Command) -> Result<ExitCode> {
+fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
     match command {
         Command::Validate { scenario } => {
             let s = load(&scenario, None)?;
@@ -105,23 +144,47 @@ fn dispatch(command: Command) -> Result<ExitCode> {
         Command::Run {
             scenario,
             out,
+            mcap,
+            no_mcap,
+            gif,
+            gif_fps,
+            no_plots,
             no_plan,
             sensing,
         } => {
             let s = load(&scenario, sensing)?;
             let dir = out.unwrap_or_else(|| Path::new("out").join(&s.name));
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
-            let output = run(&s, &RunOptions { no_plan });
-            let summary_path = dir.join("summary.json");
-            output
-                .summary
-                .write(&summary_path)
-                .with_context(|| format!("{}: cannot write", summary_path.display()))?;
-            let trace_path = dir.join("trace.csv");
-            write_trace_csv(&trace_path, &output.trace)
-                .with_context(|| format!("{}: cannot write", trace_path.display()))?;
+            let mut outputs = OutputOptions::in_dir(&dir);
+            if no_mcap {
+                outputs.mcap = None;
+            } else if let Some(m) = mcap {
+                outputs.mcap = Some(m);
+            }
+            outputs.gif = gif;
+            outputs.gif_fps = gif_fps;
+            outputs.plots = !no_plots;
+            outputs.quiet = quiet;
+            let (output, files) = record_run(&s, &RunOptions { no_plan }, &outputs)?;
             say!("{}", output.summary.one_line());
+            say!(
+                "wrote {}{}{}{}",
+                dir.display(),
+                files
+                    .mcap
+                    .as_ref()
+                    .map(|(p, st)| format!(", {} ({} messages)", p.display(), st.messages))
+                    .unwrap_or_default(),
+                files
+                    .gif
+                    .as_ref()
+                    .map(|(p, n)| format!(", {} ({n} frames)", p.display()))
+                    .unwrap_or_default(),
+                if files.plots.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} plot files", files.plots.len())
+                }
+            );
             let expectations = s.file.expect.as_ref().map(|e| e.check(&output.summary));
             match &expectations {
                 Some(Ok(())) => say!("expectations of [expect]: met"),

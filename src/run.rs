@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use crate::control::{ControlError, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
+use crate::observe::{RunContext, RunObserver, StepExtras};
 use crate::offline::{normalize_points, prepare, OfflineError, OfflineTask};
 use crate::platform::{FreeCamera, Platform};
 use crate::record::{
@@ -109,6 +110,17 @@ pub fn acquisition_sensor(scenario: &Scenario) -> ProjectedSensor {
 /// Run a scenario end to end. Never panics on a valid [`Scenario`]: every failure ends
 /// with a [`Status`] in the summary.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
+    run_observed(scenario, options, &mut ())
+}
+
+/// [`run`], telling `observer` about the run as it goes (recorders, progress): its
+/// context after the off-line stage, every step, and the summary. The observer is told
+/// `on_end` on every exit path.
+pub fn run_observed(
+    scenario: &Scenario,
+    options: &RunOptions,
+    observer: &mut dyn RunObserver,
+) -> RunOutput {
     let wall = Instant::now();
     let sensing = scenario.sensing();
     let seed = scenario.file.seed;
@@ -124,7 +136,9 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
                 OfflineError::Planning(_) => Status::PlanningFailed,
             };
             run.end(status, e.to_string());
+            observer.on_start(&run.context(None));
             let summary = run.summary(None, wall.elapsed().as_secs_f64());
+            observer.on_end(&summary);
             return RunOutput {
                 summary,
                 trace: run.trace,
@@ -138,8 +152,10 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
         sensing.pixel_noise_px,
         stream_seed(seed, 1),
     );
-    run.servo(&offline, &mut sensor);
+    observer.on_start(&run.context(Some(&offline)));
+    run.servo(&offline, &mut sensor, observer);
     let summary = run.summary(Some(&offline), wall.elapsed().as_secs_f64());
+    observer.on_end(&summary);
     RunOutput {
         summary,
         trace: run.trace,
@@ -210,8 +226,23 @@ impl<'a> Runner<'a> {
         );
     }
 
+    fn context<'b>(&'b self, offline: Option<&'b OfflineTask>) -> RunContext<'b> {
+        RunContext {
+            scenario: self.scenario,
+            offline,
+            dt: 1.0 / self.scenario.control().rate_hz,
+            world_from_target: Isometry3::identity(),
+            scene: Vec::new(),
+        }
+    }
+
     /// The on-line loop.
-    fn servo(&mut self, offline: &OfflineTask, sensor: &mut dyn Sensor) {
+    fn servo(
+        &mut self,
+        offline: &OfflineTask,
+        sensor: &mut dyn Sensor,
+        observer: &mut dyn RunObserver,
+    ) {
         let sc = self.scenario;
         let camera = &sc.camera;
         let control = sc.control();
@@ -301,6 +332,9 @@ impl<'a> Runner<'a> {
                 depth_true,
                 target_from_camera: pose,
             });
+            if let Some(step) = self.trace.last() {
+                observer.on_step(step, &StepExtras::default());
+            }
             let out = match out {
                 Ok(o) => o,
                 Err(ControlError::Singular { condition, limit }) => {

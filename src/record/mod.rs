@@ -1,7 +1,16 @@
-//! What a run leaves behind: `summary.json` (the final pose error and how the run went)
-//! and `trace.csv` (one row per control step).
+//! What a run leaves behind: `summary.json` (the final pose error and how the run went),
+//! `trace.csv` (one row per control step), `run.mcap` (the whole run for Foxglove), the
+//! thesis' figures in `plots/` and an animated GIF of the camera view.
 
+pub mod camera_view;
+pub mod canvas;
+pub mod figure;
+pub mod foxglove;
+pub mod gif;
+pub mod mcap_recorder;
+pub mod outputs;
 pub mod plan_files;
+pub mod plots;
 pub mod summary;
 pub mod trace;
 
@@ -11,3 +20,7 @@ pub use summary::{
     Summary,
 };
 pub use trace::{write_trace_csv, StepRecord};
+pub use mcap_recorder::{McapRecorder, McapStats, RecordError};
+pub use gif::GifRecorder;
+pub use plots::{write_monte_carlo_plot, write_run_plots, JointLog, MonteCarloPoint, RunPlotInput};
+pub use outputs::{record_run, OutputOptions, RunFiles};

@@ -1,0 +1,715 @@
+//! Foxglove's well-known message types, written as JSON (MCAP schema encoding
+//! `jsonschema`, message encoding `json`), and the JSON schemas that describe them.
+//!
+//! The schemas are written here from Foxglove's published schema definitions
+//! (`foxglove-sdk`, `schemas/jsonschema/<Name>.json`): same schema names
+//! (`foxglove.FrameTransform`, …), same field names, types and nesting. They are not
+//! verbatim copies: descriptions are left out and every property listed is marked
+//! required, because every message written here carries every field (Foxglove's own
+//! required lists are subsets of these, except `foxglove.CameraCalibration`, whose
+//! published schema lists no required field at all).
+//!
+//! Conventions: a `Timestamp` is simulation time since the start of the run; colours
+//! are RGBA in [0, 1]; image coordinates are pixels with the origin at the top-left
+//! *corner* of the top-left pixel (Foxglove's convention; servocell's pixel centres are
+//! at integer coordinates, so annotations are shifted by +0.5 px).
+
+use nalgebra::{Isometry3, Point3, Vector2};
+use serde::Serialize;
+use serde_json::{json, Value};
+
+/// Foxglove's `time` (seconds and nanoseconds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Timestamp {
+    pub sec: u64,
+    pub nsec: u32,
+}
+
+impl Timestamp {
+    /// From nanoseconds.
+    pub fn from_nanos(ns: u64) -> Self {
+        Self {
+            sec: ns / 1_000_000_000,
+            nsec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+/// Simulation time (s) → MCAP log time (ns). Negative or non-finite times map to 0.
+pub fn nanos(t_s: f64) -> u64 {
+    if t_s.is_finite() && t_s > 0.0 {
+        (t_s * 1e9).round() as u64
+    } else {
+        0
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Vector3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Quaternion {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub w: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Pose {
+    pub position: Vector3,
+    pub orientation: Quaternion,
+}
+
+impl Pose {
+    /// The pose of frame b in frame a, from `a_from_b`.
+    pub fn from_isometry(a_from_b: &Isometry3<f64>) -> Self {
+        let t = a_from_b.translation.vector;
+        let q = a_from_b.rotation;
+        Self {
+            position: Vector3 {
+                x: t.x,
+                y: t.y,
+                z: t.z,
+            },
+            orientation: Quaternion {
+                x: q.i,
+                y: q.j,
+                z: q.k,
+                w: q.w,
+            },
+        }
+    }
+
+    /// A position with identity orientation.
+    pub fn at(p: &Point3<f64>) -> Self {
+        Self::from_isometry(&Isometry3::translation(p.x, p.y, p.z))
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Color {
+    pub r: f64,
+    pub g: f64,
+    pub b: f64,
+    pub a: f64,
+}
+
+impl Color {
+    pub const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Self {
+        Self { r, g, b, a }
+    }
+    pub const TRANSPARENT: Color = Color::rgba(0.0, 0.0, 0.0, 0.0);
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Point2 {
+    pub x: f64,
+    pub y: f64,
+}
+
+impl Point2 {
+    /// From servocell pixel coordinates (pixel centres at integers) to Foxglove's
+    /// (origin at the top-left corner of the top-left pixel).
+    pub fn from_pixel(p: [f64; 2]) -> Self {
+        Self {
+            x: p[0] + 0.5,
+            y: p[1] + 0.5,
+        }
+    }
+    pub fn from_vector(p: &Vector2<f64>) -> Self {
+        Self::from_pixel([p.x, p.y])
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct KeyValuePair {
+    pub key: String,
+    pub value: String,
+}
+
+/// `foxglove.FrameTransform`: the pose of `child_frame_id` in `parent_frame_id`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FrameTransform {
+    pub timestamp: Timestamp,
+    pub parent_frame_id: String,
+    pub child_frame_id: String,
+    pub translation: Vector3,
+    pub rotation: Quaternion,
+}
+
+impl FrameTransform {
+    pub fn new(timestamp: Timestamp, parent: &str, child: &str, parent_from_child: &Isometry3<f64>) -> Self {
+        let p = Pose::from_isometry(parent_from_child);
+        Self {
+            timestamp,
+            parent_frame_id: parent.to_owned(),
+            child_frame_id: child.to_owned(),
+            translation: p.position,
+            rotation: p.orientation,
+        }
+    }
+}
+
+/// `foxglove.PosesInFrame`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PosesInFrame {
+    pub timestamp: Timestamp,
+    pub frame_id: String,
+    pub poses: Vec<Pose>,
+}
+
+/// `foxglove.CameraCalibration` (`K`, `R` row-major 3×3, `P` row-major 3×4).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CameraCalibration {
+    pub timestamp: Timestamp,
+    pub frame_id: String,
+    pub width: u32,
+    pub height: u32,
+    pub distortion_model: String,
+    #[serde(rename = "D")]
+    pub d: Vec<f64>,
+    #[serde(rename = "K")]
+    pub k: [f64; 9],
+    #[serde(rename = "R")]
+    pub r: [f64; 9],
+    #[serde(rename = "P")]
+    pub p: [f64; 12],
+}
+
+impl CameraCalibration {
+    /// From servocell's camera model. K carries the skew `f s_θ` of (2.26); the
+    /// plumb-bob coefficients `c1, c2, c3, p1, p2` of (2.29) map to OpenCV's
+    /// `(k1, k2, p1, p2, k3)`.
+    pub fn from_camera(timestamp: Timestamp, frame_id: &str, camera: &crate::geometry::Camera) -> Self {
+        let k = camera.intrinsics.matrix();
+        let km = [
+            k[(0, 0)],
+            k[(0, 1)],
+            k[(0, 2)],
+            k[(1, 0)],
+            k[(1, 1)],
+            k[(1, 2)],
+            k[(2, 0)],
+            k[(2, 1)],
+            k[(2, 2)],
+        ];
+        let d = match &camera.distortion {
+            Some(pb) => vec![pb.c1, pb.c2, pb.p1, pb.p2, pb.c3],
+            None => vec![0.0; 5],
+        };
+        Self {
+            timestamp,
+            frame_id: frame_id.to_owned(),
+            width: camera.width,
+            height: camera.height,
+            distortion_model: "plumb_bob".to_owned(),
+            d,
+            k: km,
+            r: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            p: [
+                km[0], km[1], km[2], 0.0, km[3], km[4], km[5], 0.0, 0.0, 0.0, 1.0, 0.0,
+            ],
+        }
+    }
+}
+
+/// `foxglove.CompressedImage` (`data` base64 in JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompressedImage {
+    pub timestamp: Timestamp,
+    pub frame_id: String,
+    pub data: String,
+    pub format: String,
+}
+
+/// `foxglove.CircleAnnotation`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CircleAnnotation {
+    pub timestamp: Timestamp,
+    pub position: Point2,
+    pub diameter: f64,
+    pub thickness: f64,
+    pub fill_color: Color,
+    pub outline_color: Color,
+    pub metadata: Vec<KeyValuePair>,
+}
+
+/// `foxglove.PointsAnnotationType`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PointsType {
+    Points = 1,
+    LineLoop = 2,
+    LineStrip = 3,
+    LineList = 4,
+}
+
+impl Serialize for PointsType {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(*self as u8)
+    }
+}
+
+/// `foxglove.PointsAnnotation`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointsAnnotation {
+    pub timestamp: Timestamp,
+    #[serde(rename = "type")]
+    pub kind: PointsType,
+    pub points: Vec<Point2>,
+    pub outline_color: Color,
+    pub outline_colors: Vec<Color>,
+    pub fill_color: Color,
+    pub thickness: f64,
+    pub metadata: Vec<KeyValuePair>,
+}
+
+/// `foxglove.TextAnnotation`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TextAnnotation {
+    pub timestamp: Timestamp,
+    pub position: Point2,
+    pub text: String,
+    pub font_size: f64,
+    pub text_color: Color,
+    pub background_color: Color,
+    pub metadata: Vec<KeyValuePair>,
+}
+
+/// `foxglove.ImageAnnotations`.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct ImageAnnotations {
+    pub circles: Vec<CircleAnnotation>,
+    pub points: Vec<PointsAnnotation>,
+    pub texts: Vec<TextAnnotation>,
+}
+
+/// `foxglove.SpherePrimitive` (`size` = diameters).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpherePrimitive {
+    pub pose: Pose,
+    pub size: Vector3,
+    pub color: Color,
+}
+
+/// `foxglove.CubePrimitive`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CubePrimitive {
+    pub pose: Pose,
+    pub size: Vector3,
+    pub color: Color,
+}
+
+/// `foxglove.LinePrimitive` (`type`: 0 strip, 1 loop, 2 list).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LinePrimitive {
+    #[serde(rename = "type")]
+    pub kind: u8,
+    pub pose: Pose,
+    pub thickness: f64,
+    pub scale_invariant: bool,
+    pub points: Vec<Vector3>,
+    pub color: Color,
+    pub colors: Vec<Color>,
+    pub indices: Vec<u32>,
+}
+
+/// `foxglove.SceneEntity`. Only spheres, cubes and lines are written by servocell; the
+/// other primitive lists are kept empty but present.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneEntity {
+    pub timestamp: Timestamp,
+    pub frame_id: String,
+    pub id: String,
+    pub lifetime: Timestamp,
+    pub frame_locked: bool,
+    pub metadata: Vec<KeyValuePair>,
+    pub arrows: Vec<Value>,
+    pub cubes: Vec<CubePrimitive>,
+    pub spheres: Vec<SpherePrimitive>,
+    pub cylinders: Vec<Value>,
+    pub lines: Vec<LinePrimitive>,
+    pub triangles: Vec<Value>,
+    pub texts: Vec<Value>,
+    pub models: Vec<Value>,
+}
+
+impl SceneEntity {
+    /// An empty entity that stays until replaced, locked to `frame_id`.
+    pub fn new(timestamp: Timestamp, frame_id: &str, id: &str) -> Self {
+        Self {
+            timestamp,
+            frame_id: frame_id.to_owned(),
+            id: id.to_owned(),
+            lifetime: Timestamp { sec: 0, nsec: 0 },
+            frame_locked: true,
+            metadata: Vec::new(),
+            arrows: Vec::new(),
+            cubes: Vec::new(),
+            spheres: Vec::new(),
+            cylinders: Vec::new(),
+            lines: Vec::new(),
+            triangles: Vec::new(),
+            texts: Vec::new(),
+            models: Vec::new(),
+        }
+    }
+}
+
+/// `foxglove.SceneUpdate`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneUpdate {
+    pub deletions: Vec<Value>,
+    pub entities: Vec<SceneEntity>,
+}
+
+// ---------------------------------------------------------------------------------
+// JSON schemas.
+
+fn number() -> Value {
+    json!({"type": "number"})
+}
+fn integer() -> Value {
+    json!({"type": "integer", "minimum": 0})
+}
+fn string() -> Value {
+    json!({"type": "string"})
+}
+fn boolean() -> Value {
+    json!({"type": "boolean"})
+}
+fn array(items: Value) -> Value {
+    json!({"type": "array", "items": items})
+}
+fn fixed_array(items: Value, n: usize) -> Value {
+    json!({"type": "array", "items": items, "minItems": n, "maxItems": n})
+}
+/// An object whose every property is required.
+fn object(title: &str, props: &[(&str, Value)]) -> Value {
+    let mut properties = serde_json::Map::new();
+    for (k, v) in props {
+        properties.insert((*k).to_owned(), v.clone());
+    }
+    let required: Vec<&str> = props.iter().map(|(k, _)| *k).collect();
+    json!({"title": title, "type": "object", "properties": properties, "required": required})
+}
+fn time() -> Value {
+    object(
+        "time",
+        &[
+            ("sec", integer()),
+            ("nsec", json!({"type": "integer", "minimum": 0, "maximum": 999_999_999})),
+        ],
+    )
+}
+fn vector3() -> Value {
+    object("foxglove.Vector3", &[("x", number()), ("y", number()), ("z", number())])
+}
+fn quaternion() -> Value {
+    object(
+        "foxglove.Quaternion",
+        &[("x", number()), ("y", number()), ("z", number()), ("w", number())],
+    )
+}
+fn pose() -> Value {
+    object("foxglove.Pose", &[("position", vector3()), ("orientation", quaternion())])
+}
+fn color() -> Value {
+    object(
+        "foxglove.Color",
+        &[("r", number()), ("g", number()), ("b", number()), ("a", number())],
+    )
+}
+fn point2() -> Value {
+    object("foxglove.Point2", &[("x", number()), ("y", number())])
+}
+fn metadata() -> Value {
+    array(object("foxglove.KeyValuePair", &[("key", string()), ("value", string())]))
+}
+fn any_object() -> Value {
+    json!({"type": "object"})
+}
+
+/// The JSON schema of a Foxglove well-known schema, by its exact name; `None` for a
+/// name servocell does not write.
+pub fn schema(name: &str) -> Option<Value> {
+    let v = match name {
+        "foxglove.FrameTransform" => object(
+            name,
+            &[
+                ("timestamp", time()),
+                ("parent_frame_id", string()),
+                ("child_frame_id", string()),
+                ("translation", vector3()),
+                ("rotation", quaternion()),
+            ],
+        ),
+        "foxglove.PosesInFrame" => object(
+            name,
+            &[("timestamp", time()), ("frame_id", string()), ("poses", array(pose()))],
+        ),
+        "foxglove.CameraCalibration" => object(
+            name,
+            &[
+                ("timestamp", time()),
+                ("frame_id", string()),
+                ("width", integer()),
+                ("height", integer()),
+                ("distortion_model", string()),
+                ("D", array(number())),
+                ("K", fixed_array(number(), 9)),
+                ("R", fixed_array(number(), 9)),
+                ("P", fixed_array(number(), 12)),
+            ],
+        ),
+        "foxglove.CompressedImage" => object(
+            name,
+            &[
+                ("timestamp", time()),
+                ("frame_id", string()),
+                ("data", json!({"type": "string", "contentEncoding": "base64"})),
+                ("format", string()),
+            ],
+        ),
+        "foxglove.ImageAnnotations" => {
+            let circle = object(
+                "foxglove.CircleAnnotation",
+                &[
+                    ("timestamp", time()),
+                    ("position", point2()),
+                    ("diameter", number()),
+                    ("thickness", number()),
+                    ("fill_color", color()),
+                    ("outline_color", color()),
+                    ("metadata", metadata()),
+                ],
+            );
+            let points = object(
+                "foxglove.PointsAnnotation",
+                &[
+                    ("timestamp", time()),
+                    ("type", json!({"type": "integer", "enum": [0, 1, 2, 3, 4]})),
+                    ("points", array(point2())),
+                    ("outline_color", color()),
+                    ("outline_colors", array(color())),
+                    ("fill_color", color()),
+                    ("thickness", number()),
+                    ("metadata", metadata()),
+                ],
+            );
+            let text = object(
+                "foxglove.TextAnnotation",
+                &[
+                    ("timestamp", time()),
+                    ("position", point2()),
+                    ("text", string()),
+                    ("font_size", number()),
+                    ("text_color", color()),
+                    ("background_color", color()),
+                    ("metadata", metadata()),
+                ],
+            );
+            object(
+                name,
+                &[("circles", array(circle)), ("points", array(points)), ("texts", array(text))],
+            )
+        }
+        "foxglove.SceneUpdate" => {
+            let sphere = object(
+                "foxglove.SpherePrimitive",
+                &[("pose", pose()), ("size", vector3()), ("color", color())],
+            );
+            let cube = object(
+                "foxglove.CubePrimitive",
+                &[("pose", pose()), ("size", vector3()), ("color", color())],
+            );
+            let line = object(
+                "foxglove.LinePrimitive",
+                &[
+                    ("type", json!({"type": "integer", "enum": [0, 1, 2]})),
+                    ("pose", pose()),
+                    ("thickness", number()),
+                    ("scale_invariant", boolean()),
+                    ("points", array(vector3())),
+                    ("color", color()),
+                    ("colors", array(color())),
+                    ("indices", array(integer())),
+                ],
+            );
+            let duration = object(
+                "duration",
+                &[
+                    ("sec", json!({"type": "integer"})),
+                    ("nsec", json!({"type": "integer", "minimum": 0, "maximum": 999_999_999})),
+                ],
+            );
+            let entity = object(
+                "foxglove.SceneEntity",
+                &[
+                    ("timestamp", time()),
+                    ("frame_id", string()),
+                    ("id", string()),
+                    ("lifetime", duration),
+                    ("frame_locked", boolean()),
+                    ("metadata", metadata()),
+                    ("arrows", array(any_object())),
+                    ("cubes", array(cube)),
+                    ("spheres", array(sphere)),
+                    ("cylinders", array(any_object())),
+                    ("lines", array(line)),
+                    ("triangles", array(any_object())),
+                    ("texts", array(any_object())),
+                    ("models", array(any_object())),
+                ],
+            );
+            object(name, &[("deletions", array(any_object())), ("entities", array(entity))])
+        }
+        _ => return None,
+    };
+    Some(v)
+}
+
+/// The Foxglove schemas servocell writes.
+pub const SCHEMA_NAMES: [&str; 6] = [
+    "foxglove.FrameTransform",
+    "foxglove.PosesInFrame",
+    "foxglove.CameraCalibration",
+    "foxglove.CompressedImage",
+    "foxglove.ImageAnnotations",
+    "foxglove.SceneUpdate",
+];
+
+/// A JSON schema for servocell's own time-series messages: an object with a
+/// `timestamp` and the given fields (each `"number"` or an array of numbers, by its
+/// JSON schema fragment).
+pub fn series_schema(title: &str, fields: &[(&str, Value)]) -> Value {
+    let mut props = vec![("timestamp", time()), ("t_s", number())];
+    props.extend(fields.iter().cloned());
+    object(title, &props)
+}
+
+/// Fragment: an array of numbers.
+pub fn numbers() -> Value {
+    array(number())
+}
+/// Fragment: an array of strings.
+pub fn strings() -> Value {
+    array(string())
+}
+/// Fragment: a number.
+pub fn scalar() -> Value {
+    number()
+}
+/// Fragment: an array of `[u, v]` pairs.
+pub fn pairs() -> Value {
+    array(fixed_array(number(), 2))
+}
+
+/// Standard base64 (RFC 4648, with padding), as Foxglove expects for `bytes` fields in
+/// JSON messages.
+pub fn base64_encode(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for c in bytes.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        out.push(A[(n >> 18) as usize & 63] as char);
+        out.push(A[(n >> 12) as usize & 63] as char);
+        out.push(if c.len() > 1 { A[(n >> 6) as usize & 63] as char } else { '=' });
+        out.push(if c.len() > 2 { A[n as usize & 63] as char } else { '=' });
+    }
+    out
+}
+
+/// Inverse of [`base64_encode`]; `None` on a malformed string.
+pub fn base64_decode(text: &str) -> Option<Vec<u8>> {
+    fn val(c: u8) -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return None,
+        } as u32)
+    }
+    let s = text.as_bytes();
+    if s.len() % 4 != 0 {
+        return None;
+    }
+    let mut out = Vec::with_capacity(s.len() / 4 * 3);
+    for c in s.chunks(4) {
+        let pad = c.iter().rev().take_while(|&&b| b == b'=').count();
+        if pad > 2 {
+            return None;
+        }
+        let mut n = 0u32;
+        for &b in &c[..4 - pad] {
+            n = (n << 6) | val(b)?;
+        }
+        n <<= 6 * pad as u32;
+        let bytes = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
+        out.extend_from_slice(&bytes[..3 - pad]);
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_round_trip_and_known_vectors() {
+        assert_eq!(base64_encode(b"foobar"), "Zm9vYmFy");
+        assert_eq!(base64_encode(b"fooba"), "Zm9vYmE=");
+        assert_eq!(base64_encode(b"foob"), "Zm9vYg==");
+        for n in 0..40u8 {
+            let data: Vec<u8> = (0..n).map(|i| i.wrapping_mul(37).wrapping_add(n)).collect();
+            assert_eq!(base64_decode(&base64_encode(&data)).unwrap(), data);
+        }
+        assert!(base64_decode("Zm9").is_none());
+    }
+
+    #[test]
+    fn every_written_schema_has_its_name_as_title() {
+        for name in SCHEMA_NAMES {
+            let s = schema(name).unwrap();
+            assert_eq!(s["title"], name);
+            assert!(!s["required"].as_array().unwrap().is_empty());
+        }
+        assert!(schema("foxglove.Unknown").is_none());
+    }
+
+    #[test]
+    fn calibration_carries_k_with_skew_and_plumb_bob_order() {
+        use crate::geometry::{Camera, Intrinsics, PlumbBob};
+        let cam = Camera {
+            intrinsics: Intrinsics {
+                fx: 458.0,
+                fy: 462.0,
+                skew: 0.01,
+                cx: 323.0,
+                cy: 237.0,
+            },
+            width: 640,
+            height: 480,
+            distortion: Some(PlumbBob {
+                c1: 0.1,
+                c2: 0.2,
+                c3: 0.3,
+                p1: 0.01,
+                p2: 0.02,
+            }),
+        };
+        let c = CameraCalibration::from_camera(Timestamp::from_nanos(1_500_000_000), "cam", &cam);
+        assert_eq!(c.k, [458.0, 0.01, 323.0, 0.0, 462.0, 237.0, 0.0, 0.0, 1.0]);
+        assert_eq!(c.d, vec![0.1, 0.2, 0.01, 0.02, 0.3]);
+        assert_eq!(c.timestamp, Timestamp { sec: 1, nsec: 500_000_000 });
+        let v = serde_json::to_value(&c).unwrap();
+        assert!(v.get("K").is_some() && v.get("D").is_some() && v.get("P").is_some());
+    }
+}

@@ -1,0 +1,127 @@
+//! Everything `servocell run` writes, in one call: the run with its observers (progress
+//! bar, MCAP, GIF), then `summary.json`, `trace.csv` and the figures.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use super::{
+    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats,
+    RecordError, RunPlotInput,
+};
+use crate::observe::RunObserver;
+use crate::progress::RunProgress;
+use crate::run::{run_observed, RunOptions, RunOutput};
+use crate::scenario::Scenario;
+
+/// What to write besides `summary.json` and `trace.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputOptions {
+    /// The output folder.
+    pub dir: PathBuf,
+    /// The MCAP file (`None`: no MCAP).
+    pub mcap: Option<PathBuf>,
+    /// The animated GIF of the camera view (`None`: none).
+    pub gif: Option<PathBuf>,
+    /// GIF frames per simulated second.
+    pub gif_fps: f64,
+    /// Write the figures to `dir/plots/`.
+    pub plots: bool,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+impl OutputOptions {
+    /// The defaults of `servocell run`: `dir/run.mcap`, plots, no GIF.
+    pub fn in_dir(dir: &Path) -> Self {
+        Self {
+            dir: dir.to_owned(),
+            mcap: Some(dir.join("run.mcap")),
+            gif: None,
+            gif_fps: super::gif::GIF_FPS,
+            plots: true,
+            quiet: false,
+        }
+    }
+}
+
+/// The files a run wrote.
+#[derive(Debug, Clone, Default)]
+pub struct RunFiles {
+    pub summary: PathBuf,
+    pub trace: PathBuf,
+    pub mcap: Option<(PathBuf, McapStats)>,
+    /// The GIF and its frame count.
+    pub gif: Option<(PathBuf, u64)>,
+    pub plots: Vec<PathBuf>,
+    /// Wall-clock time spent writing outputs after the run (s): summary, trace, plots.
+    pub write_time_s: f64,
+}
+
+fn io_error(path: &Path, e: std::io::Error) -> RecordError {
+    RecordError {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    }
+}
+
+/// Run `scenario` and write its outputs. The run itself never fails; an error here
+/// names the file that could not be written (files written before it stay readable).
+pub fn record_run(
+    scenario: &Scenario,
+    options: &RunOptions,
+    out: &OutputOptions,
+) -> Result<(RunOutput, RunFiles), RecordError> {
+    std::fs::create_dir_all(&out.dir).map_err(|e| io_error(&out.dir, e))?;
+    let mut mcap = out.mcap.as_deref().map(McapRecorder::create).transpose()?;
+    let mut gif = out
+        .gif
+        .as_deref()
+        .map(|p| GifRecorder::create(p, out.gif_fps))
+        .transpose()?;
+    let mut progress = RunProgress::new(out.quiet);
+    let mut joints = JointLog::default();
+    let output = {
+        let mut observers: Vec<&mut dyn RunObserver> = vec![&mut progress, &mut joints];
+        if let Some(m) = mcap.as_mut() {
+            observers.push(m);
+        }
+        if let Some(g) = gif.as_mut() {
+            observers.push(g);
+        }
+        run_observed(scenario, options, &mut observers)
+    };
+    let started = Instant::now();
+    let mut files = RunFiles {
+        summary: out.dir.join("summary.json"),
+        trace: out.dir.join("trace.csv"),
+        ..RunFiles::default()
+    };
+    output
+        .summary
+        .write(&files.summary)
+        .map_err(|e| io_error(&files.summary, e))?;
+    write_trace_csv(&files.trace, &output.trace).map_err(|e| io_error(&files.trace, e))?;
+    if let Some(mut m) = mcap {
+        let stats = m.finish()?;
+        tracing::info!(path = %m.path().display(), messages = stats.messages, bytes = stats.bytes, "MCAP written");
+        files.mcap = Some((m.path().to_owned(), stats));
+    }
+    if let (Some(mut g), Some(path)) = (gif, out.gif.clone()) {
+        let frames = g.finish()?;
+        tracing::info!(path = %path.display(), frames, "GIF written");
+        files.gif = Some((path, frames));
+    }
+    if out.plots {
+        let dir = out.dir.join("plots");
+        let input = RunPlotInput {
+            scenario,
+            trace: &output.trace,
+            offline: output.offline.as_ref(),
+            joints: &joints.0,
+        };
+        files.plots = write_run_plots(&dir, &input).map_err(|e| io_error(&dir, e))?;
+        tracing::info!(dir = %dir.display(), files = files.plots.len(), "plots written");
+    }
+    files.write_time_s = started.elapsed().as_secs_f64();
+    Ok((output, files))
+}

@@ -1,0 +1,369 @@
+//! Recording and inspection (issue 7): every MCAP is read back with the mcap crate's
+//! reader; plots, the GIF and the Monte Carlo figure are checked on disk.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use servocell::observe::{RunContext, RunObserver, StepExtras};
+use servocell::record::foxglove::{base64_decode, nanos};
+use servocell::record::mcap_recorder::topics;
+use servocell::record::{
+    record_run, write_monte_carlo_plot, McapRecorder, MonteCarloPoint, OutputOptions, RunFiles,
+};
+use servocell::run::{run, RunOptions, RunOutput, Status};
+use servocell::scenario::Scenario;
+
+fn scenario_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name)
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("servocell-record-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// sim1 with `from` replaced by `to`.
+fn sim1_with(from: &str, to: &str) -> Scenario {
+    let path = scenario_path("sim1_planar.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "sim1 has no `{from}`");
+    Scenario::from_toml(&text.replacen(from, to, 1), &path).unwrap()
+}
+
+/// Check `value` against the `required` fields (and nested `properties` / `items`) of
+/// a JSON schema; returns the path of the first violation.
+fn check_required(schema: &Value, value: &Value, at: &str) -> Result<(), String> {
+    match schema.get("type").and_then(Value::as_str) {
+        Some("object") => {
+            let obj = value.as_object().ok_or(format!("{at}: not an object"))?;
+            for r in schema["required"].as_array().into_iter().flatten() {
+                let key = r.as_str().unwrap();
+                if !obj.contains_key(key) {
+                    return Err(format!("{at}: missing required field `{key}`"));
+                }
+            }
+            if let Some(props) = schema.get("properties").and_then(Value::as_object) {
+                for (k, s) in props {
+                    if let Some(v) = obj.get(k) {
+                        check_required(s, v, &format!("{at}.{k}"))?;
+                    }
+                }
+            }
+        }
+        Some("array") => {
+            let arr = value.as_array().ok_or(format!("{at}: not an array"))?;
+            if let Some(n) = schema.get("minItems").and_then(Value::as_u64) {
+                if (arr.len() as u64) < n {
+                    return Err(format!("{at}: {} items < {n}", arr.len()));
+                }
+            }
+            if let Some(items) = schema.get("items") {
+                for (i, v) in arr.iter().enumerate() {
+                    check_required(items, v, &format!("{at}[{i}]"))?;
+                }
+            }
+        }
+        Some("number") if !value.is_number() => return Err(format!("{at}: not a number")),
+        Some("integer") if !(value.is_u64() || value.is_i64()) => {
+            return Err(format!("{at}: not an integer"))
+        }
+        Some("string") if !value.is_string() => return Err(format!("{at}: not a string")),
+        Some("boolean") if !value.is_boolean() => return Err(format!("{at}: not a boolean")),
+        _ => {}
+    }
+    Ok(())
+}
+
+/// What a file holds, per topic.
+#[derive(Debug, Default)]
+struct TopicLog {
+    schema: String,
+    schema_encoding: String,
+    message_encoding: String,
+    log_times: Vec<u64>,
+    messages: Vec<Value>,
+}
+
+/// Read every message, validate each against its schema, and group by topic.
+fn read_mcap(path: &Path) -> BTreeMap<String, TopicLog> {
+    let bytes = std::fs::read(path).unwrap();
+    // Finalized: the summary section is there and counts every message.
+    let summary = mcap::Summary::read(&bytes)
+        .expect("a readable summary")
+        .expect("the file has a summary section (it was finalized)");
+    let stats = summary.stats.expect("statistics");
+    let mut topics: BTreeMap<String, TopicLog> = BTreeMap::new();
+    let mut count = 0u64;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.expect("a valid message");
+        count += 1;
+        let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+        let schema_json: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
+        let value: Value = serde_json::from_slice(&m.data).expect("message is JSON");
+        if let Err(e) = check_required(&schema_json, &value, &m.channel.topic) {
+            panic!("{} ({}): {e}", m.channel.topic, schema.name);
+        }
+        let log = topics.entry(m.channel.topic.clone()).or_default();
+        log.schema = schema.name.clone();
+        log.schema_encoding = schema.encoding.clone();
+        log.message_encoding = m.channel.message_encoding.clone();
+        assert_eq!(m.log_time, m.publish_time);
+        log.log_times.push(m.log_time);
+        log.messages.push(value);
+    }
+    assert_eq!(count, stats.message_count);
+    topics
+}
+
+fn record(scenario: &Scenario, tag: &str, gif: bool) -> (RunOutput, RunFiles, PathBuf) {
+    let dir = tmpdir(tag);
+    let mut out = OutputOptions::in_dir(&dir);
+    out.quiet = true;
+    if gif {
+        out.gif = Some(dir.join("camera.gif"));
+    }
+    let (output, files) = record_run(scenario, &RunOptions::default(), &out).unwrap();
+    (output, files, dir)
+}
+
+#[test]
+fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
+    let s = Scenario::load(&scenario_path("sim1_planar.toml")).unwrap();
+    let (output, files, dir) = record(&s, "sim1", true);
+    assert_eq!(output.summary.status, Status::Converged);
+    let steps = output.trace.len();
+    assert!(steps > 600, "{steps} steps");
+    let (path, stats) = files.mcap.clone().unwrap();
+    assert_eq!(path, dir.join("run.mcap"));
+    let log = read_mcap(&path);
+    assert_eq!(stats.messages, log.values().map(|l| l.messages.len() as u64).sum::<u64>());
+
+    let expect = [
+        (topics::IMAGE, "foxglove.CompressedImage"),
+        (topics::CALIBRATION, "foxglove.CameraCalibration"),
+        (topics::ANNOTATIONS, "foxglove.ImageAnnotations"),
+        (topics::TF, "foxglove.FrameTransform"),
+        (topics::PLANNED_PATH, "foxglove.PosesInFrame"),
+        (topics::ACTUAL_PATH, "foxglove.PosesInFrame"),
+        (topics::SCENE, "foxglove.SceneUpdate"),
+        (topics::IMAGE_ERROR, "servocell.ImageError"),
+        (topics::TWIST, "servocell.CameraTwist"),
+        (topics::DEPTH, "servocell.Depths"),
+        (topics::PLANNER, "servocell.PlannerProgress"),
+    ];
+    for (topic, schema) in expect {
+        let l = log.get(topic).unwrap_or_else(|| panic!("no channel {topic}"));
+        assert_eq!(l.schema, schema, "{topic}");
+        assert_eq!(l.schema_encoding, "jsonschema");
+        assert_eq!(l.message_encoding, "json");
+    }
+    assert!(!log.contains_key(topics::JOINTS), "a free camera has no joints");
+
+    // One message per control step, at the step's simulation time, increasing.
+    for topic in [
+        topics::IMAGE,
+        topics::CALIBRATION,
+        topics::ANNOTATIONS,
+        topics::IMAGE_ERROR,
+        topics::TWIST,
+        topics::DEPTH,
+        topics::PLANNER,
+    ] {
+        let l = &log[topic];
+        assert_eq!(l.messages.len(), steps, "{topic}");
+        let want: Vec<u64> = output.trace.iter().map(|r| nanos(r.time_s)).collect();
+        assert_eq!(l.log_times, want, "{topic}");
+        assert!(l.log_times.windows(2).all(|w| w[0] < w[1]), "{topic}");
+    }
+    // /tf: world → target at t = 0, then world → target and world → camera per step.
+    let tf = &log[topics::TF];
+    assert_eq!(tf.messages.len(), 1 + 2 * steps);
+    assert!(tf.log_times.windows(2).all(|w| w[0] <= w[1]));
+    let cam_tf: Vec<&Value> = tf
+        .messages
+        .iter()
+        .filter(|m| m["child_frame_id"] == "camera_optical")
+        .collect();
+    assert_eq!(cam_tf.len(), steps);
+    // The last camera transform is the reached pose (world = target frame here).
+    let last = output.trace.last().unwrap().target_from_camera.translation.vector;
+    let t = &cam_tf[steps - 1]["translation"];
+    for (i, k) in ["x", "y", "z"].iter().enumerate() {
+        assert!((t[k].as_f64().unwrap() - last[i]).abs() < 1e-12);
+    }
+    assert_eq!(log[topics::PLANNED_PATH].messages.len(), 1);
+    assert_eq!(log[topics::SCENE].messages.len(), 1);
+    // The actual path is republished every 0.5 s and at the end, growing.
+    let actual = &log[topics::ACTUAL_PATH];
+    let sim = output.summary.sim_time_s;
+    let n = actual.messages.len();
+    assert!(n as f64 >= sim / 0.5 && n as f64 <= sim / 0.5 + 3.0, "{n} messages for {sim} s");
+    assert_eq!(actual.messages[n - 1]["poses"].as_array().unwrap().len(), steps);
+    assert_eq!(*actual.log_times.last().unwrap(), nanos(sim));
+
+    // The planned path ends at the goal: d_i · ts_d(1) = t_f^i (Fig. 6.2).
+    let planned = log[topics::PLANNED_PATH].messages[0]["poses"].as_array().unwrap().clone();
+    let end = &planned.last().unwrap()["position"];
+    let goal = s.target_from_goal.translation.vector;
+    for (i, k) in ["x", "y", "z"].iter().enumerate() {
+        assert!((end[k].as_f64().unwrap() - goal[i]).abs() < 1e-3, "planned end {end} vs goal {goal}");
+    }
+
+    // Content equals the trace.
+    let first = &output.trace[0];
+    let tw = &log[topics::TWIST].messages[0];
+    for i in 0..3 {
+        assert_eq!(tw["v"][i].as_f64().unwrap(), first.twist[i]);
+        assert_eq!(tw["w"][i].as_f64().unwrap(), first.twist[3 + i]);
+    }
+    let ann = &log[topics::ANNOTATIONS].messages[0];
+    let circles = ann["circles"].as_array().unwrap();
+    assert_eq!(circles.len(), 2 * s.points.len());
+    let feature = circles
+        .iter()
+        .find(|c| c["metadata"][0]["key"] == "feature" && c["metadata"][0]["value"] == "0")
+        .unwrap();
+    assert!((feature["position"]["x"].as_f64().unwrap() - (first.measured_px[0][0] + 0.5)).abs() < 1e-12);
+    assert_eq!(ann["points"].as_array().unwrap().len(), s.points.len());
+    let depth = &log[topics::DEPTH].messages[steps - 1];
+    let last_step = output.trace.last().unwrap();
+    assert_eq!(depth["true_m"][0].as_f64().unwrap(), last_step.depth_true[0]);
+    assert_eq!(log[topics::PLANNER].messages[0]["s"].as_f64().unwrap(), 0.0);
+
+    // Calibration: K of (6.1) with its skew.
+    let k: Vec<f64> = log[topics::CALIBRATION].messages[0]["K"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(k, vec![458.0, 0.01, 323.0, 0.0, 462.0, 237.0, 0.0, 0.0, 1.0]);
+
+    // The image decodes to the scenario's size, with a white dot at each feature.
+    for idx in [0, steps - 1] {
+        let img = &log[topics::IMAGE].messages[idx];
+        assert_eq!(img["format"], "png");
+        assert_eq!(img["frame_id"], "camera_optical");
+        let png = base64_decode(img["data"].as_str().unwrap()).unwrap();
+        let decoded = image::load_from_memory(&png).unwrap().to_luma8();
+        assert_eq!(decoded.dimensions(), (640, 480));
+        for p in &output.trace[idx].measured_px {
+            assert_eq!(decoded.get_pixel(p[0].round() as u32, p[1].round() as u32).0[0], 255);
+        }
+    }
+
+    // Plots: the figure set, SVG and PNG, non-empty.
+    for name in ["image_trajectories", "twist", "image_error", "depth_error", "camera_path"] {
+        let svg = dir.join("plots").join(format!("{name}.svg"));
+        let png = dir.join("plots").join(format!("{name}.png"));
+        assert!(files.plots.contains(&svg) && files.plots.contains(&png), "{name}");
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("<svg") && text.len() > 5000, "{name}.svg: {} bytes", text.len());
+        let img = image::open(&png).unwrap().to_rgb8();
+        let non_white = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+        assert!(non_white > 5000, "{name}.png has {non_white} non-white pixels");
+    }
+    assert!(!dir.join("plots/joints.svg").exists());
+
+    // GIF: frames at 10 per simulated second, each of the camera's size.
+    let (gif, frames) = files.gif.clone().unwrap();
+    assert_eq!(frames, (sim * 10.0).floor() as u64 + 1);
+    use image::AnimationDecoder;
+    let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap())).unwrap();
+    let decoded: Vec<image::Frame> = dec.into_frames().collect::<Result<_, _>>().unwrap();
+    assert_eq!(decoded.len() as u64, frames);
+    assert_eq!(decoded[0].buffer().dimensions(), (640, 480));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_that_ends_early_leaves_a_finalized_mcap() {
+    // The commanded twist exceeds the speed limit at the first step: `diverged`.
+    let s = sim1_with("rate_hz = 60.0", "rate_hz = 60.0\nmax_linear_speed = 1e-6");
+    let (output, files, dir) = record(&s, "early", false);
+    assert_eq!(output.summary.status, Status::Diverged);
+    let steps = output.trace.len();
+    assert_eq!(steps, 1);
+    let log = read_mcap(&files.mcap.unwrap().0);
+    assert_eq!(log[topics::TWIST].messages.len(), steps);
+    assert_eq!(log[topics::IMAGE].messages.len(), steps);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failed_offline_stage_still_gives_a_readable_mcap_and_plots() {
+    // Auxiliary view equal to the initial one: the decomposition stays ambiguous.
+    let s = sim1_with(
+        "position_m = [0.5, -0.5, -1.2]\neuler = \"zyz\"\nangles_deg = [135.0, 30.3, 0.0]",
+        "position_m = [-0.6, 0.7, -1.0]\neuler = \"zyz\"\nangles_deg = [-35.0, 40.0, 65.0]",
+    );
+    let (output, files, dir) = record(&s, "offline", false);
+    assert_ne!(output.summary.status, Status::Converged);
+    if output.offline.is_none() {
+        let log = read_mcap(&files.mcap.unwrap().0);
+        assert_eq!(log[topics::SCENE].messages.len(), 1);
+        assert!(!log.contains_key(topics::TWIST) || log[topics::TWIST].messages.is_empty());
+    }
+    assert!(dir.join("plots/image_trajectories.svg").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dropping_the_recorder_mid_run_finalizes_the_file() {
+    let s = Scenario::load(&scenario_path("sim1_planar.toml")).unwrap();
+    let output = run(&s, &RunOptions::default());
+    let dir = tmpdir("drop");
+    let path = dir.join("partial.mcap");
+    {
+        let mut rec = McapRecorder::create(&path).unwrap();
+        rec.on_start(&RunContext {
+            scenario: &s,
+            offline: output.offline.as_ref(),
+            dt: 1.0 / 60.0,
+            world_from_target: nalgebra::Isometry3::identity(),
+            scene: Vec::new(),
+        });
+        for step in &output.trace[..25] {
+            rec.on_step(step, &StepExtras::default());
+        }
+        // Dropped here without finish(), as when a run unwinds.
+    }
+    let log = read_mcap(&path);
+    assert_eq!(log[topics::TWIST].messages.len(), 25);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn recording_does_not_change_the_run() {
+    let s = Scenario::load(&scenario_path("sim2_planar.toml")).unwrap();
+    let plain = run(&s, &RunOptions::default());
+    let (recorded, _, dir) = record(&s, "same", false);
+    assert_eq!(plain.trace, recorded.trace);
+    assert_eq!(plain.summary.final_error.translation_norm_mm, recorded.summary.final_error.translation_norm_mm);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn monte_carlo_plot_is_written() {
+    let dir = tmpdir("mc");
+    let points: Vec<MonteCarloPoint> = (0..6)
+        .map(|i| {
+            let sigma = 0.2 * i as f64;
+            MonteCarloPoint {
+                sigma_px: sigma,
+                translation_mean: 2.0 * sigma,
+                translation_std: 0.5 * sigma,
+                rotation_mean: sigma,
+                rotation_std: 0.2 * sigma,
+            }
+        })
+        .collect();
+    let [svg, png] = write_monte_carlo_plot(&dir, &points, "%", "%").unwrap();
+    assert!(std::fs::read_to_string(svg).unwrap().contains("rotational error"));
+    let img = image::open(png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (1120, 460));
+    let _ = std::fs::remove_dir_all(&dir);
+}
