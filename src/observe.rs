@@ -98,7 +98,10 @@ impl ImageEllipse {
             .map(|i| {
                 let a = std::f64::consts::TAU * i as f64 / n as f64;
                 let (x, y) = (self.semi_axes[0] * a.cos(), self.semi_axes[1] * a.sin());
-                [self.center[0] + c * x - s * y, self.center[1] + s * x + c * y]
+                [
+                    self.center[0] + c * x - s * y,
+                    self.center[1] + s * x + c * y,
+                ]
             })
             .collect()
     }

@@ -60,9 +60,11 @@ impl RunObserver for RunProgress {
 pub fn sweep_progress(runs: u64, quiet: bool) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(runs), target(quiet));
     bar.set_style(
-        ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, eta {eta}")
-            .expect("a valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "sweep [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
     );
     bar
 }

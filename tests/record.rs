@@ -15,7 +15,9 @@ use servocell::run::{run, RunOptions, RunOutput, Status};
 use servocell::scenario::Scenario;
 
 fn scenario_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
 }
 
 fn tmpdir(tag: &str) -> PathBuf {
@@ -100,7 +102,11 @@ fn read_mcap(path: &Path) -> BTreeMap<String, TopicLog> {
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.expect("a valid message");
         count += 1;
-        let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
         let schema_json: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
         let value: Value = serde_json::from_slice(&m.data).expect("message is JSON");
         if let Err(e) = check_required(&schema_json, &value, &m.channel.topic) {
@@ -139,7 +145,10 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     let (path, stats) = files.mcap.clone().unwrap();
     assert_eq!(path, dir.join("run.mcap"));
     let log = read_mcap(&path);
-    assert_eq!(stats.messages, log.values().map(|l| l.messages.len() as u64).sum::<u64>());
+    assert_eq!(
+        stats.messages,
+        log.values().map(|l| l.messages.len() as u64).sum::<u64>()
+    );
 
     let expect = [
         (topics::IMAGE, "foxglove.CompressedImage"),
@@ -155,12 +164,17 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         (topics::PLANNER, "servocell.PlannerProgress"),
     ];
     for (topic, schema) in expect {
-        let l = log.get(topic).unwrap_or_else(|| panic!("no channel {topic}"));
+        let l = log
+            .get(topic)
+            .unwrap_or_else(|| panic!("no channel {topic}"));
         assert_eq!(l.schema, schema, "{topic}");
         assert_eq!(l.schema_encoding, "jsonschema");
         assert_eq!(l.message_encoding, "json");
     }
-    assert!(!log.contains_key(topics::JOINTS), "a free camera has no joints");
+    assert!(
+        !log.contains_key(topics::JOINTS),
+        "a free camera has no joints"
+    );
 
     // One message per control step, at the step's simulation time, increasing.
     for topic in [
@@ -189,7 +203,13 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         .collect();
     assert_eq!(cam_tf.len(), steps);
     // The last camera transform is the reached pose (world = target frame here).
-    let last = output.trace.last().unwrap().target_from_camera.translation.vector;
+    let last = output
+        .trace
+        .last()
+        .unwrap()
+        .target_from_camera
+        .translation
+        .vector;
     let t = &cam_tf[steps - 1]["translation"];
     for (i, k) in ["x", "y", "z"].iter().enumerate() {
         assert!((t[k].as_f64().unwrap() - last[i]).abs() < 1e-12);
@@ -200,16 +220,28 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     let actual = &log[topics::ACTUAL_PATH];
     let sim = output.summary.sim_time_s;
     let n = actual.messages.len();
-    assert!(n as f64 >= sim / 0.5 && n as f64 <= sim / 0.5 + 3.0, "{n} messages for {sim} s");
-    assert_eq!(actual.messages[n - 1]["poses"].as_array().unwrap().len(), steps);
+    assert!(
+        n as f64 >= sim / 0.5 && n as f64 <= sim / 0.5 + 3.0,
+        "{n} messages for {sim} s"
+    );
+    assert_eq!(
+        actual.messages[n - 1]["poses"].as_array().unwrap().len(),
+        steps
+    );
     assert_eq!(*actual.log_times.last().unwrap(), nanos(sim));
 
     // The planned path ends at the goal: d_i · ts_d(1) = t_f^i (Fig. 6.2).
-    let planned = log[topics::PLANNED_PATH].messages[0]["poses"].as_array().unwrap().clone();
+    let planned = log[topics::PLANNED_PATH].messages[0]["poses"]
+        .as_array()
+        .unwrap()
+        .clone();
     let end = &planned.last().unwrap()["position"];
     let goal = s.target_from_goal.translation.vector;
     for (i, k) in ["x", "y", "z"].iter().enumerate() {
-        assert!((end[k].as_f64().unwrap() - goal[i]).abs() < 1e-3, "planned end {end} vs goal {goal}");
+        assert!(
+            (end[k].as_f64().unwrap() - goal[i]).abs() < 1e-3,
+            "planned end {end} vs goal {goal}"
+        );
     }
 
     // Content equals the trace.
@@ -226,11 +258,17 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         .iter()
         .find(|c| c["metadata"][0]["key"] == "feature" && c["metadata"][0]["value"] == "0")
         .unwrap();
-    assert!((feature["position"]["x"].as_f64().unwrap() - (first.measured_px[0][0] + 0.5)).abs() < 1e-12);
+    assert!(
+        (feature["position"]["x"].as_f64().unwrap() - (first.measured_px[0][0] + 0.5)).abs()
+            < 1e-12
+    );
     assert_eq!(ann["points"].as_array().unwrap().len(), s.points.len());
     let depth = &log[topics::DEPTH].messages[steps - 1];
     let last_step = output.trace.last().unwrap();
-    assert_eq!(depth["true_m"][0].as_f64().unwrap(), last_step.depth_true[0]);
+    assert_eq!(
+        depth["true_m"][0].as_f64().unwrap(),
+        last_step.depth_true[0]
+    );
     assert_eq!(log[topics::PLANNER].messages[0]["s"].as_f64().unwrap(), 0.0);
 
     // Calibration: K of (6.1) with its skew.
@@ -240,7 +278,10 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         .iter()
         .map(|v| v.as_f64().unwrap())
         .collect();
-    assert_eq!(k, vec![458.0, 0.01, 323.0, 0.0, 462.0, 237.0, 0.0, 0.0, 1.0]);
+    assert_eq!(
+        k,
+        vec![458.0, 0.01, 323.0, 0.0, 462.0, 237.0, 0.0, 0.0, 1.0]
+    );
 
     // The image decodes to the scenario's size, with a white dot at each feature.
     for idx in [0, steps - 1] {
@@ -251,20 +292,41 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         let decoded = image::load_from_memory(&png).unwrap().to_luma8();
         assert_eq!(decoded.dimensions(), (640, 480));
         for p in &output.trace[idx].measured_px {
-            assert_eq!(decoded.get_pixel(p[0].round() as u32, p[1].round() as u32).0[0], 255);
+            assert_eq!(
+                decoded
+                    .get_pixel(p[0].round() as u32, p[1].round() as u32)
+                    .0[0],
+                255
+            );
         }
     }
 
     // Plots: the figure set, SVG and PNG, non-empty.
-    for name in ["image_trajectories", "twist", "image_error", "depth_error", "camera_path"] {
+    for name in [
+        "image_trajectories",
+        "twist",
+        "image_error",
+        "depth_error",
+        "camera_path",
+    ] {
         let svg = dir.join("plots").join(format!("{name}.svg"));
         let png = dir.join("plots").join(format!("{name}.png"));
-        assert!(files.plots.contains(&svg) && files.plots.contains(&png), "{name}");
+        assert!(
+            files.plots.contains(&svg) && files.plots.contains(&png),
+            "{name}"
+        );
         let text = std::fs::read_to_string(&svg).unwrap();
-        assert!(text.contains("<svg") && text.len() > 5000, "{name}.svg: {} bytes", text.len());
+        assert!(
+            text.contains("<svg") && text.len() > 5000,
+            "{name}.svg: {} bytes",
+            text.len()
+        );
         let img = image::open(&png).unwrap().to_rgb8();
         let non_white = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
-        assert!(non_white > 5000, "{name}.png has {non_white} non-white pixels");
+        assert!(
+            non_white > 5000,
+            "{name}.png has {non_white} non-white pixels"
+        );
     }
     assert!(!dir.join("plots/joints.svg").exists());
 
@@ -272,7 +334,10 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     let (gif, frames) = files.gif.clone().unwrap();
     assert_eq!(frames, (sim * 10.0).floor() as u64 + 1);
     use image::AnimationDecoder;
-    let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(std::fs::File::open(&gif).unwrap())).unwrap();
+    let dec = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
     let decoded: Vec<image::Frame> = dec.into_frames().collect::<Result<_, _>>().unwrap();
     assert_eq!(decoded.len() as u64, frames);
     assert_eq!(decoded[0].buffer().dimensions(), (640, 480));
@@ -342,7 +407,10 @@ fn recording_does_not_change_the_run() {
     let plain = run(&s, &RunOptions::default());
     let (recorded, _, dir) = record(&s, "same", false);
     assert_eq!(plain.trace, recorded.trace);
-    assert_eq!(plain.summary.final_error.translation_norm_mm, recorded.summary.final_error.translation_norm_mm);
+    assert_eq!(
+        plain.summary.final_error.translation_norm_mm,
+        recorded.summary.final_error.translation_norm_mm
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -362,7 +430,9 @@ fn monte_carlo_plot_is_written() {
         })
         .collect();
     let [svg, png] = write_monte_carlo_plot(&dir, &points, "%", "%").unwrap();
-    assert!(std::fs::read_to_string(svg).unwrap().contains("rotational error"));
+    assert!(std::fs::read_to_string(svg)
+        .unwrap()
+        .contains("rotational error"));
     let img = image::open(png).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (1120, 460));
     let _ = std::fs::remove_dir_all(&dir);

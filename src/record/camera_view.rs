@@ -32,12 +32,22 @@ pub fn synthetic_view(width: u32, height: u32, features_px: &[[f64; 2]]) -> Gray
 
 /// Encode as PNG with fast compression (the recorders encode one image per step).
 pub fn encode_png_gray(img: &GrayImage) -> Vec<u8> {
-    encode_png(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::L8)
+    encode_png(
+        img.as_raw(),
+        img.width(),
+        img.height(),
+        image::ExtendedColorType::L8,
+    )
 }
 
 /// Encode as PNG with fast compression.
 pub fn encode_png_rgb(img: &RgbImage) -> Vec<u8> {
-    encode_png(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
+    encode_png(
+        img.as_raw(),
+        img.width(),
+        img.height(),
+        image::ExtendedColorType::Rgb8,
+    )
 }
 
 fn encode_png(raw: &[u8], w: u32, h: u32, color: image::ExtendedColorType) -> Vec<u8> {
@@ -96,7 +106,12 @@ mod tests {
 
     #[test]
     fn synthetic_view_has_the_size_and_dots_where_the_features_are() {
-        let f = [[100.0, 100.0], [300.0, 120.0], [280.0, 300.0], [90.0, 280.0]];
+        let f = [
+            [100.0, 100.0],
+            [300.0, 120.0],
+            [280.0, 300.0],
+            [90.0, 280.0],
+        ];
         let img = synthetic_view(640, 480, &f);
         assert_eq!(img.dimensions(), (640, 480));
         for p in f {

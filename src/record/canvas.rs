@@ -50,7 +50,12 @@ pub fn draw_line<I: GenericImage>(img: &mut I, a: [f64; 2], b: [f64; 2], c: I::P
     let n = dx.abs().max(dy.abs()).ceil().min(1e5) as usize;
     for i in 0..=n {
         let t = if n == 0 { 0.0 } else { i as f64 / n as f64 };
-        put(img, (a[0] + t * dx).round() as i64, (a[1] + t * dy).round() as i64, c);
+        put(
+            img,
+            (a[0] + t * dx).round() as i64,
+            (a[1] + t * dy).round() as i64,
+            c,
+        );
     }
 }
 
@@ -122,7 +127,9 @@ fn convex_hull(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
             Box::new(p.iter().rev())
         };
         for &q in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(q);
@@ -144,10 +151,19 @@ mod tests {
         // Corners given out of order, plus an interior point.
         fill_convex_hull(
             &mut img,
-            &[[5.0, 5.0], [14.0, 14.0], [14.0, 5.0], [9.0, 9.0], [5.0, 14.0]],
+            &[
+                [5.0, 5.0],
+                [14.0, 14.0],
+                [14.0, 5.0],
+                [9.0, 9.0],
+                [5.0, 14.0],
+            ],
             white,
         );
-        let inside = img.enumerate_pixels().filter(|(_, _, p)| **p == white).count();
+        let inside = img
+            .enumerate_pixels()
+            .filter(|(_, _, p)| **p == white)
+            .count();
         assert_eq!(inside, 100);
         assert_eq!(*img.get_pixel(5, 5), white);
         assert_eq!(*img.get_pixel(14, 14), white);

@@ -46,7 +46,12 @@ pub struct Series {
 }
 
 impl Series {
-    pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>, style: Style, color: RGBColor) -> Self {
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        style: Style,
+        color: RGBColor,
+    ) -> Self {
         Self {
             label: label.into(),
             points,
@@ -125,7 +130,10 @@ impl Figure {
         let cols = self.columns.max(1).min(self.panels.len().max(1));
         let rows = self.panels.len().div_ceil(cols).max(1);
         let title = if self.title.is_empty() { 0 } else { 40 };
-        (self.panel_size.0 * cols as u32, self.panel_size.1 * rows as u32 + title)
+        (
+            self.panel_size.0 * cols as u32,
+            self.panel_size.1 * rows as u32 + title,
+        )
     }
 
     /// Write `dir/<name>.svg` and `dir/<name>.png`.
@@ -136,15 +144,19 @@ impl Figure {
         let svg = dir.join(format!("{}.svg", self.name));
         {
             let root = SVGBackend::new(&svg, size).into_drawing_area();
-            self.draw(&root).map_err(|e| std::io::Error::other(e.to_string()))?;
-            root.present().map_err(|e| std::io::Error::other(e.to_string()))?;
+            self.draw(&root)
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+            root.present()
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
         }
         let png = dir.join(format!("{}.png", self.name));
         let mut buf = vec![0u8; size.0 as usize * size.1 as usize * 3];
         {
             let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
-            self.draw(&root).map_err(|e| std::io::Error::other(e.to_string()))?;
-            root.present().map_err(|e| std::io::Error::other(e.to_string()))?;
+            self.draw(&root)
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+            root.present()
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
         }
         let img = image::RgbImage::from_raw(size.0, size.1, buf)
             .ok_or_else(|| std::io::Error::other("plot buffer size"))?;
@@ -152,7 +164,10 @@ impl Figure {
         Ok([svg, png])
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         root.fill(&WHITE)?;
         let area = if self.title.is_empty() {
             root.clone()
@@ -186,7 +201,10 @@ fn fit(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - 0.05 * w, hi + 0.05 * w)
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let bars = |s: &Series| match &s.style {
         Style::ErrorBars(h) => h.clone(),
         _ => vec![0.0; s.points.len()],
@@ -214,7 +232,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .y_label_area_size(60)
         .build_cartesian_2d(x.0..x.1, y0..y1)?;
     let fmt = |v: &f64| {
-        let v = v * sign;
+        let v = v * sign + 0.0;
         if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
             format!("{v:.1e}")
         } else {
@@ -243,10 +261,12 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             Style::Line => chart.draw_series(LineSeries::new(pts, style))?,
             Style::Dashed => chart.draw_series(DashedLineSeries::new(pts, 6, 4, style))?,
             Style::Markers(r) => chart.draw_series(
-                pts.iter().map(|q| Circle::new(*q, *r as i32, color.stroke_width(2))),
+                pts.iter()
+                    .map(|q| Circle::new(*q, *r as i32, color.stroke_width(2))),
             )?,
             Style::Crosses(r) => chart.draw_series(
-                pts.iter().map(|q| Cross::new(*q, *r as i32, color.stroke_width(2))),
+                pts.iter()
+                    .map(|q| Cross::new(*q, *r as i32, color.stroke_width(2))),
             )?,
             Style::ErrorBars(h) => {
                 // Vertical bars of ±h with short caps (plotters' `errorbar` feature is off).
@@ -255,8 +275,14 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                     let (lo, hi) = (sign * (q.1 - h), sign * (q.1 + h));
                     [
                         PathElement::new(vec![(q.0, lo), (q.0, hi)], color.stroke_width(2)),
-                        PathElement::new(vec![(q.0 - cap, lo), (q.0 + cap, lo)], color.stroke_width(2)),
-                        PathElement::new(vec![(q.0 - cap, hi), (q.0 + cap, hi)], color.stroke_width(2)),
+                        PathElement::new(
+                            vec![(q.0 - cap, lo), (q.0 + cap, lo)],
+                            color.stroke_width(2),
+                        ),
+                        PathElement::new(
+                            vec![(q.0 - cap, hi), (q.0 + cap, hi)],
+                            color.stroke_width(2),
+                        ),
                     ]
                 }))?;
                 chart.draw_series(LineSeries::new(pts, style))?
@@ -281,7 +307,10 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     Ok(())
 }
 
-fn draw_panel3<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel3) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_panel3<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel3,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let all = || p.series.iter().flat_map(|s| s.points.iter());
     // Equal scale on the three axes, so the path keeps its shape.
     let ranges = [
@@ -365,7 +394,9 @@ mod tests {
                     y_down: true,
                     series: vec![Series::new(
                         "sin",
-                        (0..50).map(|i| (i as f64 * 0.1, (i as f64 * 0.1).sin())).collect(),
+                        (0..50)
+                            .map(|i| (i as f64 * 0.1, (i as f64 * 0.1).sin()))
+                            .collect(),
                         Style::Line,
                         PALETTE[0],
                     )],
@@ -394,7 +425,10 @@ mod tests {
         let img = image::open(&png).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (600, 240));
         // Not blank: some dark pixels (axes, text, lines).
-        let dark = img.pixels().filter(|p| p.0.iter().all(|&c| c < 100)).count();
+        let dark = img
+            .pixels()
+            .filter(|p| p.0.iter().all(|&c| c < 100))
+            .count();
         assert!(dark > 500, "{dark} dark pixels");
         let _ = std::fs::remove_dir_all(&dir);
     }

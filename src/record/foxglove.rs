@@ -143,7 +143,12 @@ pub struct FrameTransform {
 }
 
 impl FrameTransform {
-    pub fn new(timestamp: Timestamp, parent: &str, child: &str, parent_from_child: &Isometry3<f64>) -> Self {
+    pub fn new(
+        timestamp: Timestamp,
+        parent: &str,
+        child: &str,
+        parent_from_child: &Isometry3<f64>,
+    ) -> Self {
         let p = Pose::from_isometry(parent_from_child);
         Self {
             timestamp,
@@ -185,7 +190,11 @@ impl CameraCalibration {
     /// From servocell's camera model. K carries the skew `f s_θ` of (2.26); the
     /// plumb-bob coefficients `c1, c2, c3, p1, p2` of (2.29) map to OpenCV's
     /// `(k1, k2, p1, p2, k3)`.
-    pub fn from_camera(timestamp: Timestamp, frame_id: &str, camera: &crate::geometry::Camera) -> Self {
+    pub fn from_camera(
+        timestamp: Timestamp,
+        frame_id: &str,
+        camera: &crate::geometry::Camera,
+    ) -> Self {
         let k = camera.intrinsics.matrix();
         let km = [
             k[(0, 0)],
@@ -402,33 +411,55 @@ fn time() -> Value {
         "time",
         &[
             ("sec", integer()),
-            ("nsec", json!({"type": "integer", "minimum": 0, "maximum": 999_999_999})),
+            (
+                "nsec",
+                json!({"type": "integer", "minimum": 0, "maximum": 999_999_999}),
+            ),
         ],
     )
 }
 fn vector3() -> Value {
-    object("foxglove.Vector3", &[("x", number()), ("y", number()), ("z", number())])
+    object(
+        "foxglove.Vector3",
+        &[("x", number()), ("y", number()), ("z", number())],
+    )
 }
 fn quaternion() -> Value {
     object(
         "foxglove.Quaternion",
-        &[("x", number()), ("y", number()), ("z", number()), ("w", number())],
+        &[
+            ("x", number()),
+            ("y", number()),
+            ("z", number()),
+            ("w", number()),
+        ],
     )
 }
 fn pose() -> Value {
-    object("foxglove.Pose", &[("position", vector3()), ("orientation", quaternion())])
+    object(
+        "foxglove.Pose",
+        &[("position", vector3()), ("orientation", quaternion())],
+    )
 }
 fn color() -> Value {
     object(
         "foxglove.Color",
-        &[("r", number()), ("g", number()), ("b", number()), ("a", number())],
+        &[
+            ("r", number()),
+            ("g", number()),
+            ("b", number()),
+            ("a", number()),
+        ],
     )
 }
 fn point2() -> Value {
     object("foxglove.Point2", &[("x", number()), ("y", number())])
 }
 fn metadata() -> Value {
-    array(object("foxglove.KeyValuePair", &[("key", string()), ("value", string())]))
+    array(object(
+        "foxglove.KeyValuePair",
+        &[("key", string()), ("value", string())],
+    ))
 }
 fn any_object() -> Value {
     json!({"type": "object"})
@@ -450,7 +481,11 @@ pub fn schema(name: &str) -> Option<Value> {
         ),
         "foxglove.PosesInFrame" => object(
             name,
-            &[("timestamp", time()), ("frame_id", string()), ("poses", array(pose()))],
+            &[
+                ("timestamp", time()),
+                ("frame_id", string()),
+                ("poses", array(pose())),
+            ],
         ),
         "foxglove.CameraCalibration" => object(
             name,
@@ -471,7 +506,10 @@ pub fn schema(name: &str) -> Option<Value> {
             &[
                 ("timestamp", time()),
                 ("frame_id", string()),
-                ("data", json!({"type": "string", "contentEncoding": "base64"})),
+                (
+                    "data",
+                    json!({"type": "string", "contentEncoding": "base64"}),
+                ),
                 ("format", string()),
             ],
         ),
@@ -515,7 +553,11 @@ pub fn schema(name: &str) -> Option<Value> {
             );
             object(
                 name,
-                &[("circles", array(circle)), ("points", array(points)), ("texts", array(text))],
+                &[
+                    ("circles", array(circle)),
+                    ("points", array(points)),
+                    ("texts", array(text)),
+                ],
             )
         }
         "foxglove.SceneUpdate" => {
@@ -544,7 +586,10 @@ pub fn schema(name: &str) -> Option<Value> {
                 "duration",
                 &[
                     ("sec", json!({"type": "integer"})),
-                    ("nsec", json!({"type": "integer", "minimum": 0, "maximum": 999_999_999})),
+                    (
+                        "nsec",
+                        json!({"type": "integer", "minimum": 0, "maximum": 999_999_999}),
+                    ),
                 ],
             );
             let entity = object(
@@ -566,7 +611,13 @@ pub fn schema(name: &str) -> Option<Value> {
                     ("models", array(any_object())),
                 ],
             );
-            object(name, &[("deletions", array(any_object())), ("entities", array(entity))])
+            object(
+                name,
+                &[
+                    ("deletions", array(any_object())),
+                    ("entities", array(entity)),
+                ],
+            )
         }
         _ => return None,
     };
@@ -619,8 +670,16 @@ pub fn base64_encode(bytes: &[u8]) -> String {
         let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
         out.push(A[(n >> 18) as usize & 63] as char);
         out.push(A[(n >> 12) as usize & 63] as char);
-        out.push(if c.len() > 1 { A[(n >> 6) as usize & 63] as char } else { '=' });
-        out.push(if c.len() > 2 { A[n as usize & 63] as char } else { '=' });
+        out.push(if c.len() > 1 {
+            A[(n >> 6) as usize & 63] as char
+        } else {
+            '='
+        });
+        out.push(if c.len() > 2 {
+            A[n as usize & 63] as char
+        } else {
+            '='
+        });
     }
     out
 }
@@ -708,7 +767,13 @@ mod tests {
         let c = CameraCalibration::from_camera(Timestamp::from_nanos(1_500_000_000), "cam", &cam);
         assert_eq!(c.k, [458.0, 0.01, 323.0, 0.0, 462.0, 237.0, 0.0, 0.0, 1.0]);
         assert_eq!(c.d, vec![0.1, 0.2, 0.01, 0.02, 0.3]);
-        assert_eq!(c.timestamp, Timestamp { sec: 1, nsec: 500_000_000 });
+        assert_eq!(
+            c.timestamp,
+            Timestamp {
+                sec: 1,
+                nsec: 500_000_000
+            }
+        );
         let v = serde_json::to_value(&c).unwrap();
         assert!(v.get("K").is_some() && v.get("D").is_some() && v.get("P").is_some());
     }

@@ -47,7 +47,8 @@ impl GifRecorder {
             return Err(err(format!("frame rate must be > 0, got {fps}")));
         }
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| err(format!("cannot create the folder: {e}")))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| err(format!("cannot create the folder: {e}")))?;
         }
         let file = File::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
         let mut encoder = GifEncoder::new_with_speed(BufWriter::new(file), QUANTIZATION_SPEED);
@@ -121,7 +122,12 @@ impl RunObserver for GifRecorder {
         self.next_frame_s += self.frame_period_s;
         let mut img = match extras.image {
             Some(i) => i.to_rgb(),
-            None => image::DynamicImage::ImageLuma8(synthetic_view(self.size.0, self.size.1, &step.measured_px)).to_rgb8(),
+            None => image::DynamicImage::ImageLuma8(synthetic_view(
+                self.size.0,
+                self.size.1,
+                &step.measured_px,
+            ))
+            .to_rgb8(),
         };
         draw_overlay(
             &mut img,
@@ -139,7 +145,8 @@ impl RunObserver for GifRecorder {
             match enc.encode_frame(Frame::from_parts(rgba, 0, 0, delay)) {
                 Ok(()) => self.frames += 1,
                 Err(e) => {
-                    self.error.get_or_insert(format!("cannot write a frame: {e}"));
+                    self.error
+                        .get_or_insert(format!("cannot write a frame: {e}"));
                     self.encoder = None;
                 }
             }

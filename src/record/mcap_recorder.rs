@@ -129,7 +129,8 @@ impl McapRecorder {
             reason,
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| err(format!("cannot create the folder: {e}")))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| err(format!("cannot create the folder: {e}")))?;
         }
         let file = File::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
         let writer = mcap::WriteOptions::new()
@@ -193,7 +194,9 @@ impl McapRecorder {
     }
 
     fn add_channel(&mut self, topic: &'static str, schema_name: &str, schema: &Value) {
-        let Some(w) = self.writer.as_mut() else { return };
+        let Some(w) = self.writer.as_mut() else {
+            return;
+        };
         let data = serde_json::to_vec(schema).expect("a JSON value serializes");
         let result = w
             .add_schema(schema_name, "jsonschema", &data)
@@ -207,7 +210,9 @@ impl McapRecorder {
     }
 
     fn write<T: Serialize>(&mut self, topic: &'static str, ns: u64, message: &T) {
-        let Some(&channel_id) = self.channels.ids.get(topic) else { return };
+        let Some(&channel_id) = self.channels.ids.get(topic) else {
+            return;
+        };
         if self.writer.is_none() {
             return;
         }
@@ -215,7 +220,9 @@ impl McapRecorder {
             Ok(d) => d,
             Err(e) => return self.fail(format!("{topic}: cannot serialize: {e}")),
         };
-        let Some(w) = self.writer.as_mut() else { return };
+        let Some(w) = self.writer.as_mut() else {
+            return;
+        };
         self.sequence = self.sequence.wrapping_add(1);
         let header = mcap::records::MessageHeader {
             channel_id,
@@ -270,7 +277,11 @@ impl McapRecorder {
                     ("error_m", fg::numbers()),
                 ],
             ),
-            (topics::PLANNER, "servocell.PlannerProgress", vec![("s", fg::scalar())]),
+            (
+                topics::PLANNER,
+                "servocell.PlannerProgress",
+                vec![("s", fg::scalar())],
+            ),
         ];
         for (topic, name, fields) in series {
             self.add_channel(topic, name, &fg::series_schema(name, &fields));
@@ -422,7 +433,11 @@ impl RunObserver for McapRecorder {
         let png = match extras.image {
             Some(CameraImage::Gray(img)) => encode_png_gray(img),
             Some(CameraImage::Rgb(img)) => encode_png_rgb(img),
-            None => encode_png_gray(&synthetic_view(camera.width, camera.height, &step.measured_px)),
+            None => encode_png_gray(&synthetic_view(
+                camera.width,
+                camera.height,
+                &step.measured_px,
+            )),
         };
         let image = fg::CompressedImage {
             timestamp: ts,
@@ -487,7 +502,9 @@ impl RunObserver for McapRecorder {
         }
 
         // The actual camera path, every ACTUAL_PATH_EVERY_S.
-        self.prepared.actual_path.push(Pose::from_isometry(&world_from_camera));
+        self.prepared
+            .actual_path
+            .push(Pose::from_isometry(&world_from_camera));
         let due = match self.prepared.last_actual_publish {
             None => true,
             Some(t) => step.time_s - t >= ACTUAL_PATH_EVERY_S - 1e-9,
@@ -543,12 +560,24 @@ fn annotations(
         }
     };
     for (j, p) in step.planned_px.iter().enumerate() {
-        a.circles
-            .push(circle(*p, 14.0, Color::TRANSPARENT, planned_color, "planned", j));
+        a.circles.push(circle(
+            *p,
+            14.0,
+            Color::TRANSPARENT,
+            planned_color,
+            "planned",
+            j,
+        ));
     }
     for (j, p) in step.measured_px.iter().enumerate() {
-        a.circles
-            .push(circle(*p, 6.0, measured_color, measured_color, "feature", j));
+        a.circles.push(circle(
+            *p,
+            6.0,
+            measured_color,
+            measured_color,
+            "feature",
+            j,
+        ));
     }
     let polyline = |pts: Vec<Point2>, kind: fg::PointsType, color: Color| fg::PointsAnnotation {
         timestamp: ts,
@@ -561,8 +590,11 @@ fn annotations(
         metadata: Vec::new(),
     };
     for path in planned_paths {
-        a.points
-            .push(polyline(path.clone(), fg::PointsType::LineStrip, path_color));
+        a.points.push(polyline(
+            path.clone(),
+            fg::PointsType::LineStrip,
+            path_color,
+        ));
     }
     for e in extras.ellipses {
         let pts = e.outline(36).into_iter().map(Point2::from_pixel).collect();

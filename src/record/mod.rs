@@ -14,13 +14,13 @@ pub mod plots;
 pub mod summary;
 pub mod trace;
 
+pub use gif::GifRecorder;
+pub use mcap_recorder::{McapRecorder, McapStats, RecordError};
+pub use outputs::{record_run, OutputOptions, RunFiles};
 pub use plan_files::write_plan;
+pub use plots::{write_monte_carlo_plot, write_run_plots, JointLog, MonteCarloPoint, RunPlotInput};
 pub use summary::{
     DepthSummary, FinalError, ImageErrorSummary, LostFeature, PlanSummary, ReconstructionSummary,
     Summary,
 };
 pub use trace::{write_trace_csv, StepRecord};
-pub use mcap_recorder::{McapRecorder, McapStats, RecordError};
-pub use gif::GifRecorder;
-pub use plots::{write_monte_carlo_plot, write_run_plots, JointLog, MonteCarloPoint, RunPlotInput};
-pub use outputs::{record_run, OutputOptions, RunFiles};

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::{
-    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats,
-    RecordError, RunPlotInput,
+    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats, RecordError,
+    RunPlotInput,
 };
 use crate::observe::RunObserver;
 use crate::progress::RunProgress;

@@ -55,7 +55,12 @@ pub fn write_run_plots(dir: &Path, input: &RunPlotInput<'_>) -> std::io::Result<
     Ok(files)
 }
 
-fn time_panel(title: &str, y_label: &str, trace: &[StepRecord], series: Vec<(String, Box<dyn Fn(&StepRecord) -> f64 + '_>)>) -> Panel {
+fn time_panel(
+    title: &str,
+    y_label: &str,
+    trace: &[StepRecord],
+    series: Vec<(String, Box<dyn Fn(&StepRecord) -> f64 + '_>)>,
+) -> Panel {
     Panel {
         title: title.to_owned(),
         x_label: "t [s]".to_owned(),
@@ -82,11 +87,19 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
     let (w, h) = (cam.width as f64, cam.height as f64);
     let mut series = vec![Series::new(
         "image bounds",
-        vec![(0.0, 0.0), (w - 1.0, 0.0), (w - 1.0, h - 1.0), (0.0, h - 1.0), (0.0, 0.0)],
+        vec![
+            (0.0, 0.0),
+            (w - 1.0, 0.0),
+            (w - 1.0, h - 1.0),
+            (0.0, h - 1.0),
+            (0.0, 0.0),
+        ],
         Style::Line,
         GREY,
     )];
     let n = input.scenario.points.len();
+    // Drawn after the executed trajectories, so that the dashes stay visible on top.
+    let mut planned = Vec::new();
     if let Some(plan) = input.offline.and_then(|o| o.plan.as_ref()).map(|c| &c.plan) {
         let tf = plan.duration();
         let mut paths = vec![Vec::with_capacity(SAMPLES); n];
@@ -98,7 +111,12 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
             }
         }
         for (j, p) in paths.into_iter().enumerate() {
-            series.push(Series::new(if j == 0 { "planned" } else { "" }, p, Style::Dashed, PLANNED));
+            planned.push(Series::new(
+                if j == 0 { "planned" } else { "" },
+                p,
+                Style::Dashed,
+                PLANNED,
+            ));
         }
     }
     for j in 0..n {
@@ -107,12 +125,28 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
             .iter()
             .map(|r| (r.measured_px[j][0], r.measured_px[j][1]))
             .collect();
-        series.push(Series::new(if j == 0 { "executed" } else { "" }, pts, Style::Line, EXECUTED));
+        series.push(Series::new(
+            if j == 0 { "executed" } else { "" },
+            pts,
+            Style::Line,
+            EXECUTED,
+        ));
     }
+    series.extend(planned);
     if let Some(o) = input.offline {
         let pts = |v: &[nalgebra::Vector2<f64>]| v.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();
-        series.push(Series::new("initial view", pts(&o.views.initial), Style::Markers(5), RGBColor(0, 0, 0)));
-        series.push(Series::new("goal view", pts(&o.views.goal), Style::Crosses(6), RGBColor(0, 150, 0)));
+        series.push(Series::new(
+            "initial view",
+            pts(&o.views.initial),
+            Style::Markers(5),
+            RGBColor(0, 0, 0),
+        ));
+        series.push(Series::new(
+            "goal view",
+            pts(&o.views.goal),
+            Style::Crosses(6),
+            RGBColor(0, 150, 0),
+        ));
     }
     Figure {
         name: "image_trajectories".into(),
@@ -138,7 +172,8 @@ fn twist(trace: &[StepRecord]) -> Figure {
             .iter()
             .enumerate()
             .map(|(i, n)| {
-                let f: Box<dyn Fn(&StepRecord) -> f64> = Box::new(move |r: &StepRecord| r.twist[off + i]);
+                let f: Box<dyn Fn(&StepRecord) -> f64> =
+                    Box::new(move |r: &StepRecord| r.twist[off + i]);
                 (n.to_string(), f)
             })
             .collect()
@@ -149,8 +184,18 @@ fn twist(trace: &[StepRecord]) -> Figure {
         columns: 1,
         panel_size: (820, 320),
         panels: vec![
-            PanelKind::Plot(time_panel("translational velocity", "v [m/s]", trace, comp(["vx", "vy", "vz"], 0))),
-            PanelKind::Plot(time_panel("angular velocity", "ω [rad/s]", trace, comp(["ωx", "ωy", "ωz"], 3))),
+            PanelKind::Plot(time_panel(
+                "translational velocity",
+                "v [m/s]",
+                trace,
+                comp(["vx", "vy", "vz"], 0),
+            )),
+            PanelKind::Plot(time_panel(
+                "angular velocity",
+                "ω [rad/s]",
+                trace,
+                comp(["ωx", "ωy", "ωz"], 3),
+            )),
         ],
     }
 }
@@ -204,7 +249,8 @@ fn camera_path(input: &RunPlotInput<'_>) -> Figure {
         let pts = (0..SAMPLES)
             .map(|i| {
                 let s = i as f64 / (SAMPLES - 1) as f64;
-                let p = sc.target_from_initial * nalgebra::Point3::from(plan.path.scaled_pose(s).translation.vector * d_i);
+                let p = sc.target_from_initial
+                    * nalgebra::Point3::from(plan.path.scaled_pose(s).translation.vector * d_i);
                 (p.x, p.y, p.z)
             })
             .collect();
@@ -264,7 +310,10 @@ fn camera_path(input: &RunPlotInput<'_>) -> Figure {
 }
 
 fn joints(joints: &[(f64, JointStates)]) -> Figure {
-    let names = joints.first().map(|j| j.1.names.clone()).unwrap_or_default();
+    let names = joints
+        .first()
+        .map(|j| j.1.names.clone())
+        .unwrap_or_default();
     let panel = |title: &str, y: &str, get: fn(&JointStates) -> &Vec<f64>, dashed_ref: bool| {
         let mut series = Vec::new();
         for (i, name) in names.iter().enumerate() {
@@ -296,7 +345,12 @@ fn joints(joints: &[(f64, JointStates)]) -> Figure {
         columns: 1,
         panel_size: (820, 360),
         panels: vec![
-            panel("positions (dashed: references)", "q [rad]", |j| &j.position, true),
+            panel(
+                "positions (dashed: references)",
+                "q [rad]",
+                |j| &j.position,
+                true,
+            ),
             panel("torques", "τ [N·m]", |j| &j.torque, false),
         ],
     }
@@ -324,7 +378,10 @@ pub fn write_monte_carlo_plot(
     translation_unit: &str,
     rotation_unit: &str,
 ) -> std::io::Result<[PathBuf; 2]> {
-    let panel = |title: &str, unit: &str, mean: fn(&MonteCarloPoint) -> f64, std: fn(&MonteCarloPoint) -> f64| {
+    let panel = |title: &str,
+                 unit: &str,
+                 mean: fn(&MonteCarloPoint) -> f64,
+                 std: fn(&MonteCarloPoint) -> f64| {
         PanelKind::Plot(Panel {
             title: title.into(),
             x_label: "pixel noise σ [px]".into(),
@@ -344,8 +401,18 @@ pub fn write_monte_carlo_plot(
         columns: 2,
         panel_size: (560, 420),
         panels: vec![
-            panel("(a) translational error", translation_unit, |p| p.translation_mean, |p| p.translation_std),
-            panel("(b) rotational error", rotation_unit, |p| p.rotation_mean, |p| p.rotation_std),
+            panel(
+                "(a) translational error",
+                translation_unit,
+                |p| p.translation_mean,
+                |p| p.translation_std,
+            ),
+            panel(
+                "(b) rotational error",
+                rotation_unit,
+                |p| p.rotation_mean,
+                |p| p.rotation_std,
+            ),
         ],
     }
     .write(dir)
