@@ -368,7 +368,8 @@ fn a_failed_offline_stage_still_gives_a_readable_mcap_and_plots() {
     );
     let (output, files, dir) = record(&s, "offline", false);
     assert_ne!(output.summary.status, Status::Converged);
-    if output.offline.is_none() {
+    assert!(output.offline.is_none(), "{:?}", output.summary.status);
+    {
         let log = read_mcap(&files.mcap.unwrap().0);
         assert_eq!(log[topics::SCENE].messages.len(), 1);
         assert!(!log.contains_key(topics::TWIST) || log[topics::TWIST].messages.is_empty());
