@@ -6,9 +6,11 @@
 
 pub mod control;
 pub mod geometry;
+pub mod observe;
 pub mod offline;
 pub mod planning;
 pub mod platform;
+pub mod progress;
 pub mod record;
 pub mod render;
 pub mod run;

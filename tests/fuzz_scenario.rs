@@ -1,0 +1,162 @@
+//! The scenario parser and validator under generated input: never a panic.
+//!
+//! Two generators: byte-level mutations of the shipped scenarios (flips, deletions,
+//! insertions of TOML punctuation and numbers), and structured variations that keep the
+//! TOML valid but put hostile values (NaN, ±inf, 0, negatives, huge numbers, empty or
+//! wrong-typed arrays) into every numeric field. `PROPTEST_CASES` raises the count; the
+//! default runs 100 000 cases in total.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use servocell::scenario::Scenario;
+
+fn shipped() -> Vec<String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut texts: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            (p.extension()? == "toml").then(|| std::fs::read_to_string(p).unwrap())
+        })
+        .collect();
+    texts.sort();
+    texts
+}
+
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+const TOKENS: &[&str] = &[
+    "=",
+    "[",
+    "]",
+    "[[",
+    "]]",
+    "{",
+    "}",
+    ",",
+    "\"",
+    "#",
+    "\n",
+    ".",
+    "nan",
+    "inf",
+    "-inf",
+    "-",
+    "0",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "true",
+    "\"zyz\"",
+    "\"rpy\"",
+    "[]",
+    "[[]]",
+    "[0.0, 0.0]",
+];
+
+#[derive(Debug, Clone)]
+enum Edit {
+    Delete { at: usize, len: usize },
+    Insert { at: usize, token: usize },
+    Flip { at: usize, byte: u8 },
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (any::<usize>(), 1usize..40).prop_map(|(at, len)| Edit::Delete { at, len }),
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Edit::Insert { at, token }),
+        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Edit::Flip { at, byte }),
+    ]
+}
+
+fn apply(text: &str, edits: &[Edit]) -> String {
+    let mut bytes = text.as_bytes().to_vec();
+    for e in edits {
+        let n = bytes.len().max(1);
+        match *e {
+            Edit::Delete { at, len } => {
+                let a = at % n;
+                let b = (a + len).min(bytes.len());
+                bytes.drain(a.min(bytes.len())..b);
+            }
+            Edit::Insert { at, token } => {
+                let a = (at % n).min(bytes.len());
+                bytes.splice(a..a, TOKENS[token].bytes());
+            }
+            Edit::Flip { at, byte } => {
+                if !bytes.is_empty() {
+                    let a = at % bytes.len();
+                    bytes[a] = byte;
+                }
+            }
+        }
+    }
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+const VALUES: &[&str] = &[
+    "nan",
+    "inf",
+    "-inf",
+    "0",
+    "0.0",
+    "-1.0",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "3",
+    "[]",
+    "\"x\"",
+    "[nan, nan, nan]",
+    "[1.0, 2.0]",
+    "[0.0, 0.0, 0.0]",
+    "true",
+];
+
+/// Replace the value of the `k`-th `key = value` line by a hostile value.
+fn replace_value(text: &str, k: usize, v: &str) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    let assignments: Vec<usize> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| !l.trim_start().starts_with('#') && l.contains(" = "))
+        .map(|(i, _)| i)
+        .collect();
+    if assignments.is_empty() {
+        return text.to_owned();
+    }
+    let i = assignments[k % assignments.len()];
+    let key = lines[i].split(" = ").next().unwrap();
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    out[i] = format!("{key} = {v}");
+    out.join("\n")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(80_000), failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_files_never_panic(which in any::<usize>(), edits in prop::collection::vec(edit(), 1..6)) {
+        let texts = shipped();
+        let text = apply(&texts[which % texts.len()], &edits);
+        let _ = Scenario::from_toml(&text, Path::new("fuzz.toml"));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(20_000), failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn hostile_values_never_panic_and_are_named(which in any::<usize>(), k in any::<usize>(), v in 0..VALUES.len()) {
+        let texts = shipped();
+        let text = replace_value(&texts[which % texts.len()], k, VALUES[v]);
+        if let Err(e) = Scenario::from_toml(&text, Path::new("fuzz.toml")) {
+            let msg = e.to_string();
+            prop_assert!(msg.starts_with("fuzz.toml: "), "message does not name the file: {msg}");
+        }
+    }
+}
