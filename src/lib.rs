@@ -4,6 +4,7 @@
 //!
 //! One module per stage of the data flow described in `DESIGN.md`.
 
+pub mod coaxial;
 pub mod control;
 pub mod geometry;
 pub mod offline;
@@ -13,4 +14,5 @@ pub mod record;
 pub mod run;
 pub mod scenario;
 pub mod sensing;
+pub mod sweep;
 pub mod twoview;

@@ -52,6 +52,22 @@ enum Command {
     },
     /// Check a scenario and say what is wrong, by field.
     Validate { scenario: PathBuf },
+    /// Monte Carlo noise sweep of a coaxial scenario (thesis Fig. 6.18), or `sweep merge DIR`.
+    Sweep {
+        /// The sweep file, or `merge` followed by the folder of shard files.
+        sweep: PathBuf,
+        /// With `merge`: the folder holding `trials-K-of-N.csv`.
+        dir: Option<PathBuf>,
+        /// Output folder (default: out/sweeps/<sweep file stem>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only shard K of N (0 ≤ K < N): trials with index mod N = K.
+        #[arg(long)]
+        shard: Option<servocell::sweep::Shard>,
+        /// Override the number of trials per noise level.
+        #[arg(long)]
+        trials: Option<usize>,
+    },
 }
 
 /// Print a line to stdout; a closed pipe (`servocell run … | head`) is not an error.
@@ -142,8 +158,73 @@ fn dispatch(command: Command) -> Result<ExitCode> {
                 ExitCode::from(1)
             })
         }
+        Command::Sweep {
+            sweep,
+            dir,
+            out,
+            shard,
+            trials,
+        } => {
+            use servocell::sweep;
+            if sweep.as_os_str() == "merge" {
+                let dir =
+                    dir.context("`servocell sweep merge DIR`: give the folder of the shard files")?;
+                let agg = sweep::merge(&dir, None)?;
+                for a in &agg {
+                    say!("σ = {:.2} px: {} trials, translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %", a.sigma_px, a.trials, a.translation_percent_mean, a.translation_percent_std, a.rotation_percent_mean, a.rotation_percent_std);
+                }
+                say!("wrote {}", dir.join("trials.csv").display());
+                return Ok(ExitCode::SUCCESS);
+            }
+            let mut sw = sweep::Sweep::load(&sweep)?;
+            if let Some(n) = trials {
+                anyhow::ensure!(n > 0, "--trials must be at least 1");
+                sw.file.trials = n;
+            }
+            let stem = sweep
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "sweep".into());
+            let dir = out.unwrap_or_else(|| Path::new("out").join("sweeps").join(stem));
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
+            let total = match shard {
+                Some(s) => (0..sw.len()).filter(|i| i % s.count == s.index).count(),
+                None => sw.len(),
+            };
+            let bar = indicatif::ProgressBar::new(total as u64);
+            let rows = sw.run(shard, &|| bar.inc(1));
+            bar.finish_and_clear();
+            match shard {
+                Some(s) => {
+                    let path = dir.join(format!("trials-{}-of-{}.csv", s.index, s.count));
+                    sweep::write_trials(&path, &rows)
+                        .with_context(|| format!("{}: cannot write", path.display()))?;
+                    say!("shard {}/{}: {} trials — wrote {} (combine with `servocell sweep merge {}`)", s.index, s.count, rows.len(), path.display(), dir.display());
+                }
+                None => {
+                    let path = dir.join("trials.csv");
+                    sweep::write_trials(&path, &rows)
+                        .with_context(|| format!("{}: cannot write", path.display()))?;
+                    let agg = sweep::aggregate(&rows);
+                    sweep::write_aggregate(&dir, &agg, None).with_context(|| {
+                        format!("{}: cannot write the aggregate", dir.display())
+                    })?;
+                    for a in &agg {
+                        say!("σ = {:.2} px: {} trials ({} failed), translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %", a.sigma_px, a.trials, a.failed, a.translation_percent_mean, a.translation_percent_std, a.rotation_percent_mean, a.rotation_percent_std);
+                    }
+                    say!("wrote {}", dir.display());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Plan { scenario, out } => {
             let s = load(&scenario, None)?;
+            anyhow::ensure!(
+                s.coaxial.is_none(),
+                "{}: `servocell plan` handles planar targets only in this build; `servocell run` plans and runs coaxial targets (the plan is in summary.json)",
+                scenario.display()
+            );
             let mut sensor = acquisition_sensor(&s);
             let task = prepare(&s, &mut sensor, true)
                 .with_context(|| format!("{}: off-line stage failed", scenario.display()))?;

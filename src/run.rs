@@ -7,6 +7,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
+use crate::coaxial::servo::{run_coaxial, CoaxialTask};
 use crate::control::{ControlError, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
 use crate::offline::{normalize_points, prepare, OfflineError, OfflineTask};
@@ -83,7 +84,7 @@ pub struct RunOutput {
 }
 
 /// Seeds of the independent random streams of a run, derived from the scenario seed.
-fn stream_seed(seed: u64, stream: u64) -> u64 {
+pub fn stream_seed(seed: u64, stream: u64) -> u64 {
     // SplitMix64 step: decorrelates the streams of neighbouring seeds.
     let mut z = seed.wrapping_add(stream.wrapping_mul(0x9E37_79B9_7F4A_7C15));
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -109,6 +110,9 @@ pub fn acquisition_sensor(scenario: &Scenario) -> ProjectedSensor {
 /// Run a scenario end to end. Never panics on a valid [`Scenario`]: every failure ends
 /// with a [`Status`] in the summary.
 pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
+    if let Some(task) = CoaxialTask::from_scenario(scenario, options.no_plan) {
+        return run_coaxial_scenario(scenario, &task);
+    }
     let wall = Instant::now();
     let sensing = scenario.sensing();
     let seed = scenario.file.seed;
@@ -144,6 +148,74 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
         summary,
         trace: run.trace,
         offline: Some(offline),
+    }
+}
+
+/// A coaxial-target scenario (thesis chapter 5) through [`run_coaxial`], reported in
+/// the same summary (with its `coaxial` section).
+fn run_coaxial_scenario(sc: &Scenario, task: &CoaxialTask) -> RunOutput {
+    let r = run_coaxial(task, true);
+    let c = r.coaxial.as_ref();
+    let summary = Summary {
+        scenario: sc.name.clone(),
+        status: r.status,
+        status_detail: r.detail.clone(),
+        platform: sc.file.platform.name().to_owned(),
+        sensing: sc.sensing().kind.name().to_owned(),
+        seed: sc.file.seed,
+        final_error: r.final_error.clone(),
+        image_error_px: ImageErrorSummary {
+            final_rms: r.final_rms_px,
+            max_tracking: r.max_tracking_px,
+            max_after_plan: r.max_after_plan_px,
+        },
+        plan: PlanSummary {
+            enabled: task.planning && c.is_some(),
+            variant: c
+                .map(|c| format!("coaxial_helix_{}", c.helix_axis))
+                .unwrap_or_else(|| "none".to_owned()),
+            requested: task.axis.name().to_owned(),
+            min_margin_px: c.and_then(|c| c.planned_min_margin_px),
+            feasible: c.and_then(|c| {
+                c.planned_min_margin_px
+                    .map(|m| m >= task.fov_margin_px && c.singular_planes.is_none_or(|s| s.clear()))
+            }),
+            duration_s: task.planning.then_some(task.duration_s),
+            reason: "coaxial helix of §5.1.3.2 about the requested axis; margins predicted with the self-calibrated K".to_owned(),
+            helix: None,
+            variants: Vec::new(),
+        },
+        reconstruction: None,
+        depth: DepthSummary {
+            adaptive: task.depth.adaptive,
+            scale_estimate: f64::NAN,
+            true_scale: task.target.reference_plane_in_camera(&task.target_from_initial).1,
+            scale_error_percent: f64::NAN,
+            target_size_estimate_m: f64::NAN,
+            target_size_true_m: f64::NAN,
+            final_depth_error_max_m: r
+                .trace
+                .last()
+                .map(|s| {
+                    s.depth_estimates
+                        .iter()
+                        .zip(&s.depth_true)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max)
+                })
+                .unwrap_or(f64::NAN),
+            observable: true,
+        },
+        lost_feature: None,
+        steps: r.steps,
+        sim_time_s: r.sim_time_s,
+        wall_time_s: r.wall_time_s,
+        coaxial: r.coaxial.clone(),
+    };
+    RunOutput {
+        summary,
+        trace: r.trace,
+        offline: None,
     }
 }
 
@@ -382,6 +454,7 @@ impl<'a> Runner<'a> {
             steps: self.steps,
             sim_time_s: self.time_s,
             wall_time_s,
+            coaxial: None,
         }
     }
 

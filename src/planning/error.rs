@@ -32,4 +32,7 @@ pub enum PlanningError {
     /// The required image margin must be a finite number of pixels.
     #[error("field-of-view margin must be a finite number of pixels, got {0}")]
     InvalidMargin(f64),
+    /// The helix axis of §5.1.3.2 cannot be built (the message says why).
+    #[error("helix axis: {0}")]
+    DegenerateAxis(String),
 }

@@ -16,6 +16,7 @@
 //! `C_i`, `M_E^G` mapping `E` to `G` with `R_E^G = Rz(−θ/2)` as printed in (4.67). With
 //! this reading the original helix is the constant-twist screw motion from `C_i` to `C_f`.
 
+pub mod coaxial_helix;
 mod error;
 pub mod fov;
 pub mod helix;
@@ -36,5 +37,5 @@ pub use reference::ReferencePath;
 pub use rotation::ReferenceRotation;
 pub use thesis_rule::ThesisRule;
 pub use time_law::QuinticTimeLaw;
-pub use trajectory::ImagePlan;
+pub use trajectory::{HomographyPath, ImagePlan};
 pub use variant::{HelixVariant, VariantChoice};

@@ -2,24 +2,46 @@
 
 use nalgebra::{DVector, Vector2, Vector3};
 
+use nalgebra::Matrix3;
+
 use super::{QuinticTimeLaw, ReferencePath};
 use crate::geometry::homogeneous;
+
+/// A planned scaled camera motion seen through the plane of the features: the reference
+/// Euclidean homography `H_d(s)` mapping `m̃_i` to the planned `m̃_d(s)` up to scale, and
+/// its derivative. Implemented by the §4.3 helix ([`ReferencePath`], (4.49)) and the
+/// §5.1.3.2 coaxial helix ([`super::coaxial_helix::CoaxialPath`], (5.13)).
+pub trait HomographyPath {
+    /// `H_d(s)`.
+    fn homography(&self, s: f64) -> Matrix3<f64>;
+    /// `dH_d/ds`.
+    fn homography_derivative(&self, s: f64) -> Matrix3<f64>;
+}
+
+impl HomographyPath for ReferencePath {
+    fn homography(&self, s: f64) -> Matrix3<f64> {
+        ReferencePath::homography(self, s)
+    }
+    fn homography_derivative(&self, s: f64) -> Matrix3<f64> {
+        ReferencePath::homography_derivative(self, s)
+    }
+}
 
 /// A complete off-line plan: the reference path, the time law and the initial image
 /// points. Eq. (4.43): `m̃_d(t) ∝ H_d(s(t)) m̃_i` for each point.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ImagePlan {
+pub struct ImagePlan<P = ReferencePath> {
     /// The reference motion and homography `H_d(s)`.
-    pub path: ReferencePath,
+    pub path: P,
     /// The time law `s(t)`.
     pub time_law: QuinticTimeLaw,
     /// Homogeneous normalized initial points `m̃_i = [x, y, 1]`.
     pub initial_points: Vec<Vector3<f64>>,
 }
 
-impl ImagePlan {
+impl<P: HomographyPath> ImagePlan<P> {
     /// A plan through the normalized initial points `m_i` (non-homogeneous).
-    pub fn new(path: ReferencePath, time_law: QuinticTimeLaw, m_i: &[Vector2<f64>]) -> Self {
+    pub fn new(path: P, time_law: QuinticTimeLaw, m_i: &[Vector2<f64>]) -> Self {
         Self {
             path,
             time_law,

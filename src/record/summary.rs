@@ -30,6 +30,10 @@ pub struct Summary {
     pub steps: u64,
     pub sim_time_s: f64,
     pub wall_time_s: f64,
+    /// Coaxial targets (thesis chapter 5): self-calibration, helix, errors in % of the
+    /// displacement.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coaxial: Option<crate::coaxial::servo::CoaxialSummary>,
 }
 
 /// Final pose error, thesis (6.6)–(6.7), camera w.r.t. the target frame.

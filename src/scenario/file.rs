@@ -61,6 +61,9 @@ pub struct CameraSpec {
 pub enum TargetKind {
     /// Coplanar points in the plane z = 0 of the target frame.
     Planar,
+    /// A solid of revolution about the z axis of the target frame: two coaxial circles
+    /// and a reference point on the first (thesis chapter 5).
+    Coaxial,
 }
 
 /// `[target]`: the feature points in the target frame.
@@ -73,6 +76,15 @@ pub struct TargetSpec {
     /// Shortcut: the four corners of a square of this side, centred at the origin,
     /// in the order (−,−), (+,−), (+,+), (−,+).
     pub square_side_m: Option<f64>,
+    /// Coaxial targets: the two circles `{ radius, height }` (m) on the z axis; the
+    /// object is the solid frustum between them (self-occlusion). The first carries
+    /// the reference point.
+    pub circles: Option<Vec<crate::coaxial::Circle>>,
+    /// Coaxial targets: azimuth of the reference point on the first circle, degrees
+    /// from the x axis of the target frame.
+    pub reference_azimuth_deg: Option<f64>,
+    /// Coaxial targets: sample points per rim before self-occlusion (default 100).
+    pub points_per_rim: Option<usize>,
 }
 
 /// One camera pose w.r.t. the target frame.
@@ -132,6 +144,9 @@ pub struct PlannerSpec {
     pub variant: VariantChoice,
     /// Points must stay this many pixels inside the image along the planned paths.
     pub fov_margin_px: f64,
+    /// Coaxial targets: the helix axis of §5.1.3.2, `target` (default) or
+    /// `instantaneous` (the rotation axis of the motion, as in §4.3).
+    pub helix_axis: crate::planning::coaxial_helix::HelixAxisChoice,
 }
 
 impl Default for PlannerSpec {
@@ -141,6 +156,7 @@ impl Default for PlannerSpec {
             duration_s: 10.0,
             variant: VariantChoice::Auto,
             fov_margin_px: 10.0,
+            helix_axis: Default::default(),
         }
     }
 }

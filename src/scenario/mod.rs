@@ -77,6 +77,9 @@ pub struct Scenario {
     pub target_from_auxiliary: Option<Isometry3<f64>>,
     /// Convention in which the final attitude error is reported (the goal pose's).
     pub goal_euler: EulerConvention,
+    /// The solid-of-revolution target (`target.kind = "coaxial"`); `points` then holds
+    /// its reference quadrangle `P_r, O₁, O₂, Q_r`.
+    pub coaxial: Option<crate::coaxial::CoaxialTarget>,
 }
 
 impl Scenario {
@@ -111,7 +114,16 @@ impl Scenario {
             errs.push(fe("name", format!("`{name}` cannot name an output folder")));
         }
         let camera = check_camera(&file.camera, &mut errs);
-        let points = check_target(&file.target, &mut errs);
+        let coaxial = if file.target.kind == TargetKind::Coaxial {
+            check_coaxial(&file.target, &mut errs)
+        } else {
+            None
+        };
+        let points = if file.target.kind == TargetKind::Coaxial {
+            coaxial.map(|c| c.quadrangle().to_vec())
+        } else {
+            check_target(&file.target, &mut errs)
+        };
         let initial = check_pose(&file.poses.initial, "poses.initial", &mut errs);
         let goal = check_pose(&file.poses.goal, "poses.goal", &mut errs);
         let auxiliary = file
@@ -137,6 +149,31 @@ impl Scenario {
                 "sensing.kind",
                 "`rendered` is not available in this build yet (only `projected`)".into(),
             ));
+        }
+        if let (Some(camera), Some(target)) = (&camera, &coaxial) {
+            if camera.distortion.is_some() {
+                errs.push(fe(
+                    "camera.distortion",
+                    "coaxial targets assume an undistorted pinhole camera (the self-calibration estimates K only)".into(),
+                ));
+            }
+            for (field, pose) in [("poses.initial", initial), ("poses.goal", goal)] {
+                if let Some(pose) = pose {
+                    let mut s = crate::coaxial::sensor::CoaxialSensor::new(
+                        camera.clone(),
+                        *target,
+                        file.target.points_per_rim.unwrap_or(100),
+                        0.0,
+                        0,
+                    );
+                    if let Err(e) = s.measure(&pose) {
+                        errs.push(fe(
+                            field,
+                            format!("the coaxial target cannot be measured in this view: {e}"),
+                        ));
+                    }
+                }
+            }
         }
         // Visibility of the target in the three views.
         if let (Some(camera), Some(points)) = (&camera, &points) {
@@ -179,6 +216,7 @@ impl Scenario {
             target_from_initial: initial.expect("checked"),
             target_from_goal: goal.expect("checked"),
             target_from_auxiliary: auxiliary.flatten(),
+            coaxial,
             file,
         })
     }
@@ -300,6 +338,44 @@ fn check_camera(c: &CameraSpec, errs: &mut Vec<FieldError>) -> Option<Camera> {
         height: c.height,
         distortion: c.distortion.filter(|d| !d.is_identity()),
     })
+}
+
+fn check_coaxial(
+    t: &TargetSpec,
+    errs: &mut Vec<FieldError>,
+) -> Option<crate::coaxial::CoaxialTarget> {
+    if t.points.is_some() || t.square_side_m.is_some() {
+        errs.push(fe(
+            "target",
+            "a coaxial target is described by `circles` and `reference_azimuth_deg`, not `points` or `square_side_m`".into(),
+        ));
+    }
+    if t.points_per_rim.is_some_and(|n| n < 10) {
+        errs.push(fe("target.points_per_rim", "must be at least 10".into()));
+    }
+    let Some(circles) = &t.circles else {
+        errs.push(fe(
+            "target.circles",
+            "missing: two circles `{ radius, height }`".into(),
+        ));
+        return None;
+    };
+    if circles.len() != 2 {
+        errs.push(fe(
+            "target.circles",
+            format!("exactly two circles are needed, got {}", circles.len()),
+        ));
+        return None;
+    }
+    let target = crate::coaxial::CoaxialTarget {
+        circles: [circles[0], circles[1]],
+        reference_azimuth: t.reference_azimuth_deg.unwrap_or(0.0).to_radians(),
+    };
+    let problems = target.problems();
+    for (field, reason) in &problems {
+        errs.push(fe(&format!("target.{field}"), reason.clone()));
+    }
+    problems.is_empty().then_some(target)
 }
 
 fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3<f64>>> {

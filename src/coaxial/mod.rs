@@ -1,0 +1,30 @@
+//! Servoing on solids of revolution (thesis chapter 5): two coaxial circles plus one
+//! reference point, the camera self-calibrated from the initial and goal views.
+//!
+//! - [`target`]: the target model (§5.1.1), the reference quadrangle, self-occlusion;
+//! - [`conic`]: image of a circle, `fit_conic_direct`, line/conic intersections, pencils;
+//! - [`imaged`]: `l_∞`, `v_∞`, `l_s`, `i`, `j`, `o₁`, `o₂`, `v_r`, `q_r` (§5.1.2.1, (5.1)–(5.2));
+//! - [`calibration`]: `K` from two views (§5.1.2.2, (5.3)–(5.5));
+//! - [`reconstruction`]: scaled pose from the quadrangles (§5.1.2.3, (5.6)–(5.7));
+//! - [`sensor`]: the projected measurement of the rims (points, noise, fit);
+//! - [`servo`]: the free-camera loop on the quadrangle vertices (§5.1.3.1, (5.8)–(5.11)).
+//!
+//! The planner of §5.1.3.2 is [`crate::planning::coaxial_helix`].
+
+pub mod calibration;
+pub mod conic;
+pub mod imaged;
+pub mod reconstruction;
+pub mod sensor;
+pub mod servo;
+pub mod target;
+
+pub use calibration::{
+    calibrate, intrinsics_from_iac, relative_errors, CalibrationError, SelfCalibration, RANK_TOL,
+};
+pub use conic::{fit_conic_direct, project_circle, ConicFitError};
+pub use imaged::{
+    axis_candidates, imaged_target, AxisGeometry, ImagedCandidates, ImagedError, ImagedTarget,
+};
+pub use reconstruction::{reconstruct, CoaxialError, CoaxialReconstruction};
+pub use target::{Circle, CoaxialTarget};

@@ -1,0 +1,116 @@
+//! Projected sensing of a coaxial target (thesis §6.1.2): sample each rim at evenly
+//! spaced azimuths, keep the points that the object does not hide (see
+//! [`super::target`]) and that fall inside the image, project them, add zero-mean
+//! Gaussian pixel noise and fit an ellipse to each rim ([`fit_conic_direct`]); the
+//! reference point is projected and perturbed likewise.
+
+use nalgebra::{Isometry3, Matrix3, Vector2};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use super::conic::fit_conic_direct;
+use super::target::CoaxialTarget;
+use crate::geometry::Camera;
+
+/// Fewest visible points accepted on a rim.
+pub const MIN_RIM_POINTS: usize = 10;
+
+/// One measurement: the ellipses `C₁`, `C₂` (pixels) and the reference point `p_r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoaxialMeasurement {
+    pub conics: [Matrix3<f64>; 2],
+    pub reference_px: Vector2<f64>,
+}
+
+/// Why a view could not be measured.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CoaxialLost {
+    #[error("rim {rim}: only {visible} of its sample points are visible and in the image (at least {MIN_RIM_POINTS} needed)")]
+    Rim { rim: usize, visible: usize },
+    #[error("the reference point is hidden by the object, behind the camera or outside the image")]
+    Reference,
+    #[error("rim {rim}: ellipse fit failed: {reason}")]
+    Fit { rim: usize, reason: String },
+}
+
+/// The projected sensor of a coaxial target.
+#[derive(Debug, Clone)]
+pub struct CoaxialSensor {
+    pub camera: Camera,
+    pub target: CoaxialTarget,
+    /// Sample points per rim (before occlusion).
+    pub points_per_rim: usize,
+    noise: Option<Normal<f64>>,
+    rng: ChaCha8Rng,
+}
+
+impl CoaxialSensor {
+    pub fn new(
+        camera: Camera,
+        target: CoaxialTarget,
+        points_per_rim: usize,
+        sigma_px: f64,
+        seed: u64,
+    ) -> Self {
+        Self {
+            camera,
+            target,
+            points_per_rim,
+            noise: (sigma_px > 0.0).then(|| Normal::new(0.0, sigma_px).expect("finite sigma")),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
+    }
+
+    fn noisy(&mut self, mut p: Vector2<f64>) -> Vector2<f64> {
+        if let Some(n) = &self.noise {
+            p.x += n.sample(&mut self.rng);
+            p.y += n.sample(&mut self.rng);
+        }
+        p
+    }
+
+    /// Measure the target from `target_from_camera`.
+    pub fn measure(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<CoaxialMeasurement, CoaxialLost> {
+        let cft = target_from_camera.inverse();
+        let mut conics = [Matrix3::zeros(); 2];
+        for (rim, conic) in conics.iter_mut().enumerate() {
+            let pts: Vec<Vector2<f64>> = self
+                .target
+                .visible_rim(rim, self.points_per_rim, target_from_camera)
+                .iter()
+                .filter_map(|p| self.camera.project(&(cft * p)))
+                .filter(|px| self.camera.border_margin(*px) >= 0.0)
+                .collect();
+            if pts.len() < MIN_RIM_POINTS {
+                return Err(CoaxialLost::Rim {
+                    rim,
+                    visible: pts.len(),
+                });
+            }
+            let pts: Vec<Vector2<f64>> = pts.into_iter().map(|p| self.noisy(p)).collect();
+            *conic = fit_conic_direct(&pts).map_err(|e| CoaxialLost::Fit {
+                rim,
+                reason: e.to_string(),
+            })?;
+        }
+        let c = nalgebra::Point3::from(target_from_camera.translation.vector);
+        let phi = self.target.reference_azimuth;
+        if !self.target.rim_point_visible(0, phi, &c) {
+            return Err(CoaxialLost::Reference);
+        }
+        let px = self
+            .camera
+            .project(&(cft * self.target.reference_point()))
+            .filter(|px| self.camera.border_margin(*px) >= 0.0)
+            .ok_or(CoaxialLost::Reference)?;
+        let reference_px = self.noisy(px);
+        Ok(CoaxialMeasurement {
+            conics,
+            reference_px,
+        })
+    }
+}

@@ -1,0 +1,501 @@
+//! A positioning task on a coaxial target with the free-flying camera (thesis §5.1.3,
+//! §6.1.2): off-line, the goal and initial views are measured, `K` is self-calibrated,
+//! the quadrangle plane reconstructed and the coaxial helix planned; on-line, each
+//! frame the rims and the reference point are measured, the quadrangle is rebuilt with
+//! `ω̂` and normalized with `K̂` (5.8), and the IBVS law (5.11) drives the camera along
+//! the planned quadrangle trajectories, with the depth estimation of the point case.
+
+use std::time::Instant;
+
+use nalgebra::{Isometry3, Vector2};
+use serde::Serialize;
+
+use super::calibration::{relative_errors, RANK_TOL};
+use super::imaged::{axis_candidates, imaged_target, ImagedTarget};
+use super::reconstruction::{back_projected_plane_normal, reconstruct, CoaxialReconstruction};
+use super::sensor::{CoaxialLost, CoaxialSensor};
+use super::target::CoaxialTarget;
+use crate::control::{ControlError, DepthEstimator, DepthSettings, IbvsLaw};
+use crate::geometry::{rotation_angle, Camera, EulerConvention, Intrinsics};
+use crate::planning::coaxial_helix::{
+    singular_planes, AxisLine, CoaxialPath, HelixAxisChoice, SingularPlanes,
+};
+use crate::planning::{ImagePlan, QuinticTimeLaw};
+use crate::platform::{FreeCamera, Platform};
+use crate::record::{FinalError, StepRecord};
+use crate::run::{final_error, stream_seed, Status};
+use crate::scenario::{ControlSpec, StopSpec};
+use crate::twoview::PlanarOptions;
+
+/// Everything a coaxial positioning task needs (built from a scenario, or by a sweep).
+#[derive(Debug, Clone)]
+pub struct CoaxialTask {
+    pub name: String,
+    /// The true camera (its intrinsics are only used to project, never by the method).
+    pub camera: Camera,
+    pub target: CoaxialTarget,
+    pub target_from_initial: Isometry3<f64>,
+    pub target_from_goal: Isometry3<f64>,
+    pub goal_euler: EulerConvention,
+    pub points_per_rim: usize,
+    /// σ (px) of the noise of the off-line views and of the on-line frames.
+    pub offline_noise_px: f64,
+    pub online_noise_px: f64,
+    pub seed: u64,
+    pub planning: bool,
+    pub duration_s: f64,
+    pub axis: HelixAxisChoice,
+    pub fov_margin_px: f64,
+    pub control: ControlSpec,
+    pub depth: DepthSettings,
+    pub stop: StopSpec,
+}
+
+impl CoaxialTask {
+    /// The task of a coaxial-target scenario (`None` for other targets).
+    pub fn from_scenario(sc: &crate::scenario::Scenario, no_plan: bool) -> Option<Self> {
+        let target = sc.coaxial?;
+        let sensing = sc.sensing();
+        let planner = sc.planner();
+        Some(Self {
+            name: sc.name.clone(),
+            camera: sc.camera.clone(),
+            target,
+            target_from_initial: sc.target_from_initial,
+            target_from_goal: sc.target_from_goal,
+            goal_euler: sc.goal_euler,
+            points_per_rim: sc.file.target.points_per_rim.unwrap_or(100),
+            offline_noise_px: sensing
+                .offline_pixel_noise_px
+                .unwrap_or(sensing.pixel_noise_px),
+            online_noise_px: sensing.pixel_noise_px,
+            seed: sc.file.seed,
+            planning: planner.enabled && !no_plan,
+            duration_s: planner.duration_s,
+            axis: planner.helix_axis,
+            fov_margin_px: planner.fov_margin_px,
+            control: sc.control().clone(),
+            depth: *sc.depth(),
+            stop: sc.stop().clone(),
+        })
+    }
+}
+
+/// The coaxial part of the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct CoaxialSummary {
+    /// `K̂` as `[fx, fy, skew, cx, cy]` and its relative errors (skew relative to fx).
+    pub k_estimate: [f64; 5],
+    pub k_true: [f64; 5],
+    pub k_relative_error: [f64; 5],
+    pub calibration_residual: f64,
+    pub calibration_conditioning: f64,
+    /// Translational / rotational positioning error in % of the camera displacement
+    /// (thesis §6.1.2.2, Fig. 6.18).
+    pub translation_error_percent: f64,
+    pub rotation_error_percent: f64,
+    pub displacement_m: f64,
+    pub displacement_deg: f64,
+    pub helix_axis: String,
+    pub helix_radius_initial: Option<f64>,
+    pub helix_radius_final: Option<f64>,
+    pub helix_angle_deg: Option<f64>,
+    /// Predicted smallest margin of the planned quadrangle vertices (px, with `K̂`).
+    pub planned_min_margin_px: Option<f64>,
+    pub singular_planes: Option<SingularPlanes>,
+    /// Scaled-pose reconstruction errors against ground truth.
+    pub rotation_error_deg: f64,
+    pub normal_error_deg: f64,
+    pub scaled_translation_rel_error: f64,
+}
+
+/// What a coaxial run produced.
+#[derive(Debug, Clone)]
+pub struct CoaxialRun {
+    pub status: Status,
+    pub detail: String,
+    pub final_error: FinalError,
+    pub coaxial: Option<CoaxialSummary>,
+    pub trace: Vec<StepRecord>,
+    pub steps: u64,
+    pub sim_time_s: f64,
+    pub wall_time_s: f64,
+    pub final_rms_px: f64,
+    pub max_tracking_px: f64,
+    pub max_after_plan_px: f64,
+    pub reached: Isometry3<f64>,
+}
+
+fn k_vec(k: &Intrinsics) -> [f64; 5] {
+    [k.fx, k.fy, k.skew, k.cx, k.cy]
+}
+
+/// The off-line stage: views, self-calibration, reconstruction, plan.
+struct Offline {
+    rec: CoaxialReconstruction,
+    plan: Option<ImagePlan<CoaxialPath>>,
+    initial_normalized: Vec<Vector2<f64>>,
+    goal_normalized: Vec<Vector2<f64>>,
+    singular: Option<SingularPlanes>,
+    margin: Option<f64>,
+}
+
+fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
+    let mut sensor = CoaxialSensor::new(
+        task.camera.clone(),
+        task.target,
+        task.points_per_rim,
+        task.offline_noise_px,
+        stream_seed(task.seed, 0),
+    );
+    let lost = |view: &str, e: CoaxialLost| (Status::FeaturesLost, format!("{view} view: {e}"));
+    let goal = sensor
+        .measure(&task.target_from_goal)
+        .map_err(|e| lost("goal", e))?;
+    let initial = sensor
+        .measure(&task.target_from_initial)
+        .map_err(|e| lost("initial", e))?;
+    let cand = |m: &super::sensor::CoaxialMeasurement, view: &str| {
+        axis_candidates(&m.conics[0], &m.conics[1])
+            .map_err(|e| (Status::ReconstructionFailed, format!("{view} view: {e}")))
+    };
+    let (ci, cf) = (cand(&initial, "initial")?, cand(&goal, "goal")?);
+    let noisy = task.offline_noise_px > 0.0;
+    let options = PlanarOptions {
+        accept_ambiguous_pure_rotation_normal: true,
+        pure_rotation_tol: if noisy { 1e-3 } else { 1e-10 },
+        pure_translation_tol_rad: if noisy { 1e-3 } else { 1e-6 },
+        min_normal_margin_rad: if noisy { 0.0 } else { 1e-6 },
+    };
+    let rec = reconstruct(
+        (&ci, initial.reference_px),
+        (&cf, goal.reference_px),
+        RANK_TOL,
+        &options,
+    )
+    .map_err(|e| (Status::ReconstructionFailed, e.to_string()))?;
+    let k = rec.calibration.intrinsics;
+    let norm = |q: &ImagedTarget| -> Vec<Vector2<f64>> {
+        q.quadrangle
+            .iter()
+            .map(|x| {
+                let m = k.inverse() * x;
+                Vector2::new(m.x / m.z, m.y / m.z)
+            })
+            .collect()
+    };
+    let initial_normalized = norm(&rec.initial);
+    let goal_normalized = norm(&rec.goal);
+    let (mut plan, mut singular, mut margin) = (None, None, None);
+    if task.planning {
+        let sol = rec.planar.solution;
+        let r_f_i = sol.rotation_initial_from_goal();
+        let ts = sol.ts_initial_from_goal();
+        let axis = match task.axis {
+            HelixAxisChoice::Target => {
+                let km = k.matrix();
+                let n_i = back_projected_plane_normal(&km, &rec.initial.axis.symmetry_axis);
+                let n_f = r_f_i * back_projected_plane_normal(&km, &rec.goal.axis.symmetry_axis);
+                AxisLine::from_axial_planes(&n_i, &n_f, &ts).or_else(|_| {
+                    let [o1, o2] = rec.centres_scaled;
+                    AxisLine::new(o1, o1 - o2)
+                })
+            }
+            HelixAxisChoice::Instantaneous => AxisLine::screw_axis(&r_f_i, &ts),
+        }
+        .map_err(|e| (Status::PlanningFailed, e.to_string()))?;
+        let path = CoaxialPath::new(&r_f_i, &ts, &sol.normal_initial, axis, task.axis)
+            .map_err(|e| (Status::PlanningFailed, e.to_string()))?;
+        let law = QuinticTimeLaw::new(task.duration_s)
+            .map_err(|e| (Status::PlanningFailed, e.to_string()))?;
+        let p = ImagePlan::new(path, law, &initial_normalized);
+        singular = Some(singular_planes(&path, &rec.centres_scaled, 400));
+        let mut camera_hat = task.camera.clone();
+        camera_hat.intrinsics = k;
+        camera_hat.distortion = None;
+        let mut worst = f64::INFINITY;
+        for j in 0..=400 {
+            let t = task.duration_s * j as f64 / 400.0;
+            for (m, z) in p.features(t).iter().zip(p.depth_ratios(t)) {
+                let b = if z > 0.0 {
+                    camera_hat.border_margin(camera_hat.normalized_to_pixel(*m))
+                } else {
+                    f64::NEG_INFINITY
+                };
+                worst = worst.min(b);
+            }
+        }
+        margin = Some(worst);
+        plan = Some(p);
+    }
+    Ok(Offline {
+        rec,
+        plan,
+        initial_normalized,
+        goal_normalized,
+        singular,
+        margin,
+    })
+}
+
+/// Run the task end to end. Never panics on a valid task.
+pub fn run_coaxial(task: &CoaxialTask, keep_trace: bool) -> CoaxialRun {
+    let wall = Instant::now();
+    let mut platform = FreeCamera::new(task.target_from_initial);
+    let mut out = CoaxialRun {
+        status: Status::Timeout,
+        detail: String::new(),
+        final_error: final_error(
+            &task.target_from_goal,
+            &task.target_from_initial,
+            task.goal_euler,
+        ),
+        coaxial: None,
+        trace: Vec::new(),
+        steps: 0,
+        sim_time_s: 0.0,
+        wall_time_s: 0.0,
+        final_rms_px: f64::NAN,
+        max_tracking_px: 0.0,
+        max_after_plan_px: 0.0,
+        reached: task.target_from_initial,
+    };
+    let off = match offline(task) {
+        Ok(o) => o,
+        Err((status, detail)) => {
+            out.status = status;
+            out.detail = detail;
+            out.wall_time_s = wall.elapsed().as_secs_f64();
+            return out;
+        }
+    };
+    servo(task, &off, &mut platform, &mut out, keep_trace);
+    let reached = platform.target_from_camera();
+    out.reached = reached;
+    out.final_error = final_error(&task.target_from_goal, &reached, task.goal_euler);
+    out.coaxial = Some(summary(task, &off, &reached));
+    out.wall_time_s = wall.elapsed().as_secs_f64();
+    out
+}
+
+fn summary(task: &CoaxialTask, off: &Offline, reached: &Isometry3<f64>) -> CoaxialSummary {
+    let (g, i) = (&task.target_from_goal, &task.target_from_initial);
+    let displacement_m = (g.translation.vector - i.translation.vector).norm();
+    let displacement = rotation_angle(
+        &(g.rotation.inverse() * i.rotation)
+            .to_rotation_matrix()
+            .into_inner(),
+    );
+    let e_t = (g.translation.vector - reached.translation.vector).norm();
+    let e_r = rotation_angle(
+        &(g.rotation.inverse() * reached.rotation)
+            .to_rotation_matrix()
+            .into_inner(),
+    );
+    let k = off.rec.calibration.intrinsics;
+    let goal_from_initial = g.inverse() * i;
+    let r_true = goal_from_initial.rotation.to_rotation_matrix().into_inner();
+    let (n_true, d_i) = task.target.reference_plane_in_camera(i);
+    let ts_true = goal_from_initial.translation.vector / d_i;
+    let sol = off.rec.planar.solution;
+    let helix = off.plan.as_ref().map(|p| p.path.helix);
+    CoaxialSummary {
+        k_estimate: k_vec(&k),
+        k_true: k_vec(&task.camera.intrinsics),
+        k_relative_error: relative_errors(&k, &task.camera.intrinsics),
+        calibration_residual: off.rec.calibration.residual,
+        calibration_conditioning: off.rec.calibration.conditioning,
+        translation_error_percent: 100.0 * e_t / displacement_m,
+        rotation_error_percent: 100.0 * e_r / displacement,
+        displacement_m,
+        displacement_deg: displacement.to_degrees(),
+        helix_axis: if off.plan.is_some() {
+            task.axis.name().to_owned()
+        } else {
+            "none".to_owned()
+        },
+        helix_radius_initial: helix.map(|h| h.radius_initial),
+        helix_radius_final: helix.map(|h| h.radius_final),
+        helix_angle_deg: helix.map(|h| h.angle.to_degrees()),
+        planned_min_margin_px: off.margin,
+        singular_planes: off.singular,
+        rotation_error_deg: rotation_angle(&(r_true.transpose() * sol.rotation_goal_from_initial))
+            .to_degrees(),
+        normal_error_deg: sol.normal_initial.angle(&n_true).to_degrees(),
+        scaled_translation_rel_error: (sol.ts_goal_from_initial - ts_true).norm()
+            / ts_true.norm().max(1e-12),
+    }
+}
+
+fn servo(
+    task: &CoaxialTask,
+    off: &Offline,
+    platform: &mut FreeCamera,
+    out: &mut CoaxialRun,
+    keep_trace: bool,
+) {
+    let control = &task.control;
+    let stop = &task.stop;
+    let dt = 1.0 / control.rate_hz;
+    let law = IbvsLaw {
+        gain: control.gain,
+        max_condition: control.max_condition,
+    };
+    let cal = off.rec.calibration;
+    let k = cal.intrinsics;
+    let focal = 0.5 * (k.fx + k.fy);
+    let mut depth = DepthEstimator::new(
+        &off.initial_normalized,
+        &off.rec.planar.scaled_depths_initial,
+        task.depth,
+        task.online_noise_px,
+        focal,
+    );
+    let mut sensor = CoaxialSensor::new(
+        task.camera.clone(),
+        task.target,
+        task.points_per_rim,
+        task.online_noise_px,
+        stream_seed(task.seed, 1),
+    );
+    let t_plan = off.plan.as_ref().map(|p| p.duration()).unwrap_or(0.0);
+    let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
+    let zero = vec![Vector2::zeros(); 4];
+    let quad3 = task.target.quadrangle();
+    let mut settled = 0u64;
+    let mut previous: Option<Isometry3<f64>> = None;
+    let mut step: u64 = 0;
+    let end = |out: &mut CoaxialRun, status: Status, detail: String| {
+        out.status = status;
+        out.detail = detail;
+    };
+    loop {
+        let t = step as f64 * dt;
+        out.sim_time_s = t;
+        out.steps = step;
+        let pose = platform.target_from_camera();
+        let meas = match sensor.measure(&pose) {
+            Ok(m) => m,
+            Err(e) => {
+                return end(
+                    out,
+                    Status::FeaturesLost,
+                    format!("frame {step} (t = {t:.3} s): {e}"),
+                )
+            }
+        };
+        let quad = axis_candidates(&meas.conics[0], &meas.conics[1])
+            .map_err(|e| e.to_string())
+            .and_then(|c| {
+                imaged_target(&c, c.select_with_iac(&cal.omega), meas.reference_px)
+                    .map_err(|e| e.to_string())
+            });
+        let quad = match quad {
+            Ok(q) => q.quadrangle,
+            Err(e) => {
+                return end(
+                    out,
+                    Status::Singular,
+                    format!("frame {step} (t = {t:.3} s): {e}"),
+                )
+            }
+        };
+        // (5.8): normalized with K̂.
+        let x: Vec<Vector2<f64>> = quad
+            .iter()
+            .map(|p| {
+                let m = k.inverse() * p;
+                Vector2::new(m.x / m.z, m.y / m.z)
+            })
+            .collect();
+        if let Some(motion) = &previous {
+            depth.update(&x, motion, dt);
+        }
+        let (x_d, x_d_dot, s) = match &off.plan {
+            Some(p) => (p.features(t), p.feature_velocities(t), p.time_law.s(t)),
+            None => (off.goal_normalized.clone(), zero.clone(), 1.0),
+        };
+        let depths = depth.depths();
+        let px: Vec<Vector2<f64>> = quad
+            .iter()
+            .map(|p| Vector2::new(p.x / p.z, p.y / p.z))
+            .collect();
+        let planned_px: Vec<Vector2<f64>> = x_d.iter().map(|m| k.normalized_to_pixel(*m)).collect();
+        let dist: Vec<f64> = px
+            .iter()
+            .zip(&planned_px)
+            .map(|(a, b)| (a - b).norm())
+            .collect();
+        let worst = dist.iter().copied().fold(0.0, f64::max);
+        let rms = (dist.iter().map(|d| d * d).sum::<f64>() / 4.0).sqrt();
+        out.max_tracking_px = out.max_tracking_px.max(worst);
+        if t >= t_plan {
+            out.max_after_plan_px = out.max_after_plan_px.max(worst);
+        }
+        out.final_rms_px = rms;
+        let result = law.compute(&x, &x_d, &x_d_dot, &depths);
+        if keep_trace {
+            let cft = pose.inverse();
+            out.trace.push(StepRecord {
+                time_s: t,
+                s,
+                measured_px: px.iter().map(|p| [p.x, p.y]).collect(),
+                planned_px: planned_px.iter().map(|p| [p.x, p.y]).collect(),
+                twist: result
+                    .as_ref()
+                    .map(|o| o.twist)
+                    .unwrap_or_else(|_| nalgebra::Vector6::zeros()),
+                depth_estimates: depths.clone(),
+                depth_true: quad3.iter().map(|p| (cft * p).z).collect(),
+                target_from_camera: pose,
+            });
+        }
+        let result = match result {
+            Ok(o) => o,
+            Err(ControlError::Singular { condition, limit }) => {
+                return end(out, Status::Singular, format!("interaction matrix condition number {condition:.3e} > {limit:.1e} at t = {t:.3} s"))
+            }
+            Err(ControlError::InvalidInput(why)) => {
+                return end(out, Status::Diverged, format!("control input became invalid at t = {t:.3} s: {why}"))
+            }
+        };
+        if t >= t_plan && rms < stop.image_rms_px {
+            settled += 1;
+            if settled >= settle_steps {
+                return end(
+                    out,
+                    Status::Converged,
+                    format!(
+                        "image RMS error {rms:.2e} px < {:.1e} px for {:.2} s",
+                        stop.image_rms_px, stop.settle_s
+                    ),
+                );
+            }
+        } else {
+            settled = 0;
+        }
+        if t >= stop.max_time_s {
+            return end(
+                out,
+                Status::Timeout,
+                format!(
+                    "stop.max_time_s = {} s reached with image RMS error {rms:.3e} px",
+                    stop.max_time_s
+                ),
+            );
+        }
+        let v = result.twist.fixed_rows::<3>(0).norm();
+        let w = result.twist.fixed_rows::<3>(3).norm();
+        if !(v <= control.max_linear_speed && w <= control.max_angular_speed) {
+            return end(out, Status::Diverged, format!("commanded twist |v| = {v:.3} m/s, |ω| = {w:.3} rad/s exceeds the limits at t = {t:.3} s"));
+        }
+        previous = Some(platform.apply_twist(&result.twist, dt));
+        step += 1;
+    }
+}
+
+/// The true depth of the quadrangle vertices (for tests and traces).
+pub fn true_depths(target: &CoaxialTarget, target_from_camera: &Isometry3<f64>) -> Vec<f64> {
+    let cft = target_from_camera.inverse();
+    target.quadrangle().iter().map(|p| (cft * p).z).collect()
+}

@@ -1,0 +1,512 @@
+//! Monte Carlo sweeps over pixel noise (thesis §6.1.2.2, Fig. 6.18): a base coaxial
+//! scenario is run `trials` times at each noise level σ, every trial with its own seed
+//! `stream_seed(seed, index)` where `index = level · trials + trial`, so the results do
+//! not depend on the number of threads nor on how the trials are split into shards.
+//!
+//! A sweep file (TOML, paths relative to it):
+//!
+//! ```toml
+//! scenario = "../coaxial_online_noise.toml"
+//! sigmas_px = [0.0, 0.1, 0.2]
+//! trials = 1000
+//! seed = 2026
+//! noise = "both"        # "both" (off-line and on-line), "offline" or "online"
+//! ```
+//!
+//! Outputs (in the output folder): `trials.csv` (or `trials-K-of-N.csv` for a shard),
+//! one row per trial; `aggregate.csv` and `aggregate.json`, the mean and standard
+//! deviation of the translational and rotational positioning errors in % of the camera
+//! displacement per σ. `docs/sweeps.md` explains sharding on a cluster.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::coaxial::servo::{run_coaxial, CoaxialTask};
+use crate::run::stream_seed;
+use crate::scenario::Scenario;
+
+/// Which measurements the swept σ applies to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseTarget {
+    #[default]
+    Both,
+    Offline,
+    Online,
+}
+
+/// The sweep file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scenario (a coaxial target), relative to the sweep file.
+    pub scenario: PathBuf,
+    /// The noise levels σ (px).
+    pub sigmas_px: Vec<f64>,
+    /// Trials per level.
+    pub trials: usize,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub noise: NoiseTarget,
+}
+
+/// A loaded, checked sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub source: PathBuf,
+    pub file: SweepFile,
+    pub base: CoaxialTask,
+}
+
+/// A `K/N` shard: this process runs the trials whose index `i` has `i mod N = K`
+/// (`0 ≤ K < N`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("`{s}`: a shard is written K/N, e.g. 0/8"))?;
+        let index: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{k}` is not a shard index"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{n}` is not a shard count"))?;
+        if count == 0 || index >= count {
+            return Err(format!("shard {index}/{count}: need 0 ≤ K < N"));
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// One trial's result (a row of `trials.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    pub index: usize,
+    pub sigma_px: f64,
+    pub trial: usize,
+    pub seed: u64,
+    pub status: String,
+    pub translation_error_mm: f64,
+    pub rotation_error_deg: f64,
+    pub translation_error_percent: f64,
+    pub rotation_error_percent: f64,
+    pub fx_rel_error: f64,
+    pub fy_rel_error: f64,
+    pub skew_rel_error: f64,
+    pub cx_rel_error: f64,
+    pub cy_rel_error: f64,
+}
+
+/// Statistics of one noise level.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LevelAggregate {
+    pub sigma_px: f64,
+    pub trials: usize,
+    pub converged: usize,
+    /// Trials that ended without a final pose to measure (off-line failure, lost
+    /// features, divergence): excluded from the statistics.
+    pub failed: usize,
+    pub translation_percent_mean: f64,
+    pub translation_percent_std: f64,
+    pub rotation_percent_mean: f64,
+    pub rotation_percent_std: f64,
+    pub translation_mm_mean: f64,
+    pub rotation_deg_mean: f64,
+    pub fx_rel_error_std: f64,
+    pub fy_rel_error_std: f64,
+}
+
+/// Why a sweep could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("{file}: {message}")]
+    File { file: PathBuf, message: String },
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl Sweep {
+    /// Read and check a sweep file and its base scenario.
+    pub fn load(path: &Path) -> Result<Self, SweepError> {
+        let bad = |message: String| SweepError::File {
+            file: path.to_owned(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let file: SweepFile =
+            toml::from_str(&text).map_err(|e| bad(format!("parse error: {}", e.message())))?;
+        if file.trials == 0 {
+            return Err(bad("field `trials`: must be at least 1".into()));
+        }
+        if file.sigmas_px.is_empty() {
+            return Err(bad(
+                "field `sigmas_px`: give at least one noise level".into()
+            ));
+        }
+        if let Some(s) = file
+            .sigmas_px
+            .iter()
+            .find(|s| !(s.is_finite() && **s >= 0.0))
+        {
+            return Err(bad(format!(
+                "field `sigmas_px`: {s} is not a noise level (finite, ≥ 0)"
+            )));
+        }
+        let scenario_path = path.parent().unwrap_or(Path::new(".")).join(&file.scenario);
+        let sc = Scenario::load(&scenario_path)?;
+        let base = CoaxialTask::from_scenario(&sc, false).ok_or_else(|| {
+            bad(format!(
+                "field `scenario`: {} is not a coaxial-target scenario (this build sweeps coaxial targets only)",
+                scenario_path.display()
+            ))
+        })?;
+        Ok(Self {
+            source: path.to_owned(),
+            file,
+            base,
+        })
+    }
+
+    /// Total number of trials.
+    pub fn len(&self) -> usize {
+        self.file.sigmas_px.len() * self.file.trials
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The task of trial `index`.
+    pub fn task(&self, index: usize) -> (f64, usize, CoaxialTask) {
+        let level = index / self.file.trials;
+        let trial = index % self.file.trials;
+        let sigma = self.file.sigmas_px[level];
+        let mut task = self.base.clone();
+        task.seed = stream_seed(self.file.seed, index as u64);
+        let (off, on) = match self.file.noise {
+            NoiseTarget::Both => (sigma, sigma),
+            NoiseTarget::Offline => (sigma, 0.0),
+            NoiseTarget::Online => (0.0, sigma),
+        };
+        task.offline_noise_px = off;
+        task.online_noise_px = on;
+        (sigma, trial, task)
+    }
+
+    /// Run trial `index`.
+    pub fn run_trial(&self, index: usize) -> TrialResult {
+        let (sigma, trial, task) = self.task(index);
+        let r = run_coaxial(&task, false);
+        let (tp, rp, ke) = match &r.coaxial {
+            Some(c) => (
+                c.translation_error_percent,
+                c.rotation_error_percent,
+                c.k_relative_error,
+            ),
+            None => (f64::NAN, f64::NAN, [f64::NAN; 5]),
+        };
+        TrialResult {
+            index,
+            sigma_px: sigma,
+            trial,
+            seed: task.seed,
+            status: r.status.name().to_owned(),
+            translation_error_mm: r.final_error.translation_norm_mm,
+            rotation_error_deg: r.final_error.rotation_angle_deg,
+            translation_error_percent: tp,
+            rotation_error_percent: rp,
+            fx_rel_error: ke[0],
+            fy_rel_error: ke[1],
+            skew_rel_error: ke[2],
+            cx_rel_error: ke[3],
+            cy_rel_error: ke[4],
+        }
+    }
+
+    /// Run the trials of `shard` (all when `None`) on every core; `progress` is called
+    /// once per finished trial. Results come back in index order.
+    pub fn run(&self, shard: Option<Shard>, progress: &(dyn Fn() + Sync)) -> Vec<TrialResult> {
+        let shard = shard.unwrap_or(Shard { index: 0, count: 1 });
+        let indices: Vec<usize> = (0..self.len())
+            .filter(|i| i % shard.count == shard.index)
+            .collect();
+        let mut out: Vec<TrialResult> = indices
+            .par_iter()
+            .map(|&i| {
+                let r = self.run_trial(i);
+                progress();
+                r
+            })
+            .collect();
+        out.sort_by_key(|r| r.index);
+        out
+    }
+}
+
+const HEADER: &str = "index,sigma_px,trial,seed,status,translation_error_mm,rotation_error_deg,translation_error_percent,rotation_error_percent,fx_rel_error,fy_rel_error,skew_rel_error,cx_rel_error,cy_rel_error";
+
+/// Write per-trial rows.
+pub fn write_trials(path: &Path, rows: &[TrialResult]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(f, "{HEADER}")?;
+    for r in rows {
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.index,
+            r.sigma_px,
+            r.trial,
+            r.seed,
+            r.status,
+            r.translation_error_mm,
+            r.rotation_error_deg,
+            r.translation_error_percent,
+            r.rotation_error_percent,
+            r.fx_rel_error,
+            r.fy_rel_error,
+            r.skew_rel_error,
+            r.cx_rel_error,
+            r.cy_rel_error
+        )?;
+    }
+    f.flush()
+}
+
+/// Read rows written by [`write_trials`].
+pub fn read_trials(path: &Path) -> Result<Vec<TrialResult>, SweepError> {
+    let bad = |line: usize, message: String| SweepError::File {
+        file: path.to_owned(),
+        message: format!("line {line}: {message}"),
+    };
+    let text = std::fs::read_to_string(path)?;
+    let mut lines = text.lines();
+    if lines.next() != Some(HEADER) {
+        return Err(bad(1, "not a trials file (unexpected header)".into()));
+    }
+    let mut out = Vec::new();
+    for (n, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let c: Vec<&str> = line.split(',').collect();
+        if c.len() != 14 {
+            return Err(bad(n + 2, format!("{} columns, expected 14", c.len())));
+        }
+        let f = |i: usize| {
+            c[i].parse::<f64>()
+                .map_err(|_| bad(n + 2, format!("column {i}: `{}` is not a number", c[i])))
+        };
+        let u = |i: usize| {
+            c[i].parse::<u64>()
+                .map_err(|_| bad(n + 2, format!("column {i}: `{}` is not an integer", c[i])))
+        };
+        out.push(TrialResult {
+            index: u(0)? as usize,
+            sigma_px: f(1)?,
+            trial: u(2)? as usize,
+            seed: u(3)?,
+            status: c[4].to_owned(),
+            translation_error_mm: f(5)?,
+            rotation_error_deg: f(6)?,
+            translation_error_percent: f(7)?,
+            rotation_error_percent: f(8)?,
+            fx_rel_error: f(9)?,
+            fy_rel_error: f(10)?,
+            skew_rel_error: f(11)?,
+            cx_rel_error: f(12)?,
+            cy_rel_error: f(13)?,
+        });
+    }
+    Ok(out)
+}
+
+fn mean_std(x: &[f64]) -> (f64, f64) {
+    if x.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let v = if x.len() > 1 {
+        x.iter().map(|a| (a - m).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (m, v.sqrt())
+}
+
+/// Per-σ statistics (levels in increasing σ). Trials whose status is not `converged`
+/// or `timeout` have no meaningful final pose and are counted in `failed`.
+pub fn aggregate(rows: &[TrialResult]) -> Vec<LevelAggregate> {
+    let mut sigmas: Vec<f64> = rows.iter().map(|r| r.sigma_px).collect();
+    sigmas.sort_by(f64::total_cmp);
+    sigmas.dedup();
+    sigmas
+        .iter()
+        .map(|&s| {
+            let level: Vec<&TrialResult> = rows.iter().filter(|r| r.sigma_px == s).collect();
+            let ok: Vec<&&TrialResult> = level
+                .iter()
+                .filter(|r| {
+                    (r.status == "converged" || r.status == "timeout")
+                        && r.translation_error_percent.is_finite()
+                })
+                .collect();
+            let col =
+                |f: fn(&TrialResult) -> f64| -> Vec<f64> { ok.iter().map(|r| f(r)).collect() };
+            let (tm, ts) = mean_std(&col(|r| r.translation_error_percent));
+            let (rm, rs) = mean_std(&col(|r| r.rotation_error_percent));
+            LevelAggregate {
+                sigma_px: s,
+                trials: level.len(),
+                converged: level.iter().filter(|r| r.status == "converged").count(),
+                failed: level.len() - ok.len(),
+                translation_percent_mean: tm,
+                translation_percent_std: ts,
+                rotation_percent_mean: rm,
+                rotation_percent_std: rs,
+                translation_mm_mean: mean_std(&col(|r| r.translation_error_mm)).0,
+                rotation_deg_mean: mean_std(&col(|r| r.rotation_error_deg)).0,
+                fx_rel_error_std: mean_std(&col(|r| r.fx_rel_error)).1,
+                fy_rel_error_std: mean_std(&col(|r| r.fy_rel_error)).1,
+            }
+        })
+        .collect()
+}
+
+/// A plot of the aggregate (Fig. 6.18), supplied by the caller (the recording module
+/// draws it); `None` writes the numbers only.
+pub type PlotHook<'a> = Option<&'a dyn Fn(&[LevelAggregate], &Path) -> std::io::Result<()>>;
+
+/// Write `aggregate.csv` and `aggregate.json` into `dir`, then call the plot hook.
+pub fn write_aggregate(dir: &Path, agg: &[LevelAggregate], plot: PlotHook) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("aggregate.csv"))?);
+    writeln!(f, "sigma_px,trials,converged,failed,translation_percent_mean,translation_percent_std,rotation_percent_mean,rotation_percent_std,translation_mm_mean,rotation_deg_mean,fx_rel_error_std,fy_rel_error_std")?;
+    for a in agg {
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            a.sigma_px,
+            a.trials,
+            a.converged,
+            a.failed,
+            a.translation_percent_mean,
+            a.translation_percent_std,
+            a.rotation_percent_mean,
+            a.rotation_percent_std,
+            a.translation_mm_mean,
+            a.rotation_deg_mean,
+            a.fx_rel_error_std,
+            a.fy_rel_error_std
+        )?;
+    }
+    f.flush()?;
+    let json = serde_json::to_string_pretty(agg).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("aggregate.json"), json + "\n")?;
+    if let Some(plot) = plot {
+        plot(agg, dir)?;
+    }
+    Ok(())
+}
+
+/// `servocell sweep merge`: read every `trials-*-of-N.csv` in `dir`, check that the
+/// shards are complete (every index once), write `trials.csv` and the aggregate.
+pub fn merge(dir: &Path, plot: PlotHook) -> Result<Vec<LevelAggregate>, SweepError> {
+    let mut rows = Vec::new();
+    let mut files = 0;
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("trials-") && n.ends_with(".csv"))
+        })
+        .collect();
+    entries.sort();
+    for p in &entries {
+        rows.extend(read_trials(p)?);
+        files += 1;
+    }
+    let bad = |message: String| SweepError::File {
+        file: dir.to_owned(),
+        message,
+    };
+    if files == 0 {
+        return Err(bad(
+            "no shard files `trials-K-of-N.csv` in this folder".into()
+        ));
+    }
+    rows.sort_by_key(|r| r.index);
+    for (expected, r) in rows.iter().enumerate() {
+        if r.index != expected {
+            return Err(bad(format!(
+                "the shards are incomplete or overlap: trial index {} found where {expected} was expected ({} rows from {files} files)",
+                r.index,
+                rows.len()
+            )));
+        }
+    }
+    write_trials(&dir.join("trials.csv"), &rows)?;
+    let agg = aggregate(&rows);
+    write_aggregate(dir, &agg, plot)?;
+    Ok(agg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_parsing() {
+        assert_eq!(
+            "2/8".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 8 }
+        );
+        assert!("8/8".parse::<Shard>().is_err());
+        assert!("1".parse::<Shard>().is_err());
+        assert!("a/2".parse::<Shard>().is_err());
+    }
+
+    #[test]
+    fn statistics() {
+        let row = |sigma: f64, t: f64, status: &str| TrialResult {
+            index: 0,
+            sigma_px: sigma,
+            trial: 0,
+            seed: 0,
+            status: status.into(),
+            translation_error_mm: t,
+            rotation_error_deg: t,
+            translation_error_percent: t,
+            rotation_error_percent: t,
+            fx_rel_error: 0.0,
+            fy_rel_error: 0.0,
+            skew_rel_error: 0.0,
+            cx_rel_error: 0.0,
+            cy_rel_error: 0.0,
+        };
+        let rows = vec![
+            row(0.1, 1.0, "converged"),
+            row(0.1, 3.0, "timeout"),
+            row(0.1, 100.0, "features_lost"),
+            row(0.0, 0.0, "converged"),
+        ];
+        let a = aggregate(&rows);
+        assert_eq!(a.len(), 2);
+        assert_eq!(a[1].sigma_px, 0.1);
+        assert_eq!((a[1].trials, a[1].converged, a[1].failed), (3, 1, 1));
+        assert!((a[1].translation_percent_mean - 2.0).abs() < 1e-15);
+        assert!((a[1].translation_percent_std - 2f64.sqrt()).abs() < 1e-15);
+    }
+}
