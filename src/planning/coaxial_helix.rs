@@ -52,7 +52,7 @@ impl AxisLine {
     /// A line through `point` along `direction`, re-anchored at its point closest to `C_i`.
     pub fn new(point: Vector3<f64>, direction: Vector3<f64>) -> Result<Self, PlanningError> {
         let n = direction.norm();
-        if !(n > AXIS_TOL) || !point.iter().all(|x| x.is_finite()) {
+        if n.is_nan() || n <= AXIS_TOL || !point.iter().all(|x| x.is_finite()) {
             return Err(PlanningError::DegenerateAxis(
                 "the direction is zero or the point is not finite".into(),
             ));
@@ -74,7 +74,7 @@ impl AxisLine {
     ) -> Result<Self, PlanningError> {
         let cross = n_i.cross(n_f);
         let s = cross.norm();
-        if !(s > 1e-6) {
+        if s.is_nan() || s <= 1e-6 {
             return Err(PlanningError::DegenerateAxis(format!(
                 "the planes through the axis and the two camera centres coincide (|n_i ∧ n_f| = {s:.1e}): the cameras lie in one axial plane"
             )));
