@@ -12,7 +12,7 @@
 
 use nalgebra::{DMatrix, Matrix3, RowVector6, Vector3, Vector6, SVD};
 
-use super::imaged::{AxisGeometry, ImagedCandidates};
+use super::imaged::{conditioning_of, AxisGeometry, ImagedCandidates};
 use crate::geometry::Intrinsics;
 
 /// Default threshold on `σ₅/σ₁` of the normalized system below which the two views are
@@ -47,31 +47,10 @@ pub struct SelfCalibration {
     pub chosen: [usize; 2],
 }
 
-/// Conditioning similarity `T` (pixels → about unit coordinates) from the ellipse
-/// centres: translate their mean to the origin, scale by their mean distance from the
-/// image origin (an estimate of the image size).
+/// Conditioning similarity `T` (pixels → about unit coordinates) common to both views.
 fn conditioning(views: &[&ImagedCandidates]) -> Matrix3<f64> {
-    let centres: Vec<Vector3<f64>> = views
-        .iter()
-        .flat_map(|v| v.conics.iter())
-        .filter_map(|c| c.try_inverse().map(|i| i * Vector3::z()))
-        .filter(|x| x.z.abs() > 0.0)
-        .map(|x| x / x.z)
-        .collect();
-    let n = centres.len().max(1) as f64;
-    let mean = centres.iter().sum::<Vector3<f64>>() / n;
-    let s = (centres.iter().map(|x| x.xy().norm()).sum::<f64>() / n).max(1.0);
-    Matrix3::new(
-        1.0 / s,
-        0.0,
-        -mean.x / s,
-        0.0,
-        1.0 / s,
-        -mean.y / s,
-        0.0,
-        0.0,
-        1.0,
-    )
+    let conics: Vec<Matrix3<f64>> = views.iter().flat_map(|v| v.conics).collect();
+    conditioning_of(&conics)
 }
 
 /// `xᵀ ω y` as a row on `w = [ω₁₁, ω₁₂, ω₁₃, ω₂₂, ω₂₃, ω₃₃]`.

@@ -54,15 +54,16 @@ pub struct ImagedCandidates {
     pub candidates: Vec<AxisGeometry>,
 }
 
-/// The conditioning similarity of two conics (see [`ImagedCandidates`]).
-fn conditioning_of(c1: &Matrix3<f64>, c2: &Matrix3<f64>) -> Matrix3<f64> {
-    let centre = |c: &Matrix3<f64>| {
-        c.try_inverse()
-            .map(|i| i * Vector3::z())
-            .filter(|x| x.z.abs() > 0.0)
-            .map(|x| x / x.z)
-    };
-    let cs: Vec<Vector3<f64>> = [centre(c1), centre(c2)].into_iter().flatten().collect();
+/// The conditioning similarity of a set of ellipses (see [`ImagedCandidates`]): their
+/// mean centre to the origin, scaled by its distance from the image origin (≈ the image
+/// size).
+pub fn conditioning_of(conics: &[Matrix3<f64>]) -> Matrix3<f64> {
+    let cs: Vec<Vector3<f64>> = conics
+        .iter()
+        .filter_map(|c| c.try_inverse().map(|i| i * Vector3::z()))
+        .filter(|x| x.z.abs() > 0.0)
+        .map(|x| x / x.z)
+        .collect();
     if cs.is_empty() {
         return Matrix3::identity();
     }
@@ -104,7 +105,7 @@ pub fn axis_candidates(
     c1: &Matrix3<f64>,
     c2: &Matrix3<f64>,
 ) -> Result<ImagedCandidates, ImagedError> {
-    let t = conditioning_of(c1, c2);
+    let t = conditioning_of(&[*c1, *c2]);
     let t_inv = t.try_inverse().unwrap_or_else(Matrix3::identity);
     let cond = |c: &Matrix3<f64>| {
         let m = t_inv.transpose() * c * t_inv;
