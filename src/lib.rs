@@ -4,6 +4,7 @@
 //!
 //! One module per stage of the data flow described in `DESIGN.md`.
 
+pub mod coaxial;
 pub mod control;
 pub mod geometry;
 pub mod observe;
@@ -16,4 +17,5 @@ pub mod render;
 pub mod run;
 pub mod scenario;
 pub mod sensing;
+pub mod sweep;
 pub mod twoview;

@@ -33,6 +33,10 @@ pub struct Summary {
     /// The adapter and backend that rendered the frames (`run --frames`), if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub render: Option<crate::render::RenderInfo>,
+    /// Coaxial targets (thesis chapter 5): self-calibration, helix, errors in % of the
+    /// displacement.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coaxial: Option<crate::coaxial::servo::CoaxialSummary>,
 }
 
 /// Final pose error, thesis (6.6)–(6.7), camera w.r.t. the target frame.
