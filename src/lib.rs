@@ -14,3 +14,4 @@ pub mod run;
 pub mod scenario;
 pub mod sensing;
 pub mod twoview;
+pub mod vision;

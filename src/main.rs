@@ -11,6 +11,7 @@ use servocell::record::{write_plan, write_trace_csv};
 use servocell::run::{acquisition_sensor, run, RunOptions, Status};
 use servocell::scenario::Scenario;
 use servocell::sensing::SensingKind;
+use servocell::vision::detection::{detect_image, TargetKind};
 
 #[derive(Parser)]
 #[command(
@@ -52,6 +53,21 @@ enum Command {
     },
     /// Check a scenario and say what is wrong, by field.
     Validate { scenario: PathBuf },
+    /// Detect the dots (centroids, rim ellipses, marker, labelling order) of a PNG.
+    Detect {
+        image: PathBuf,
+        #[arg(long, value_enum, default_value = "planar")]
+        target: TargetArg,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TargetArg {
+    Planar,
+    Coaxial,
 }
 
 /// Print a line to stdout; a closed pipe (`servocell run … | head`) is not an error.
@@ -86,6 +102,26 @@ fn load(path: &Path, sensing: Option<SensingArg>) -> Result<Scenario> {
 
 fn dispatch(command: Command) -> Result<ExitCode> {
     match command {
+        Command::Detect {
+            image,
+            target,
+            json,
+        } => {
+            let img = image::open(&image)
+                .with_context(|| format!("{}: cannot read the image", image.display()))?
+                .to_luma8();
+            let kind = match target {
+                TargetArg::Planar => TargetKind::Planar,
+                TargetArg::Coaxial => TargetKind::Coaxial,
+            };
+            let d = detect_image(&img, kind);
+            if json {
+                say!("{}", serde_json::to_string_pretty(&d)?);
+            } else {
+                say!("{}", d.table());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Validate { scenario } => {
             let s = load(&scenario, None)?;
             say!(

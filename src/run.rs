@@ -16,7 +16,7 @@ use crate::record::{
     StepRecord, Summary,
 };
 use crate::scenario::Scenario;
-use crate::sensing::{FeatureLost, LossReason, ProjectedSensor, Sensor};
+use crate::sensing::{FeatureLost, ProjectedSensor, Sensor};
 use crate::twoview::MotionKind;
 
 /// How a run ended.
@@ -190,10 +190,7 @@ impl<'a> Runner<'a> {
     }
 
     fn lose(&mut self, lost: FeatureLost, frame: u64, t: f64) {
-        let what = match lost.reason {
-            LossReason::OutOfView => "left the image",
-            LossReason::BehindCamera => "went behind the camera",
-        };
+        let what = lost.reason.describe();
         self.lost = Some(LostFeature {
             feature: format!("point {}", lost.feature),
             index: lost.feature,

@@ -157,6 +157,8 @@ impl Scenario {
                                 match lost.reason {
                                     crate::sensing::LossReason::OutOfView => "outside the image",
                                     crate::sensing::LossReason::BehindCamera => "behind the camera",
+                                    // Projection alone never occludes or merges.
+                                    r => r.describe(),
                                 }
                             ),
                         ));

@@ -38,6 +38,23 @@ pub enum LossReason {
     OutOfView,
     /// The point is behind the camera (or on its focal plane).
     BehindCamera,
+    /// The feature was not found where it was predicted (hidden, or too faint or too
+    /// small to be detected).
+    Occluded,
+    /// The feature's image merged with another feature's.
+    Merged,
+}
+
+impl LossReason {
+    /// What happened to the feature, in words ("point 2 left the image").
+    pub fn describe(self) -> &'static str {
+        match self {
+            LossReason::OutOfView => "left the image",
+            LossReason::BehindCamera => "went behind the camera",
+            LossReason::Occluded => "was occluded (not found in its search window)",
+            LossReason::Merged => "merged with another feature",
+        }
+    }
 }
 
 /// A feature that could not be measured in a frame.

@@ -1,0 +1,209 @@
+//! One-shot detection of a whole image, as `servocell detect` prints it: every dot
+//! with its centroid and rim ellipse, the markers, and the dots' labelling order.
+
+use image::GrayImage;
+use nalgebra::Vector2;
+use serde::Serialize;
+
+use super::correspondence::convex_hull;
+use super::dots::{Dot, DotDetector, DotSettings};
+use super::edges::{rim_points, RimSearch};
+use super::ellipse::{fit_ellipse_robust, Conic, Ellipse, RobustFit};
+
+/// What the image is expected to show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetKind {
+    /// Dots on a plane, one of them a ring marker.
+    Planar,
+    /// Two circle rims (the two largest ring-shaped components) and reference dots.
+    Coaxial,
+}
+
+/// One detected dot, with its rim ellipse when enough rim points were found.
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectedDot {
+    pub centre: Vector2<f64>,
+    pub area_px: f64,
+    pub radius_px: f64,
+    pub marker: bool,
+    pub at_image_border: bool,
+    /// Robust direct fit on the sub-pixel rim points.
+    pub ellipse: Option<Ellipse>,
+    /// The conic matrix `C` of (2.6) of `ellipse`, row-major.
+    pub conic: Option<[[f64; 3]; 3]>,
+    pub rim_points: usize,
+}
+
+/// The result of [`detect_image`].
+#[derive(Debug, Clone, Serialize)]
+pub struct Detection {
+    pub target: TargetKind,
+    pub width: u32,
+    pub height: u32,
+    /// Otsu threshold of the whole image.
+    pub threshold: Option<u8>,
+    pub dots: Vec<DetectedDot>,
+    /// Planar: indices into `dots` in labelling order (the convex hull from the marker,
+    /// counter-clockwise in (u, v), then an interior dot), when exactly one marker is seen.
+    pub order: Option<Vec<usize>>,
+    /// Coaxial: indices into `dots` of the two rims (largest first).
+    pub rims: Vec<usize>,
+    /// Why `order` (planar) or `rims` (coaxial) is missing.
+    pub note: Option<String>,
+}
+
+fn fit_rim(image: &GrayImage, dot: &Dot) -> (Option<Conic>, usize) {
+    let guess = dot.moment_ellipse();
+    let mut pts = Vec::new();
+    let rays = ((guess.semi_major * 4.0) as usize).clamp(16, 256);
+    rim_points(
+        image,
+        &guess,
+        &RimSearch {
+            rays,
+            ..Default::default()
+        },
+        &mut pts,
+    );
+    let n = pts.len();
+    let fit = (n >= 6)
+        .then(|| {
+            fit_ellipse_robust(
+                &pts,
+                &RobustFit {
+                    inlier_px: 0.5,
+                    ..Default::default()
+                },
+            )
+            .ok()
+        })
+        .flatten()
+        .map(|r| r.conic);
+    (fit, n)
+}
+
+/// Detect every dot of `image` and fit its rim.
+pub fn detect_image(image: &GrayImage, target: TargetKind) -> Detection {
+    let mut detector = DotDetector::new(DotSettings::default());
+    let mut dots = Vec::new();
+    let levels = detector.detect(image, &super::Window::full(image), &mut dots);
+    let detected: Vec<DetectedDot> = dots
+        .iter()
+        .map(|d| {
+            let (conic, n) = fit_rim(image, d);
+            DetectedDot {
+                centre: d.centre,
+                area_px: d.area_px,
+                radius_px: d.radius_px(),
+                marker: d.marker,
+                at_image_border: d.at_image_border,
+                ellipse: conic.and_then(|c| c.ellipse()),
+                conic: conic.map(|c| std::array::from_fn(|i| std::array::from_fn(|j| c.0[(i, j)]))),
+                rim_points: n,
+            }
+        })
+        .collect();
+    let mut out = Detection {
+        target,
+        width: image.width(),
+        height: image.height(),
+        threshold: levels.map(|l| l.threshold),
+        dots: detected,
+        order: None,
+        rims: Vec::new(),
+        note: None,
+    };
+    match target {
+        TargetKind::Planar => {
+            let markers: Vec<usize> = (0..dots.len()).filter(|&i| dots[i].marker).collect();
+            if markers.len() != 1 {
+                out.note = Some(format!(
+                    "no labelling order: {} marker dots (rings) found, the rule needs exactly one",
+                    markers.len()
+                ));
+            } else {
+                let c: Vec<_> = dots.iter().map(|d| d.centre).collect();
+                let mut hull = convex_hull(&c);
+                let k = hull.iter().position(|&i| i == markers[0]);
+                match k {
+                    Some(k) => {
+                        hull.rotate_left(k);
+                        let rest: Vec<usize> =
+                            (0..dots.len()).filter(|i| !hull.contains(i)).collect();
+                        hull.extend(rest);
+                        out.order = Some(hull);
+                    }
+                    None => out.note = Some("the marker is not on the convex hull".into()),
+                }
+            }
+        }
+        TargetKind::Coaxial => {
+            let mut rings: Vec<usize> = (0..dots.len()).filter(|&i| dots[i].marker).collect();
+            rings.sort_by(|&a, &b| dots[b].area_px.total_cmp(&dots[a].area_px));
+            if rings.len() < 2 {
+                out.note = Some(format!(
+                    "expected two circle rims (rings), found {}",
+                    rings.len()
+                ));
+            }
+            rings.truncate(2);
+            out.rims = rings;
+        }
+    }
+    out
+}
+
+impl Detection {
+    /// A human-readable table of the detection.
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{}×{} image, threshold {}, {} dots",
+            self.width,
+            self.height,
+            self.threshold.map_or("-".into(), |t| t.to_string()),
+            self.dots.len()
+        );
+        let _ = writeln!(
+            s,
+            "{:>3} {:>10} {:>10} {:>9} {:>7}  {:<6} ellipse (centre u, v; semi-axes; angle°)",
+            "#", "u px", "v px", "area px²", "r px", "kind"
+        );
+        for (i, d) in self.dots.iter().enumerate() {
+            let kind = match (d.marker, d.at_image_border) {
+                (_, true) => "cut",
+                (true, _) => "marker",
+                _ => "dot",
+            };
+            let e = d.ellipse.map_or("-".into(), |e| {
+                format!(
+                    "{:.3}, {:.3}; {:.3}, {:.3}; {:.2} ({} rim pts)",
+                    e.centre.x,
+                    e.centre.y,
+                    e.semi_major,
+                    e.semi_minor,
+                    e.angle.to_degrees(),
+                    d.rim_points
+                )
+            });
+            let _ = writeln!(
+                s,
+                "{i:>3} {:>10.3} {:>10.3} {:>9.1} {:>7.2}  {kind:<6} {e}",
+                d.centre.x, d.centre.y, d.area_px, d.radius_px
+            );
+        }
+        if let Some(o) = &self.order {
+            let _ = writeln!(s, "labelling order (marker first): {o:?}");
+        }
+        if !self.rims.is_empty() {
+            let _ = writeln!(s, "rims (largest first): {:?}", self.rims);
+        }
+        if let Some(n) = &self.note {
+            let _ = writeln!(s, "note: {n}");
+        }
+        s.trim_end().to_string()
+    }
+}

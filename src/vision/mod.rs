@@ -1,0 +1,39 @@
+//! The vision pipeline (thesis §4.1.1: features extraction, matching, tracking): from a
+//! grey-level image to the pixel coordinates of the target's features, in the target's
+//! point order, frame after frame.
+//!
+//! - [`threshold`]: Otsu's threshold per window (adapts to the lighting);
+//! - [`components`]: connected components with holes, reusable buffers;
+//! - [`dots`]: area/shape filters, sub-pixel intensity-weighted centroids, ring markers;
+//! - [`perspective`]: the perspective bias of a disc's centroid and its correction;
+//! - [`edges`]: sub-pixel rim points from the image gradient along normals;
+//! - [`ellipse`]: the conic of (2.6), direct least-squares and robust ellipse fits;
+//! - [`correspondence`]: the automatic labelling rule between views;
+//! - [`tracking`]: identities kept frame to frame, losses reported by feature and reason;
+//! - [`detection`]: one-shot detection of a whole image (`servocell detect`);
+//! - [`undistort`]: measured pixels to undistorted ones (§2.4.4.1).
+
+pub mod components;
+pub mod correspondence;
+pub mod detection;
+pub mod dots;
+pub mod edges;
+pub mod ellipse;
+pub mod perspective;
+pub mod threshold;
+pub mod tracking;
+pub mod undistort;
+
+#[cfg(test)]
+mod bench;
+#[cfg(test)]
+pub(crate) mod fixture;
+#[cfg(test)]
+mod tests;
+
+pub use components::{Labeller, Polarity, Window};
+pub use correspondence::{CorrespondenceError, PlanarLayout};
+pub use dots::{Dot, DotDetector, DotSettings};
+pub use edges::{rim_points, RimSearch};
+pub use ellipse::{fit_ellipse, fit_ellipse_robust, Conic, Ellipse, EllipseFitError, RobustFit};
+pub use tracking::{Tracker, TrackerSettings};

@@ -1,0 +1,245 @@
+//! Tracking (thesis §4.1.1, "feature tracking"): the identity of every feature is kept
+//! from frame to frame by searching a window around its predicted position and
+//! re-detecting the dot there.
+//!
+//! **Prediction.** With a planned image trajectory, a feature is predicted at its last
+//! measurement moved by the planned motion since the last frame (`x_d(t_k) − x_d(t_{k−1})`
+//! in pixels); without one, by its last motion (constant velocity).
+//!
+//! **Search.** A square window of half-size `max(min_half_window_px, window_radii · r +
+//! |predicted motion|)` around the prediction (`r` the dot's radius), thresholded with
+//! its own Otsu level; the dot nearest the prediction whose area is within
+//! `[min_area_ratio, max_area_ratio]` of the last one is taken. A dot cut by the window
+//! is searched again in a window twice as large.
+//!
+//! **Loss.** A feature is lost, with its index and the frame, when its prediction or its
+//! dot reaches the image border (`out_of_view`), when nothing dot-like is found in its
+//! window (`occluded`), or when its dot is shared with another feature or has grown over
+//! another feature's prediction (`merged`). The caller then ends the run with status
+//! `features_lost` and brings the platform to rest.
+
+use image::GrayImage;
+use nalgebra::{Vector2, Vector3};
+
+use super::components::Window;
+use super::dots::{Dot, DotDetector, DotSettings};
+use super::perspective::imaged_circle_centre;
+use crate::sensing::{FeatureLost, LossReason};
+
+/// Settings of the tracker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerSettings {
+    pub dots: DotSettings,
+    /// Least half-size of a search window (pixels).
+    pub min_half_window_px: f64,
+    /// Half-size of a search window in dot radii (plus the predicted motion).
+    pub window_radii: f64,
+    /// Accepted change of a dot's area between two frames.
+    pub min_area_ratio: f64,
+    pub max_area_ratio: f64,
+}
+
+impl Default for TrackerSettings {
+    fn default() -> Self {
+        Self {
+            dots: DotSettings::default(),
+            min_half_window_px: 8.0,
+            window_radii: 2.5,
+            min_area_ratio: 0.4,
+            max_area_ratio: 2.5,
+        }
+    }
+}
+
+/// What the tracker knows of the current frame besides the image.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Prior<'a> {
+    /// The planned motion of every feature since the last frame (pixels), if planned.
+    pub planned_motion: Option<&'a [Vector2<f64>]>,
+    /// The target plane's vanishing line (homogeneous pixels, e.g. from the previous
+    /// pose estimate): when given, each centroid is corrected to the image of the dot's
+    /// centre ([`super::perspective`]).
+    pub vanishing_line: Option<Vector3<f64>>,
+}
+
+/// A feature lost at a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("frame {frame}: point {} {}", lost.feature, lost.reason.describe())]
+pub struct TrackingLost {
+    pub frame: u64,
+    pub lost: FeatureLost,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Track {
+    last: Vector2<f64>,
+    prev: Vector2<f64>,
+    area: f64,
+    radius: f64,
+}
+
+/// The tracker: one track per target feature, in the target's point order.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    settings: TrackerSettings,
+    detector: DotDetector,
+    tracks: Vec<Track>,
+    frame: u64,
+    candidates: Vec<Dot>,
+    chosen: Vec<Dot>,
+    measured: Vec<Vector2<f64>>,
+}
+
+impl Tracker {
+    /// Start tracking `dots` (already in the target's point order, e.g. from
+    /// [`super::PlanarLayout::order`] on the first frame, which is frame 0).
+    pub fn new(settings: TrackerSettings, dots: &[Dot]) -> Self {
+        let tracks = dots
+            .iter()
+            .map(|d| Track {
+                last: d.centre,
+                prev: d.centre,
+                area: d.area_px,
+                radius: d.radius_px(),
+            })
+            .collect();
+        Self {
+            settings,
+            detector: DotDetector::new(settings.dots),
+            tracks,
+            frame: 0,
+            candidates: Vec::new(),
+            chosen: Vec::with_capacity(dots.len()),
+            measured: dots.iter().map(|d| d.centre).collect(),
+        }
+    }
+
+    /// The index of the last frame processed.
+    pub fn frame(&self) -> u64 {
+        self.frame
+    }
+
+    /// The dots matched in the last frame, in target order.
+    pub fn dots(&self) -> &[Dot] {
+        &self.chosen
+    }
+
+    /// Track the next frame: the measured pixel of every feature, in target order.
+    pub fn track(
+        &mut self,
+        image: &GrayImage,
+        prior: &Prior<'_>,
+    ) -> Result<&[Vector2<f64>], TrackingLost> {
+        self.frame += 1;
+        let frame = self.frame;
+        let lost = |feature: usize, reason: LossReason| TrackingLost {
+            frame,
+            lost: FeatureLost { feature, reason },
+        };
+        let (w, h) = (image.width(), image.height());
+        let inside = |p: Vector2<f64>| {
+            p.x >= 0.0 && p.y >= 0.0 && p.x <= (w - 1) as f64 && p.y <= (h - 1) as f64
+        };
+        let predictions: Vec<Vector2<f64>> = self
+            .tracks
+            .iter()
+            .enumerate()
+            .map(|(j, t)| match prior.planned_motion {
+                Some(m) => t.last + m[j],
+                None => t.last + (t.last - t.prev),
+            })
+            .collect();
+        self.chosen.clear();
+        for (j, t) in self.tracks.iter().enumerate() {
+            let pred = predictions[j];
+            if !inside(pred) {
+                return Err(lost(j, LossReason::OutOfView));
+            }
+            let motion = (pred - t.last).norm();
+            let mut half = (self.settings.window_radii * t.radius + motion)
+                .max(self.settings.min_half_window_px);
+            let mut found = None;
+            for _attempt in 0..2 {
+                let Some(win) = Window::around(pred.x, pred.y, half, w, h) else {
+                    return Err(lost(j, LossReason::OutOfView));
+                };
+                self.candidates.clear();
+                self.detector.detect(image, &win, &mut self.candidates);
+                let best = self
+                    .candidates
+                    .iter()
+                    .filter(|d| {
+                        let r = d.area_px / t.area;
+                        r >= self.settings.min_area_ratio
+                    })
+                    .min_by(|a, b| {
+                        (a.centre - pred)
+                            .norm_squared()
+                            .total_cmp(&(b.centre - pred).norm_squared())
+                    })
+                    .copied();
+                match best {
+                    Some(d) if d.clipped && !d.at_image_border => half *= 2.0,
+                    other => {
+                        found = other;
+                        break;
+                    }
+                }
+            }
+            let Some(d) = found else {
+                let cut = self.candidates.iter().any(|d| d.at_image_border);
+                return Err(lost(
+                    j,
+                    if cut {
+                        LossReason::OutOfView
+                    } else {
+                        LossReason::Occluded
+                    },
+                ));
+            };
+            if d.at_image_border {
+                return Err(lost(j, LossReason::OutOfView));
+            }
+            if d.area_px > self.settings.max_area_ratio * t.area {
+                let (x0, y0, x1, y1) = d.bbox;
+                let covers_other = predictions.iter().enumerate().any(|(k, p)| {
+                    k != j
+                        && p.x >= x0 as f64 - 0.5
+                        && p.x <= x1 as f64 - 0.5
+                        && p.y >= y0 as f64 - 0.5
+                        && p.y <= y1 as f64 - 0.5
+                });
+                return Err(lost(
+                    j,
+                    if covers_other {
+                        LossReason::Merged
+                    } else {
+                        LossReason::Occluded
+                    },
+                ));
+            }
+            if let Some(k) = self
+                .chosen
+                .iter()
+                .position(|c| (c.centre - d.centre).norm() < 1e-9)
+            {
+                let _ = k;
+                return Err(lost(j, LossReason::Merged));
+            }
+            self.chosen.push(d);
+        }
+        for (j, (t, d)) in self.tracks.iter_mut().zip(&self.chosen).enumerate() {
+            t.prev = t.last;
+            t.last = d.centre;
+            t.area = d.area_px;
+            t.radius = d.radius_px();
+            self.measured[j] = match prior.vanishing_line {
+                Some(l) => {
+                    imaged_circle_centre(&d.moment_ellipse().conic(), &l).unwrap_or(d.centre)
+                }
+                None => d.centre,
+            };
+        }
+        Ok(&self.measured)
+    }
+}
