@@ -260,3 +260,82 @@ fn missing_file_is_an_error_not_a_panic() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("/nonexistent/scenario.toml"));
 }
+
+/// A PNG of binary discs centred on pixel centres (so each centroid is its centre
+/// exactly, by symmetry): a ring marker at (100, 100) and plain discs elsewhere.
+fn write_dots_png(path: &Path) {
+    let discs = [
+        (100.0, 100.0, 12.0, 6.0),
+        (300.0, 110.0, 10.0, 0.0),
+        (290.0, 300.0, 11.0, 0.0),
+        (120.0, 280.0, 9.0, 0.0),
+    ];
+    let img = image::GrayImage::from_fn(400, 400, |x, y| {
+        let inside = discs.iter().any(|&(cx, cy, r, h)| {
+            let d = ((x as f64 - cx).powi(2) + (y as f64 - cy).powi(2)).sqrt();
+            d <= r && d > h
+        });
+        image::Luma([if inside { 20 } else { 230 }])
+    });
+    img.save(path).unwrap();
+}
+
+#[test]
+fn detect_prints_dots_marker_and_order() {
+    let dir = tmpdir("detect");
+    let png = dir.join("dots.png");
+    write_dots_png(&png);
+    let o = servocell(&["detect", png.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let dots = v["dots"].as_array().unwrap();
+    assert_eq!(dots.len(), 4);
+    let marker: Vec<_> = dots.iter().filter(|d| d["marker"] == true).collect();
+    assert_eq!(marker.len(), 1);
+    let c = marker[0]["centre"].as_array().unwrap();
+    assert!((c[0].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    assert!((c[1].as_f64().unwrap() - 100.0).abs() < 1e-6);
+    // The rim ellipse of the marker: a circle of the radius of equal area, √(442/π) ≈ 11.86
+    // for the 442 pixels of a binary disc of radius 12.
+    let e = &marker[0]["ellipse"];
+    assert!(
+        (e["semi_major"].as_f64().unwrap() - 11.86).abs() < 0.2,
+        "{e}"
+    );
+    assert!(
+        (e["semi_minor"].as_f64().unwrap() - 11.86).abs() < 0.2,
+        "{e}"
+    );
+    assert!(marker[0]["conic"].as_array().unwrap().len() == 3);
+    // Order: marker first, then by positive orientation in (u, v) — clockwise as seen on
+    // screen, since v points down.
+    let order: Vec<usize> = v["order"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap() as usize)
+        .collect();
+    let at = |i: usize| {
+        let c = dots[i]["centre"].as_array().unwrap();
+        (c[0].as_f64().unwrap(), c[1].as_f64().unwrap())
+    };
+    let seq: Vec<_> = order.iter().map(|&i| at(i)).collect();
+    let expect = [
+        (100.0, 100.0),
+        (300.0, 110.0),
+        (290.0, 300.0),
+        (120.0, 280.0),
+    ];
+    for (got, want) in seq.iter().zip(expect) {
+        assert!(
+            (got.0 - want.0).abs() < 1e-6 && (got.1 - want.1).abs() < 1e-6,
+            "{seq:?}"
+        );
+    }
+    let table = servocell(&["detect", png.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(text.contains("4 dots") && text.contains("marker"), "{text}");
+    let missing = servocell(&["detect", "no/such.png"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(stderr(&missing).contains("no/such.png"));
+}

@@ -45,7 +45,7 @@ pub struct Detection {
     pub threshold: Option<u8>,
     pub dots: Vec<DetectedDot>,
     /// Planar: indices into `dots` in labelling order (the convex hull from the marker,
-    /// counter-clockwise in (u, v), then an interior dot), when exactly one marker is seen.
+    /// with positive orientation in (u, v) (clockwise on screen, v pointing down), then an interior dot), when exactly one marker is seen.
     pub order: Option<Vec<usize>>,
     /// Coaxial: indices into `dots` of the two rims (largest first).
     pub rims: Vec<usize>,
