@@ -5,7 +5,7 @@
 //! cargo test --release --lib vision::bench -- --ignored --nocapture
 //! ```
 //!
-//! Frames are pre-rendered by the test fixture along the sim1 screw path (4 dots, one a
+//! Frames are pre-rendered by the test fixture along the sim1 screw path initial → auxiliary (4 dots, one a
 //! ring marker); timed are: the full-frame detection (acquisition), tracking the 4 dots
 //! (windowed detection, labelled, perspective-corrected), and fitting 2 ellipses (rim
 //! points along 64 normals + the direct fit; + RANSAC for the robust variant).
@@ -26,7 +26,7 @@ fn bench_vision_per_frame() {
     )
     .unwrap();
     let scene = Scene::dots(s.camera.clone(), &s.points, 0.03, true);
-    let rel = s.target_from_initial.inverse() * s.target_from_goal;
+    let rel = s.target_from_initial.inverse() * s.target_from_auxiliary.unwrap();
     let tw = crate::geometry::twist_log(&rel);
     let n = 200;
     let poses: Vec<_> = (0..=n)
