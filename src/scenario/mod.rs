@@ -219,6 +219,18 @@ impl Scenario {
 }
 
 /// Build the pose `target_from_camera` of a pose spec (no checks).
+/// The corners of a square of side `side` centred at T's origin in the plane z = 0,
+/// ordered (−,−), (+,−), (+,+), (−,+) (`target.square_side_m`).
+pub fn square_corners(side: f64) -> Vec<Point3<f64>> {
+    let h = side / 2.0;
+    vec![
+        Point3::new(-h, -h, 0.0),
+        Point3::new(h, -h, 0.0),
+        Point3::new(h, h, 0.0),
+        Point3::new(-h, h, 0.0),
+    ]
+}
+
 pub fn pose_of(p: &PoseSpec) -> Isometry3<f64> {
     let a = p.angles_deg.map(f64::to_radians);
     let r = p.euler.to_matrix(a);
@@ -325,13 +337,7 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
                 ));
                 return None;
             }
-            let h = side / 2.0;
-            vec![
-                Point3::new(-h, -h, 0.0),
-                Point3::new(h, -h, 0.0),
-                Point3::new(h, h, 0.0),
-                Point3::new(-h, h, 0.0),
-            ]
+            square_corners(side)
         }
         (Some(pts), None) => pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
     };

@@ -12,7 +12,7 @@ use super::perspective::{
 use super::tracking::Prior;
 use super::*;
 use crate::geometry::{Camera, Intrinsics, PlumbBob};
-use crate::scenario::Scenario;
+use crate::scenario::{square_corners, Scenario};
 use crate::sensing::LossReason;
 
 fn scenario(name: &str) -> Scenario {
@@ -56,16 +56,6 @@ fn looking_at(
     )
 }
 
-fn square(side: f64) -> Vec<Point3<f64>> {
-    let h = side / 2.0;
-    vec![
-        Point3::new(-h, -h, 0.0),
-        Point3::new(h, -h, 0.0),
-        Point3::new(h, h, 0.0),
-        Point3::new(-h, h, 0.0),
-    ]
-}
-
 /// The shipped planar targets with the views a run sees: §6.1.1 (sim1 all views, sim2
 /// initial and auxiliary) and the 0.09 m square of §6.2 with K of (6.5).
 fn shipped_views() -> Vec<(String, Scene, Isometry3<f64>)> {
@@ -82,7 +72,7 @@ fn shipped_views() -> Vec<(String, Scene, Isometry3<f64>)> {
             out.push((format!("{file} {name}"), scene.clone(), pose));
         }
     }
-    let scene = Scene::dots(camera65(), &square(0.09), 0.008, true);
+    let scene = Scene::dots(camera65(), &square_corners(0.09), 0.008, true);
     for (k, pos) in [
         Vector3::new(0.0, 0.0, -0.45),
         Vector3::new(0.15, -0.1, -0.35),
@@ -459,20 +449,27 @@ fn first_dots(scene: &Scene, pose: &Isometry3<f64>, points: &[Point3<f64>]) -> V
     order.iter().map(|&i| dots[i]).collect()
 }
 
-#[test]
-fn tracking_through_a_run_keeps_identities_and_accuracy() {
-    let s = scenario("sim1_planar.toml");
+/// A scene of the scenario's target (3 cm dots, ring marker), the screw path from its
+/// initial to its auxiliary view, and a tracker started on the first frame.
+fn tracked_path(file: &str, frames: usize) -> (Scenario, Scene, Vec<Isometry3<f64>>, Tracker) {
+    let s = scenario(file);
     let scene = Scene::dots(s.camera.clone(), &s.points, 0.03, true);
-    // Initial → auxiliary view along the screw motion: every point stays in the image.
     let path = screw_path(
         &s.target_from_initial,
         &s.target_from_auxiliary.unwrap(),
-        40,
+        frames,
     );
-    let mut tracker = Tracker::new(
+    let tracker = Tracker::new(
         TrackerSettings::default(),
         &first_dots(&scene, &path[0], &s.points),
     );
+    (s, scene, path, tracker)
+}
+
+#[test]
+fn tracking_through_a_run_keeps_identities_and_accuracy() {
+    // Initial → auxiliary view along the screw motion: every point stays in the image.
+    let (s, scene, path, mut tracker) = tracked_path("sim1_planar.toml", 40);
     let mut planned_prev = scene.true_centres(&path[0]);
     let mut worst = 0.0f64;
     for (k, pose) in path.iter().enumerate().skip(1) {
@@ -504,17 +501,7 @@ fn tracking_through_a_run_keeps_identities_and_accuracy() {
 
 #[test]
 fn tracking_without_a_plan_uses_the_last_motion() {
-    let s = scenario("sim2_planar.toml");
-    let scene = Scene::dots(s.camera.clone(), &s.points, 0.03, true);
-    let path = screw_path(
-        &s.target_from_initial,
-        &s.target_from_auxiliary.unwrap(),
-        30,
-    );
-    let mut tracker = Tracker::new(
-        TrackerSettings::default(),
-        &first_dots(&scene, &path[0], &s.points),
-    );
+    let (_, scene, path, mut tracker) = tracked_path("sim2_planar.toml", 30);
     for pose in &path[1..] {
         let m = tracker
             .track(&scene.render(pose), &Prior::default())
@@ -535,17 +522,9 @@ fn a_point_leaving_the_image_is_reported_by_index_and_frame() {
     let path: Vec<_> = (0..80)
         .map(|k| start * Isometry3::translation(0.02 * k as f64, 0.0, 0.0))
         .collect();
-    let mut tracker = Tracker::new(
-        TrackerSettings::default(),
-        &first_dots(&scene, &path[0], &s.points),
-    );
-    // The analytic frame at which the first point's dot reaches the border.
-    let r_px = tracker
-        .dots()
-        .iter()
-        .map(|d| d.radius_px())
-        .fold(0.0, f64::max);
-    let _ = r_px;
+    let dots0 = first_dots(&scene, &path[0], &s.points);
+    let r_px = dots0.iter().map(|d| d.radius_px()).fold(0.0, f64::max);
+    let mut tracker = Tracker::new(TrackerSettings::default(), &dots0);
     let mut lost = None;
     for pose in &path[1..] {
         match tracker.track(&scene.render(pose), &Prior::default()) {
@@ -563,8 +542,9 @@ fn a_point_leaving_the_image_is_reported_by_index_and_frame() {
         .min_by(|&a, &b| truth[a].x.total_cmp(&truth[b].x))
         .unwrap();
     assert_eq!(e.lost.feature, leftmost);
+    // Lost as soon as its dot reaches the border: its centre is within a radius of it.
     assert!(
-        truth[leftmost].x < 15.0,
+        truth[leftmost].x < r_px + 1.0,
         "lost near the border, at u = {}",
         truth[leftmost].x
     );

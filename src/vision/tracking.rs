@@ -218,12 +218,11 @@ impl Tracker {
                     },
                 ));
             }
-            if let Some(k) = self
+            if self
                 .chosen
                 .iter()
-                .position(|c| (c.centre - d.centre).norm() < 1e-9)
+                .any(|c| (c.centre - d.centre).norm() < 1e-9)
             {
-                let _ = k;
                 return Err(lost(j, LossReason::Merged));
             }
             self.chosen.push(d);
