@@ -19,3 +19,4 @@ pub mod scenario;
 pub mod sensing;
 pub mod sweep;
 pub mod twoview;
+pub mod vision;

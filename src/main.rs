@@ -15,6 +15,7 @@ use servocell::render::{
 use servocell::run::{acquisition_sensor, RunOptions, Status};
 use servocell::scenario::Scenario;
 use servocell::sensing::SensingKind;
+use servocell::vision::detection::{detect_image, TargetKind};
 
 #[derive(Parser)]
 #[command(
@@ -166,6 +167,21 @@ enum Command {
         #[arg(long)]
         trials: Option<usize>,
     },
+    /// Detect the dots (centroids, rim ellipses, marker, labelling order) of a PNG.
+    Detect {
+        image: PathBuf,
+        #[arg(long, value_enum, default_value = "planar")]
+        target: TargetArg,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TargetArg {
+    Planar,
+    Coaxial,
 }
 
 /// Print a line to stdout; a closed pipe (`servocell run … | head`) is not an error.
@@ -217,6 +233,26 @@ fn load(path: &Path, sensing: Option<SensingArg>) -> Result<Scenario> {
 
 fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
     match command {
+        Command::Detect {
+            image,
+            target,
+            json,
+        } => {
+            let img = image::open(&image)
+                .with_context(|| format!("{}: cannot read the image", image.display()))?
+                .to_luma8();
+            let kind = match target {
+                TargetArg::Planar => TargetKind::Planar,
+                TargetArg::Coaxial => TargetKind::Coaxial,
+            };
+            let d = detect_image(&img, kind);
+            if json {
+                say!("{}", serde_json::to_string_pretty(&d)?);
+            } else {
+                say!("{}", d.table());
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Validate { scenario } => {
             let s = load(&scenario, None)?;
             say!(
