@@ -10,6 +10,7 @@ pub mod offline;
 pub mod planning;
 pub mod platform;
 pub mod record;
+pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod sensing;

@@ -50,6 +50,8 @@ pub enum OfflineError {
     Reconstruction(#[from] TwoViewError),
     #[error("planning: {0}")]
     Planning(#[from] PlanningError),
+    #[error("moving the robot to a view: {0}")]
+    Robot(crate::platform::PlatformFault),
 }
 
 /// Undistorted normalized coordinates of pixel points.
@@ -97,7 +99,30 @@ pub fn prepare(
     let goal = acquire(sensor, &scenario.target_from_goal, "goal")?;
     let auxiliary = acquire(sensor, &aux_pose, "auxiliary")?;
     let initial = acquire(sensor, &scenario.target_from_initial, "initial")?;
-    let camera = &scenario.camera;
+    prepare_views(
+        scenario,
+        Views {
+            initial,
+            goal,
+            auxiliary,
+        },
+        plan,
+    )
+}
+
+/// The off-line steps after acquisition: reconstruction and planning from the three
+/// views, with the controller's camera model (`camera.controller_intrinsics`).
+pub fn prepare_views(
+    scenario: &Scenario,
+    views: Views,
+    plan: bool,
+) -> Result<OfflineTask, OfflineError> {
+    let Views {
+        initial,
+        goal,
+        auxiliary,
+    } = views;
+    let camera = &scenario.controller_camera;
     let initial_normalized = normalize_points(camera, &initial, "initial")?;
     let goal_normalized = normalize_points(camera, &goal, "goal")?;
     let aux_normalized = normalize_points(camera, &auxiliary, "auxiliary")?;

@@ -9,12 +9,14 @@ use serde::Serialize;
 
 use crate::control::{ControlError, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
-use crate::offline::{normalize_points, prepare, OfflineError, OfflineTask};
-use crate::platform::{FreeCamera, Platform};
+use crate::offline::Views;
+use crate::offline::{normalize_points, prepare, prepare_views, OfflineError, OfflineTask};
+use crate::platform::{FreeCamera, Platform, PlatformFault};
 use crate::record::{
     DepthSummary, FinalError, ImageErrorSummary, LostFeature, PlanSummary, ReconstructionSummary,
     StepRecord, Summary,
 };
+use crate::robot::RobotPlatform;
 use crate::scenario::Scenario;
 use crate::sensing::{FeatureLost, LossReason, ProjectedSensor, Sensor};
 use crate::twoview::MotionKind;
@@ -39,11 +41,20 @@ pub enum Status {
     ReconstructionFailed,
     /// The planner refused its inputs.
     PlanningFailed,
+    /// Robot: a joint reference reached a joint limit (within `robot.limit_tolerance_deg`).
+    JointLimit,
+    /// Robot: the arm's Jacobian lost rank (σ_min < `robot.min_singular_value`).
+    KinematicSingularity,
+    /// Robot: a joint torque held its effort limit for longer than
+    /// `robot.torque_saturation_s`.
+    TorqueLimit,
+    /// Robot: the rapier model could not be built from the URDF.
+    RobotSetupFailed,
 }
 
 impl Status {
     /// Every status name, as written in `summary.json`.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 11] = [
         "converged",
         "timeout",
         "features_lost",
@@ -51,6 +62,10 @@ impl Status {
         "singular",
         "reconstruction_failed",
         "planning_failed",
+        "joint_limit",
+        "kinematic_singularity",
+        "torque_limit",
+        "robot_setup_failed",
     ];
 
     pub fn name(self) -> &'static str {
@@ -62,6 +77,10 @@ impl Status {
             Status::Singular => "singular",
             Status::ReconstructionFailed => "reconstruction_failed",
             Status::PlanningFailed => "planning_failed",
+            Status::JointLimit => "joint_limit",
+            Status::KinematicSingularity => "kinematic_singularity",
+            Status::TorqueLimit => "torque_limit",
+            Status::RobotSetupFailed => "robot_setup_failed",
         }
     }
 }
@@ -115,13 +134,38 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
     let mut acquisition = acquisition_sensor(scenario);
     let planning = scenario.planner().enabled && !options.no_plan;
     let mut run = Runner::new(scenario, planning);
-    let offline = match prepare(scenario, &mut acquisition, planning) {
+    let prepared = match &scenario.robot {
+        None => prepare(scenario, &mut acquisition, planning),
+        Some(r) => {
+            // Thesis §4.1.1: move the robot to the goal pose and take the goal view, then
+            // the auxiliary view, then go to the initial pose and start.
+            let mut robot = match RobotPlatform::new(r.config.clone(), &r.q_goal) {
+                Ok(p) => p,
+                Err(e) => {
+                    run.end(Status::RobotSetupFailed, e.to_string());
+                    let summary = run.summary(None, wall.elapsed().as_secs_f64());
+                    return RunOutput {
+                        summary,
+                        trace: run.trace,
+                        offline: None,
+                    };
+                }
+            };
+            let views = acquire_with_robot(scenario, &mut robot, &mut acquisition);
+            run.platform = Box::new(robot);
+            views.and_then(|v| prepare_views(scenario, v, planning))
+        }
+    };
+    let offline = match prepared {
         Ok(o) => o,
         Err(e) => {
             let status = match &e {
                 OfflineError::Lost { .. } | OfflineError::Undistort { .. } => Status::FeaturesLost,
                 OfflineError::Reconstruction(_) => Status::ReconstructionFailed,
                 OfflineError::Planning(_) => Status::PlanningFailed,
+                OfflineError::Robot(PlatformFault::JointLimit(_)) => Status::JointLimit,
+                OfflineError::Robot(PlatformFault::Singularity(_)) => Status::KinematicSingularity,
+                OfflineError::Robot(PlatformFault::TorqueLimit(_)) => Status::TorqueLimit,
             };
             run.end(status, e.to_string());
             let summary = run.summary(None, wall.elapsed().as_secs_f64());
@@ -147,11 +191,40 @@ pub fn run(scenario: &Scenario, options: &RunOptions) -> RunOutput {
     }
 }
 
+/// The three views taken with the robot: each pose is reached by the joint loop, and
+/// the view is taken from the camera pose rapier reports.
+fn acquire_with_robot(
+    scenario: &Scenario,
+    robot: &mut RobotPlatform,
+    sensor: &mut dyn Sensor,
+) -> Result<Views, OfflineError> {
+    let r = scenario.robot.as_ref().expect("robot scenario");
+    let mut view = |q: &crate::robot::JointVector, name: &'static str| {
+        robot.move_to(q).map_err(OfflineError::Robot)?;
+        sensor
+            .measure(&robot.target_from_camera())
+            .map_err(|lost| OfflineError::Lost { view: name, lost })
+    };
+    let goal = view(&r.q_goal, "goal")?;
+    let auxiliary = view(
+        r.q_auxiliary
+            .as_ref()
+            .expect("validated: planar targets have an auxiliary view"),
+        "auxiliary",
+    )?;
+    let initial = view(&r.q_initial, "initial")?;
+    Ok(Views {
+        initial,
+        goal,
+        auxiliary,
+    })
+}
+
 /// State of one run.
 struct Runner<'a> {
     scenario: &'a Scenario,
     planning: bool,
-    platform: FreeCamera,
+    platform: Box<dyn Platform>,
     trace: Vec<StepRecord>,
     status: Status,
     detail: String,
@@ -169,7 +242,7 @@ impl<'a> Runner<'a> {
         Self {
             scenario,
             planning,
-            platform: FreeCamera::new(scenario.target_from_initial),
+            platform: Box::new(FreeCamera::new(scenario.target_from_initial)),
             trace: Vec::new(),
             status: Status::Timeout,
             detail: String::new(),
@@ -213,7 +286,7 @@ impl<'a> Runner<'a> {
     /// The on-line loop.
     fn servo(&mut self, offline: &OfflineTask, sensor: &mut dyn Sensor) {
         let sc = self.scenario;
-        let camera = &sc.camera;
+        let camera = &sc.controller_camera;
         let control = sc.control();
         let stop = sc.stop();
         let dt = 1.0 / control.rate_hz;
@@ -300,6 +373,7 @@ impl<'a> Runner<'a> {
                 depth_estimates: depths,
                 depth_true,
                 target_from_camera: pose,
+                joints: self.platform.joint_sample(),
             });
             let out = match out {
                 Ok(o) => o,
@@ -352,7 +426,19 @@ impl<'a> Runner<'a> {
                 );
                 return;
             }
-            let motion = self.platform.apply_twist(&out.twist, dt);
+            let motion = match self.platform.apply_twist(&out.twist, dt) {
+                Ok(m) => m,
+                Err(fault) => {
+                    let status = match &fault {
+                        PlatformFault::JointLimit(_) => Status::JointLimit,
+                        PlatformFault::Singularity(_) => Status::KinematicSingularity,
+                        PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
+                    };
+                    self.time_s = t + dt;
+                    self.end(status, fault.to_string());
+                    return;
+                }
+            };
             previous = Some(motion);
             k += 1;
         }
@@ -360,8 +446,15 @@ impl<'a> Runner<'a> {
 
     fn summary(&self, offline: Option<&OfflineTask>, wall_time_s: f64) -> Summary {
         let sc = self.scenario;
-        let reached = self.platform.target_from_camera();
-        let goal = sc.target_from_goal;
+        let final_error = match (&sc.robot, self.platform.world_from_tip()) {
+            // Thesis (6.6)–(6.7): the end effector in W, RPY.
+            (Some(r), Some(tip)) => final_error(&r.world_from_goal_tip, &tip, EulerConvention::Rpy),
+            _ => final_error(
+                &sc.target_from_goal,
+                &self.platform.target_from_camera(),
+                sc.goal_euler,
+            ),
+        };
         Summary {
             scenario: sc.name.clone(),
             status: self.status,
@@ -369,7 +462,8 @@ impl<'a> Runner<'a> {
             platform: sc.file.platform.name().to_owned(),
             sensing: sc.sensing().kind.name().to_owned(),
             seed: sc.file.seed,
-            final_error: final_error(&goal, &reached, sc.goal_euler),
+            final_error,
+            robot: self.platform.tracking(),
             image_error_px: ImageErrorSummary {
                 final_rms: self.final_rms_px,
                 max_tracking: self.max_tracking_px,

@@ -3,7 +3,7 @@
 
 use nalgebra::Isometry3;
 
-use super::Platform;
+use super::{Platform, PlatformFault};
 use crate::geometry::{twist_exp, Twist};
 
 /// A camera that moves exactly as commanded.
@@ -24,10 +24,10 @@ impl Platform for FreeCamera {
     }
 
     /// `target_from_camera ← target_from_camera · exp(dt ŵ)` (body twist).
-    fn apply_twist(&mut self, w: &Twist, dt: f64) -> Isometry3<f64> {
+    fn apply_twist(&mut self, w: &Twist, dt: f64) -> Result<Isometry3<f64>, PlatformFault> {
         let step = twist_exp(w, dt);
         self.target_from_camera *= step;
-        step
+        Ok(step)
     }
 
     fn stop(&mut self) {}
@@ -46,7 +46,8 @@ mod tests {
             0.0,
         )));
         // camera z (optical axis) is target x after a +90° turn about y
-        c.apply_twist(&Twist::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0), 0.5);
+        c.apply_twist(&Twist::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0), 0.5)
+            .unwrap();
         assert!(
             (c.target_from_camera().translation.vector - Vector3::new(0.5, 0.0, 0.0)).norm()
                 < 1e-12

@@ -37,7 +37,32 @@ pub trait Platform {
     fn target_from_camera(&self) -> Isometry3<f64>;
     /// Hold the body twist `w` (4.10) for `dt` seconds. Returns the camera's
     /// displacement over the step as the platform measures it (`prev_from_now`).
-    fn apply_twist(&mut self, w: &Twist, dt: f64) -> Isometry3<f64>;
+    /// Fails when the carrier cannot follow (a robot's joint limit, singularity or
+    /// torque limit).
+    fn apply_twist(&mut self, w: &Twist, dt: f64) -> Result<Isometry3<f64>, PlatformFault>;
     /// Bring the camera to rest (end of run, fault).
     fn stop(&mut self);
+    /// The last joint-loop sample (robots only).
+    fn joint_sample(&self) -> Option<crate::robot::JointSample> {
+        None
+    }
+    /// Joint tracking statistics of the run (robots only).
+    fn tracking(&self) -> Option<crate::robot::TrackingSummary> {
+        None
+    }
+    /// The end-effector pose in W (robots only).
+    fn world_from_tip(&self) -> Option<Isometry3<f64>> {
+        None
+    }
+}
+
+/// Why a platform could not follow a twist.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlatformFault {
+    #[error("joint limit: {0}")]
+    JointLimit(String),
+    #[error("kinematic singularity: {0}")]
+    Singularity(String),
+    #[error("torque limit: {0}")]
+    TorqueLimit(String),
 }

@@ -20,6 +20,9 @@ pub struct Summary {
     pub sensing: String,
     pub seed: u64,
     pub final_error: FinalError,
+    /// Joint tracking of the robot's PD loop (`platform = robot`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robot: Option<crate::robot::TrackingSummary>,
     pub image_error_px: ImageErrorSummary,
     pub plan: PlanSummary,
     pub reconstruction: Option<ReconstructionSummary>,

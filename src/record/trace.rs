@@ -23,6 +23,8 @@ pub struct StepRecord {
     pub depth_true: Vec<f64>,
     /// True camera pose.
     pub target_from_camera: Isometry3<f64>,
+    /// The robot's joint loop at this step (`platform = robot`).
+    pub joints: Option<crate::robot::JointSample>,
 }
 
 /// Write the trace: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy, qz`.
@@ -48,6 +50,13 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
         ]
         .map(String::from),
     );
+    let robot = trace.first().map(|r| r.joints.is_some()).unwrap_or(false);
+    if robot {
+        for name in ["q", "qref", "qd", "qdref", "tau", "qerr"] {
+            header.extend((1..=6).map(|i| format!("{name}{i}")));
+        }
+        header.push("sigma_min".into());
+    }
     writeln!(f, "{}", header.join(","))?;
     for r in trace {
         let mut row = vec![r.time_s, r.s];
@@ -66,6 +75,17 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
         let t = r.target_from_camera.translation.vector;
         let q = r.target_from_camera.rotation;
         row.extend([t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
+        if robot {
+            match &r.joints {
+                Some(j) => {
+                    for v in [j.q, j.q_ref, j.qd, j.qd_ref, j.torque, j.tracking_error] {
+                        row.extend(v);
+                    }
+                    row.push(j.sigma_min);
+                }
+                None => row.extend([f64::NAN; 37]),
+            }
+        }
         let cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
         writeln!(f, "{}", cells.join(","))?;
     }

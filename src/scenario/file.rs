@@ -38,6 +38,87 @@ pub struct ScenarioFile {
     pub stop: StopSpec,
     /// Tolerances a regression test checks against the summary.
     pub expect: Option<ExpectSpec>,
+    /// `[robot]`: the arm carrying the camera (`platform = "robot"`).
+    pub robot: Option<RobotSpec>,
+}
+
+/// Intrinsics without an image size (`[camera.controller_intrinsics]`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntrinsicsSpec {
+    pub fx: f64,
+    pub fy: f64,
+    #[serde(default)]
+    pub skew: f64,
+    pub cx: f64,
+    pub cy: f64,
+}
+
+/// `[robot]`: the URDF arm, its camera mount and its joint controller (thesis §6.2).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// URDF file, relative to the scenario file.
+    pub urdf: std::path::PathBuf,
+    pub base_link: String,
+    /// The end-effector link E whose poses `[poses]` give.
+    pub tip_link: String,
+    /// A link rigidly attached to the tip whose frame is the camera's optical frame.
+    pub camera_link: Option<String>,
+    /// Or the hand-eye transform (4.3) itself: the camera frame in the tip frame.
+    pub camera_mount: Option<PoseSpec>,
+    /// Initial guess of the joint positions for the inverse kinematics (deg).
+    pub joint_guess_deg: Option<[f64; 6]>,
+    /// Reflected motor inertia per joint (kg m²).
+    #[serde(default = "default_armature")]
+    pub armature: [f64; 6],
+    /// PD gains (N m/rad, N m s/rad); default: from `bandwidth_hz` and `damping_ratio`.
+    pub kp: Option<[f64; 6]>,
+    pub kd: Option<[f64; 6]>,
+    #[serde(default = "default_bandwidth")]
+    pub bandwidth_hz: f64,
+    #[serde(default = "one")]
+    pub damping_ratio: f64,
+    #[serde(default = "default_pd_rate")]
+    pub pd_rate_hz: f64,
+    #[serde(default = "default_physics_rate")]
+    pub physics_rate_hz: f64,
+    #[serde(default = "default_min_sigma")]
+    pub min_singular_value: f64,
+    #[serde(default = "default_limit_tol")]
+    pub limit_tolerance_deg: f64,
+    #[serde(default = "default_saturation")]
+    pub torque_saturation_s: f64,
+    #[serde(default = "default_settle")]
+    pub settle_s: f64,
+}
+
+fn default_armature() -> [f64; 6] {
+    [8.0, 8.0, 4.0, 0.6, 0.6, 0.3]
+}
+fn default_bandwidth() -> f64 {
+    4.0
+}
+fn one() -> f64 {
+    1.0
+}
+fn default_pd_rate() -> f64 {
+    100.0
+}
+fn default_physics_rate() -> f64 {
+    1200.0
+}
+fn default_min_sigma() -> f64 {
+    1e-3
+}
+fn default_limit_tol() -> f64 {
+    0.5
+}
+fn default_saturation() -> f64 {
+    0.05
+}
+fn default_settle() -> f64 {
+    0.3
 }
 
 /// `[camera]`: intrinsics of (2.26), image size, optional distortion (2.28)–(2.29).
@@ -53,6 +134,9 @@ pub struct CameraSpec {
     pub width: u32,
     pub height: u32,
     pub distortion: Option<PlumbBob>,
+    /// The intrinsics the planner and the controller use when they differ from the true
+    /// ones above (thesis §6.2.4, coarse calibration); the sensor always uses the truth.
+    pub controller_intrinsics: Option<IntrinsicsSpec>,
 }
 
 /// What kind of target.
@@ -73,6 +157,8 @@ pub struct TargetSpec {
     /// Shortcut: the four corners of a square of this side, centred at the origin,
     /// in the order (−,−), (+,−), (+,+), (−,+).
     pub square_side_m: Option<f64>,
+    /// The target frame T in W (robot scenarios).
+    pub pose_in_world: Option<PoseSpec>,
 }
 
 /// One camera pose w.r.t. the target frame.

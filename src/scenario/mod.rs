@@ -2,6 +2,9 @@
 //! [`Scenario`] the run can use. Every error names the file, the field and the reason.
 
 pub mod file;
+pub mod robot;
+
+pub use robot::RobotScenario;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -14,8 +17,8 @@ use crate::platform::PlatformKind;
 use crate::sensing::{ProjectedSensor, SensingKind};
 
 pub use file::{
-    CameraSpec, ControlSpec, ExpectSpec, PlannerSpec, PoseSpec, ScenarioFile, SensingSpec,
-    StopSpec, TargetKind, TargetSpec,
+    CameraSpec, ControlSpec, ExpectSpec, IntrinsicsSpec, PlannerSpec, PoseSpec, RobotSpec,
+    ScenarioFile, SensingSpec, StopSpec, TargetKind, TargetSpec,
 };
 
 /// One problem with one field.
@@ -77,6 +80,11 @@ pub struct Scenario {
     pub target_from_auxiliary: Option<Isometry3<f64>>,
     /// Convention in which the final attitude error is reported (the goal pose's).
     pub goal_euler: EulerConvention,
+    /// The camera model the planner and the controller use: `camera` with
+    /// `camera.controller_intrinsics` when given (thesis §6.2.4).
+    pub controller_camera: Camera,
+    /// The robot setup (`platform = "robot"`).
+    pub robot: Option<RobotScenario>,
 }
 
 impl Scenario {
@@ -112,13 +120,38 @@ impl Scenario {
         }
         let camera = check_camera(&file.camera, &mut errs);
         let points = check_target(&file.target, &mut errs);
-        let initial = check_pose(&file.poses.initial, "poses.initial", &mut errs);
-        let goal = check_pose(&file.poses.goal, "poses.goal", &mut errs);
-        let auxiliary = file
+        let mut initial = check_pose(&file.poses.initial, "poses.initial", &mut errs);
+        let mut goal = check_pose(&file.poses.goal, "poses.goal", &mut errs);
+        let mut auxiliary = file
             .poses
             .auxiliary
             .as_ref()
             .map(|p| check_pose(p, "poses.auxiliary", &mut errs));
+        let controller_camera = camera.as_ref().map(|c| {
+            let mut cc = c.clone();
+            if let Some(k) = &file.camera.controller_intrinsics {
+                cc.intrinsics = Intrinsics {
+                    fx: k.fx,
+                    fy: k.fy,
+                    skew: k.skew,
+                    cx: k.cx,
+                    cy: k.cy,
+                };
+                for (field, reason) in cc.intrinsics.problems() {
+                    errs.push(fe(&format!("camera.controller_intrinsics.{field}"), reason));
+                }
+            }
+            cc
+        });
+        let mut robot = None;
+        if file.platform == PlatformKind::Robot && errs.is_empty() {
+            if let Some(r) = robot::check_robot(&file, path, &mut errs) {
+                initial = Some(r.target_from_initial);
+                goal = Some(r.target_from_goal);
+                auxiliary = r.target_from_auxiliary.map(Some);
+                robot = Some(r.robot);
+            }
+        }
         if file.poses.auxiliary.is_none() && file.target.kind == TargetKind::Planar {
             errs.push(fe(
                 "poses.auxiliary",
@@ -126,12 +159,6 @@ impl Scenario {
             ));
         }
         check_numbers(&file, &mut errs);
-        if file.platform == PlatformKind::Robot {
-            errs.push(fe(
-                "platform",
-                "`robot` is not available in this build yet (only `free_camera`)".into(),
-            ));
-        }
         if file.sensing.kind == SensingKind::Rendered {
             errs.push(fe(
                 "sensing.kind",
@@ -139,7 +166,8 @@ impl Scenario {
             ));
         }
         // Visibility of the target in the three views.
-        if let (Some(camera), Some(points)) = (&camera, &points) {
+        let robot_failed = file.platform == PlatformKind::Robot && robot.is_none();
+        if let (Some(camera), Some(points), false) = (&camera, &points, robot_failed) {
             let views = [
                 ("poses.initial", initial),
                 ("poses.goal", goal),
@@ -179,6 +207,8 @@ impl Scenario {
             target_from_initial: initial.expect("checked"),
             target_from_goal: goal.expect("checked"),
             target_from_auxiliary: auxiliary.flatten(),
+            controller_camera: controller_camera.expect("checked"),
+            robot,
             file,
         })
     }
@@ -227,7 +257,7 @@ pub fn pose_of(p: &PoseSpec) -> Isometry3<f64> {
     )
 }
 
-fn fe(field: &str, reason: String) -> FieldError {
+pub(crate) fn fe(field: &str, reason: String) -> FieldError {
     FieldError {
         field: field.to_owned(),
         reason,

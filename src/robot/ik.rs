@@ -1,0 +1,98 @@
+//! Numerical inverse kinematics: place the tip at a scenario's end-effector pose
+//! (thesis §6.2 gives poses, not joint values). Damped Gauss–Newton on the pose error
+//! from several seeds, inside the joint limits; the solution nearest the seed wins.
+
+use nalgebra::{Isometry3, Matrix6};
+
+use super::kinematics::{pose_error, JointVector, Kinematics};
+use super::model::RobotModel;
+
+/// Why a pose could not be reached.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unreachable: the closest configuration found within the joint limits misses the pose by {position_mm:.1} mm and {rotation_deg:.2}°")]
+pub struct Unreachable {
+    pub position_mm: f64,
+    pub rotation_deg: f64,
+}
+
+/// Tolerances of the solver.
+pub const IK_POSITION_TOL: f64 = 1e-9;
+pub const IK_ROTATION_TOL: f64 = 1e-9;
+
+/// Solve `k(q) = pose` (4.2) for `q` within the model's joint limits, preferring the
+/// solution closest to `seed`.
+pub fn solve_ik(
+    model: &RobotModel,
+    kin: &Kinematics,
+    pose: &Isometry3<f64>,
+    seed: &JointVector,
+) -> Result<JointVector, Unreachable> {
+    let lower = JointVector::from_iterator(model.joints.iter().map(|j| j.lower));
+    let upper = JointVector::from_iterator(model.joints.iter().map(|j| j.upper));
+    let clamp = |q: &JointVector| q.zip_zip_map(&lower, &upper, |v, l, u| v.clamp(l, u));
+    // Seeds: the given one, then the facing angle of joint 1 combined with elbow and
+    // wrist flips.
+    let mut seeds = vec![*seed];
+    let p = pose.translation.vector;
+    let a1 = kin.poses(&JointVector::zeros()).axes_world[0];
+    let facing = p.y.atan2(p.x) * a1.z.signum();
+    for s2 in [-1.2, -0.6, 0.0] {
+        for s3 in [0.5, 1.2, -0.5] {
+            for s5 in [0.8, -0.8] {
+                for q1 in [
+                    facing,
+                    facing - std::f64::consts::TAU,
+                    facing + std::f64::consts::TAU,
+                ] {
+                    seeds.push(JointVector::new(q1, s2, s3, 0.0, s5, 0.0));
+                }
+            }
+        }
+    }
+    let mut best: Option<(f64, JointVector)> = None;
+    let mut closest = (f64::INFINITY, f64::INFINITY);
+    for s in seeds {
+        let mut q = clamp(&s);
+        let mut lambda = 1e-2;
+        let mut err = pose_error(pose, &kin.forward(&q));
+        for _ in 0..200 {
+            if err.fixed_rows::<3>(0).norm() < IK_POSITION_TOL
+                && err.fixed_rows::<3>(3).norm() < IK_ROTATION_TOL
+            {
+                break;
+            }
+            let j = kin.jacobian(&q);
+            let a = j.transpose() * j + Matrix6::identity() * lambda;
+            let Some(dq) = a.lu().solve(&(j.transpose() * err)) else {
+                break;
+            };
+            let cand = clamp(&(q + dq));
+            let e2 = pose_error(pose, &kin.forward(&cand));
+            if e2.norm() < err.norm() {
+                q = cand;
+                err = e2;
+                lambda = (lambda * 0.3).max(1e-9);
+            } else {
+                lambda *= 10.0;
+                if lambda > 1e6 {
+                    break;
+                }
+            }
+        }
+        let pe = err.fixed_rows::<3>(0).norm();
+        let re = err.fixed_rows::<3>(3).norm();
+        if pe + re < closest.0 + closest.1 {
+            closest = (pe, re);
+        }
+        if pe < 1e-7 && re < 1e-7 {
+            let d = (q - seed).norm();
+            if best.as_ref().map(|b| d < b.0).unwrap_or(true) {
+                best = Some((d, q));
+            }
+        }
+    }
+    best.map(|b| b.1).ok_or(Unreachable {
+        position_mm: closest.0 * 1000.0,
+        rotation_deg: closest.1.to_degrees(),
+    })
+}

@@ -1,0 +1,20 @@
+//! The robot workcell (thesis §4.1, §4.2.2, §6.2): a URDF serial arm as a rapier
+//! multibody with a fixed base, its kinematics in f64, numerical IK for scenario poses,
+//! a 100 Hz joint PD loop with gravity compensation, and the look-and-move platform that
+//! turns camera twists into joint references.
+
+pub mod dls;
+pub mod ik;
+pub mod kinematics;
+pub mod model;
+pub mod pd;
+pub mod platform;
+pub mod world;
+
+pub use dls::{dls_solve, DlsOutput, DlsSettings};
+pub use ik::{solve_ik, Unreachable};
+pub use kinematics::{jacobian_of, pose_error, ChainPoses, JointVector, Kinematics};
+pub use model::{RobotModel, UrdfError};
+pub use pd::{pd_torques, DynamicsModel, PdGains, PdOutput};
+pub use platform::{JointSample, RobotConfig, RobotPlatform, TrackingSummary};
+pub use world::{RobotWorld, WorldError};

@@ -1,0 +1,266 @@
+//! The physically simulated arm: the URDF as a rapier multibody with a fixed base,
+//! stepped at a fixed rate (≥ 1 kHz). Joint torques are applied as equal and opposite
+//! torque pairs on the two links of each joint and held until the next command, as a
+//! zero-order hold does on a real drive. The joints' reflected motor inertia is rapier's
+//! multibody armature; the joint limits are rapier's joint limits.
+//!
+//! rapier works in f32 with glam types; everything here is converted to f64 nalgebra at
+//! the boundary, and expressed in W, the frame of the chain's base link.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+
+use super::kinematics::JointVector;
+use super::model::RobotModel;
+
+/// Standard gravity (m/s²), along −z of W.
+pub const GRAVITY: f64 = 9.81;
+
+/// Why the simulated arm could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    #[error("{file}: rapier did not build a multibody for the chain (link `{link}` has no multibody link)")]
+    NoMultibody { file: String, link: String },
+    #[error("{file}: the multibody has {found} degrees of freedom, expected 6")]
+    Dofs { file: String, found: usize },
+}
+
+/// rapier pose → nalgebra f64.
+pub fn iso_from_rapier(p: &Pose) -> Isometry3<f64> {
+    let q = p.rotation;
+    Isometry3::from_parts(
+        Translation3::new(
+            p.translation.x as f64,
+            p.translation.y as f64,
+            p.translation.z as f64,
+        ),
+        UnitQuaternion::new_normalize(Quaternion::new(
+            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+        )),
+    )
+}
+
+fn vec_to_rapier(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// The rapier world holding one arm.
+pub struct RobotWorld {
+    world: PhysicsWorld,
+    /// Rigid body of each chain joint's child link and of its parent link.
+    child_bodies: Vec<RigidBodyHandle>,
+    parent_bodies: Vec<RigidBodyHandle>,
+    link_bodies: HashMap<String, RigidBodyHandle>,
+    /// DoF index of each chain joint in the multibody's generalized coordinates.
+    dof: Vec<usize>,
+    /// Multibody link id of each chain joint's child.
+    mb_link: Vec<usize>,
+    multibody: MultibodyIndex,
+    /// Pose of W (the base link) in rapier's world frame.
+    rapier_from_base: Isometry3<f64>,
+    torques: JointVector,
+    steps: u64,
+}
+
+impl RobotWorld {
+    /// Build the arm at q = 0 with the given per-joint armature (kg m²), stepping at
+    /// `rate_hz`.
+    pub fn new(
+        model: &RobotModel,
+        armature: &JointVector,
+        rate_hz: f64,
+    ) -> Result<Self, WorldError> {
+        let file = model.file.display().to_string();
+        let options = UrdfLoaderOptions {
+            make_roots_fixed: true,
+            squeeze_empty_fixed_links: false,
+            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+            ..Default::default()
+        };
+        let mesh_dir = model.file.parent().unwrap_or(Path::new(".")).to_owned();
+        let robot = UrdfRobot::from_robot(&model.urdf, options, &mesh_dir);
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = (1.0 / rate_hz) as f32;
+        let handles = robot.insert_using_multibody_joints(
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        let mut link_bodies = HashMap::new();
+        for (l, h) in model.urdf.links.iter().zip(&handles.links) {
+            link_bodies.insert(l.name.clone(), h.body);
+        }
+        let parent_of = |child: &str| -> String {
+            model
+                .urdf
+                .joints
+                .iter()
+                .find(|j| j.child.link == child)
+                .map(|j| j.parent.link.clone())
+                .unwrap_or_default()
+        };
+        let child_bodies: Vec<RigidBodyHandle> = model
+            .joints
+            .iter()
+            .map(|j| link_bodies[&j.child_link])
+            .collect();
+        let parent_bodies: Vec<RigidBodyHandle> = model
+            .joints
+            .iter()
+            .map(|j| link_bodies[&parent_of(&j.child_link)])
+            .collect();
+        let mut multibody = None;
+        let mut mb_link = Vec::new();
+        for (j, h) in model.joints.iter().zip(&child_bodies) {
+            let Some(id) = world.multibody_joints.rigid_body_link(*h).copied() else {
+                return Err(WorldError::NoMultibody {
+                    file,
+                    link: j.child_link.clone(),
+                });
+            };
+            multibody = Some(id.multibody);
+            mb_link.push(id.id);
+        }
+        let multibody = multibody.expect("six joints");
+        let base = link_bodies[&model.base_link];
+        let rapier_from_base = iso_from_rapier(world.bodies[base].position());
+        let mut w = Self {
+            world,
+            child_bodies,
+            parent_bodies,
+            link_bodies,
+            dof: Vec::new(),
+            mb_link,
+            multibody,
+            rapier_from_base,
+            torques: JointVector::zeros(),
+            steps: 0,
+        };
+        // Settle the root type (fixed base) so that the DoF count is final.
+        {
+            let PhysicsWorld {
+                bodies,
+                multibody_joints,
+                ..
+            } = &mut w.world;
+            let mb = multibody_joints
+                .get_multibody_mut(multibody)
+                .expect("multibody exists");
+            mb.forward_kinematics(bodies, true);
+            if mb.ndofs() != 6 {
+                return Err(WorldError::Dofs {
+                    file,
+                    found: mb.ndofs(),
+                });
+            }
+            w.dof = w
+                .mb_link
+                .iter()
+                .map(|&l| mb.link(l).expect("link").assembly_id())
+                .collect();
+            for (k, &d) in w.dof.iter().enumerate() {
+                mb.armature_mut()[d] = armature[k] as f32;
+                mb.damping_mut()[d] = 0.0;
+            }
+        }
+        let g = w.rapier_from_base.rotation * Vector3::new(0.0, 0.0, -GRAVITY);
+        w.world.gravity = vec_to_rapier(&g);
+        Ok(w)
+    }
+
+    fn mb(&self) -> &Multibody {
+        self.world
+            .multibody_joints
+            .get_multibody(self.multibody)
+            .expect("multibody exists")
+    }
+
+    /// Physics time step (s).
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt as f64
+    }
+
+    /// Physics steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Joint positions (rad), read from the multibody's generalized coordinates.
+    pub fn joint_positions(&self) -> JointVector {
+        let mb = self.mb();
+        JointVector::from_iterator(self.mb_link.iter().map(|&l| {
+            let link = mb.link(l).expect("link");
+            // Revolute joints are rapier's AngX: the coordinate after the 3 linear ones.
+            link.joint.coords()[3] as f64
+        }))
+    }
+
+    /// Joint velocities (rad/s).
+    pub fn joint_velocities(&self) -> JointVector {
+        let v = self.mb().generalized_velocity();
+        JointVector::from_iterator(self.dof.iter().map(|&d| v[d] as f64))
+    }
+
+    /// Place the arm at `q`, at rest (a teleport, used before a run starts).
+    pub fn set_configuration(&mut self, q: &JointVector) {
+        let current = self.joint_positions();
+        let PhysicsWorld {
+            bodies,
+            multibody_joints,
+            ..
+        } = &mut self.world;
+        let mb = multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("multibody exists");
+        let mut disp = vec![0.0f32; mb.ndofs()];
+        for (k, &d) in self.dof.iter().enumerate() {
+            disp[d] = (q[k] - current[k]) as f32;
+        }
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut().fill(0.0);
+        mb.forward_kinematics(bodies, false);
+        mb.update_rigid_bodies(bodies, true);
+        for h in self.link_bodies.values() {
+            let b = &mut bodies[*h];
+            b.set_linvel(Vector::ZERO, true);
+            b.set_angvel(Vector::ZERO, true);
+        }
+    }
+
+    /// Hold the joint torques `tau` (N m) until the next call.
+    pub fn set_torques(&mut self, tau: &JointVector, axes_world: &[Vector3<f64>]) {
+        self.torques = *tau;
+        for h in self.link_bodies.values() {
+            self.world.bodies[*h].reset_torques(true);
+        }
+        for k in 0..6 {
+            let a = self.rapier_from_base.rotation * axes_world[k];
+            let t = vec_to_rapier(&(a * tau[k]));
+            self.world.bodies[self.child_bodies[k]].add_torque(t, true);
+            self.world.bodies[self.parent_bodies[k]].add_torque(-t, true);
+        }
+    }
+
+    /// The torques being held.
+    pub fn torques(&self) -> JointVector {
+        self.torques
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) {
+        self.world.step();
+        self.steps += 1;
+    }
+
+    /// The pose of a URDF link in W, from rapier's body (ground truth).
+    pub fn link_pose(&self, link: &str) -> Option<Isometry3<f64>> {
+        let h = self.link_bodies.get(link)?;
+        Some(self.rapier_from_base.inverse() * iso_from_rapier(self.world.bodies[*h].position()))
+    }
+}

@@ -1,0 +1,215 @@
+//! Validation of robot scenarios (`platform = "robot"`): the URDF chain, the camera
+//! mount, the target's pose in W, and the joint configurations (by inverse kinematics)
+//! of the end-effector poses `[poses]` gives in W (thesis §6.2, RPY degrees).
+
+use std::path::Path;
+
+use nalgebra::Isometry3;
+
+use super::file::ScenarioFile;
+use super::{fe, pose_of, FieldError};
+use crate::robot::{solve_ik, DlsSettings, JointVector, Kinematics, RobotConfig, RobotModel};
+
+/// A checked robot setup.
+#[derive(Debug, Clone)]
+pub struct RobotScenario {
+    pub config: RobotConfig,
+    pub q_initial: JointVector,
+    pub q_goal: JointVector,
+    pub q_auxiliary: Option<JointVector>,
+    /// End-effector poses in W.
+    pub world_from_initial_tip: Isometry3<f64>,
+    pub world_from_goal_tip: Isometry3<f64>,
+}
+
+/// Camera poses w.r.t. the target of the three views, and the robot setup.
+pub struct CheckedRobot {
+    pub robot: RobotScenario,
+    pub target_from_initial: Isometry3<f64>,
+    pub target_from_goal: Isometry3<f64>,
+    pub target_from_auxiliary: Option<Isometry3<f64>>,
+}
+
+pub fn check_robot(
+    f: &ScenarioFile,
+    path: &Path,
+    errs: &mut Vec<FieldError>,
+) -> Option<CheckedRobot> {
+    let Some(spec) = &f.robot else {
+        errs.push(fe(
+            "robot",
+            "missing: `platform = \"robot\"` needs a [robot] table".into(),
+        ));
+        return None;
+    };
+    let Some(target_pose) = &f.target.pose_in_world else {
+        errs.push(fe(
+            "target.pose_in_world",
+            "missing: robot scenarios place the target in W".into(),
+        ));
+        return None;
+    };
+    let positive = |errs: &mut Vec<FieldError>, field: &str, v: f64| {
+        let ok = v.is_finite() && v > 0.0;
+        if !ok {
+            errs.push(fe(
+                field,
+                format!("must be a positive finite number, got {v}"),
+            ));
+        }
+        ok
+    };
+    let mut ok = positive(errs, "robot.pd_rate_hz", spec.pd_rate_hz)
+        & positive(errs, "robot.physics_rate_hz", spec.physics_rate_hz)
+        & positive(errs, "robot.bandwidth_hz", spec.bandwidth_hz)
+        & positive(errs, "robot.damping_ratio", spec.damping_ratio)
+        & positive(errs, "robot.min_singular_value", spec.min_singular_value)
+        & positive(errs, "robot.torque_saturation_s", spec.torque_saturation_s);
+    if !(spec.limit_tolerance_deg.is_finite() && spec.limit_tolerance_deg >= 0.0) {
+        errs.push(fe("robot.limit_tolerance_deg", "must be ≥ 0".into()));
+        ok = false;
+    }
+    if !(spec.settle_s.is_finite() && spec.settle_s >= 0.0) {
+        errs.push(fe("robot.settle_s", "must be ≥ 0".into()));
+        ok = false;
+    }
+    for (i, a) in spec.armature.iter().enumerate() {
+        if !(a.is_finite() && *a > 0.0) {
+            errs.push(fe(
+                &format!("robot.armature[{i}]"),
+                format!("must be a positive inertia (kg m²), got {a}"),
+            ));
+            ok = false;
+        }
+    }
+    if ok {
+        if spec.physics_rate_hz < 1000.0 {
+            errs.push(fe(
+                "robot.physics_rate_hz",
+                format!(
+                    "{} Hz: the physics must step at ≥ 1000 Hz",
+                    spec.physics_rate_hz
+                ),
+            ));
+            ok = false;
+        }
+        for (field, rate) in [
+            ("robot.pd_rate_hz", spec.pd_rate_hz),
+            ("control.rate_hz", f.control.rate_hz),
+        ] {
+            let ratio = spec.physics_rate_hz / rate;
+            if (ratio - ratio.round()).abs() > 1e-9 || ratio < 1.0 {
+                errs.push(fe(
+                    field,
+                    format!(
+                        "{rate} Hz must divide robot.physics_rate_hz = {} Hz",
+                        spec.physics_rate_hz
+                    ),
+                ));
+                ok = false;
+            }
+        }
+    }
+    let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&spec.urdf);
+    let model = match RobotModel::load(&urdf_path, &spec.base_link, &spec.tip_link) {
+        Ok(m) => m,
+        Err(e) => {
+            errs.push(fe("robot.urdf", e.to_string()));
+            return None;
+        }
+    };
+    let tip_from_camera = match (&spec.camera_link, &spec.camera_mount) {
+        (Some(_), Some(_)) => {
+            errs.push(fe(
+                "robot",
+                "give either `camera_link` or `camera_mount`, not both".into(),
+            ));
+            return None;
+        }
+        (None, None) => {
+            errs.push(fe(
+                "robot",
+                "missing `camera_link` (or `camera_mount`)".into(),
+            ));
+            return None;
+        }
+        (None, Some(m)) => pose_of(m),
+        (Some(link), None) => match model.tip_from_fixed_link(link) {
+            Some(t) => t,
+            None => {
+                errs.push(fe(
+                    "robot.camera_link",
+                    format!(
+                        "{}: <link name=\"{link}\"> is not rigidly attached to the tip link `{}`",
+                        urdf_path.display(),
+                        spec.tip_link
+                    ),
+                ));
+                return None;
+            }
+        },
+    };
+    if !ok {
+        return None;
+    }
+    let kin = Kinematics::new(&model);
+    let guess = spec
+        .joint_guess_deg
+        .map(|g| JointVector::from_iterator(g.iter().map(|d| d.to_radians())))
+        .unwrap_or_else(JointVector::zeros);
+    let world_from_target = pose_of(target_pose);
+    let mut solve =
+        |field: &str, tip: &Isometry3<f64>, seed: &JointVector| -> Option<JointVector> {
+            match solve_ik(&model, &kin, tip, seed) {
+                Ok(q) => Some(q),
+                Err(e) => {
+                    errs.push(fe(field, format!("end-effector pose {e}")));
+                    None
+                }
+            }
+        };
+    let wi = pose_of(&f.poses.initial);
+    let wg = pose_of(&f.poses.goal);
+    let wa = f.poses.auxiliary.as_ref().map(pose_of);
+    let qi = solve("poses.initial", &wi, &guess);
+    let seed = qi.unwrap_or(guess);
+    let qg = solve("poses.goal", &wg, &seed);
+    let qa = wa.map(|w| solve("poses.auxiliary", &w, &qg.unwrap_or(seed)));
+    let (qi, qg) = (qi?, qg?);
+    let qa = match qa {
+        Some(None) => return None,
+        Some(Some(q)) => Some(q),
+        None => None,
+    };
+    let cam = |w: &Isometry3<f64>| world_from_target.inverse() * w * tip_from_camera;
+    let config = RobotConfig {
+        tip_from_camera,
+        world_from_target,
+        armature: JointVector::from_row_slice(&spec.armature),
+        kp: spec.kp.map(|k| JointVector::from_row_slice(&k)),
+        kd: spec.kd.map(|k| JointVector::from_row_slice(&k)),
+        bandwidth_hz: spec.bandwidth_hz,
+        damping_ratio: spec.damping_ratio,
+        pd_rate_hz: spec.pd_rate_hz,
+        physics_rate_hz: spec.physics_rate_hz,
+        dls: DlsSettings::default(),
+        min_singular_value: spec.min_singular_value,
+        limit_tolerance: spec.limit_tolerance_deg.to_radians(),
+        torque_saturation_s: spec.torque_saturation_s,
+        settle_s: spec.settle_s,
+        model,
+    };
+    Some(CheckedRobot {
+        target_from_initial: cam(&wi),
+        target_from_goal: cam(&wg),
+        target_from_auxiliary: wa.map(|w| cam(&w)),
+        robot: RobotScenario {
+            config,
+            q_initial: qi,
+            q_goal: qg,
+            q_auxiliary: qa,
+            world_from_initial_tip: wi,
+            world_from_goal_tip: wg,
+        },
+    })
+}
