@@ -2,7 +2,11 @@
 //! (thesis §6.2 gives poses, not joint values). Damped Gauss–Newton on the pose error
 //! from several seeds, inside the joint limits; the solution nearest the seed wins.
 
+use std::f64::consts::PI;
+
 use nalgebra::{Isometry3, Matrix6};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use super::kinematics::{pose_error, JointVector, Kinematics};
 use super::model::RobotModel;
@@ -49,9 +53,22 @@ pub fn solve_ik(
             }
         }
     }
+    // Then seeded random configurations inside the limits (deterministic), used only when
+    // the structured seeds found nothing.
+    let structured = seeds.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(0x1c0ffee);
+    for _ in 0..400 {
+        seeds.push(JointVector::from_fn(|i, _| {
+            let (l, u) = (lower[i].max(-PI), upper[i].min(PI));
+            rng.random_range(l..u)
+        }));
+    }
     let mut best: Option<(f64, JointVector)> = None;
     let mut closest = (f64::INFINITY, f64::INFINITY);
-    for s in seeds {
+    for (k, s) in seeds.into_iter().enumerate() {
+        if k >= structured && best.is_some() {
+            break;
+        }
         let mut q = clamp(&s);
         let mut lambda = 1e-2;
         let mut err = pose_error(pose, &kin.forward(&q));

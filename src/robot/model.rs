@@ -240,7 +240,7 @@ impl RobotModel {
             } else {
                 (j.limit.lower, j.limit.upper)
             };
-            if !continuous && !(lower < upper) {
+            if !continuous && lower.partial_cmp(&upper) != Some(std::cmp::Ordering::Less) {
                 return Err(UrdfError::BadJoint {
                     file: f(),
                     joint: j.name.clone(),

@@ -245,8 +245,8 @@ impl RobotPlatform {
         for _ in 0..n {
             if self.world.steps() % self.steps_per_pd == 0 {
                 let sat = self.pd_sample();
-                for i in 0..6 {
-                    if sat[i] {
+                for (i, &saturated) in sat.iter().enumerate() {
+                    if saturated {
                         self.saturated_s[i] += pd_dt;
                         if self.saturated_s[i] > self.cfg.torque_saturation_s {
                             return Err(PlatformFault::TorqueLimit(format!(
