@@ -14,6 +14,7 @@ pub mod platform;
 pub mod progress;
 pub mod record;
 pub mod render;
+pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod sensing;

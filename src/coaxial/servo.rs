@@ -21,6 +21,7 @@ use crate::planning::coaxial_helix::{
     singular_planes, AxisLine, CoaxialPath, HelixAxisChoice, SingularPlanes,
 };
 use crate::planning::{ImagePlan, QuinticTimeLaw};
+use crate::platform::PlatformFault;
 use crate::platform::{FreeCamera, Platform};
 use crate::record::{FinalError, StepRecord};
 use crate::run::{final_error, stream_seed, Status};
@@ -448,6 +449,7 @@ fn servo(
                 depth_estimates: depths.clone(),
                 depth_true: quad3.iter().map(|p| (cft * p).z).collect(),
                 target_from_camera: pose,
+                joints: None,
             });
         }
         let result = match result {
@@ -489,7 +491,17 @@ fn servo(
         if !(v <= control.max_linear_speed && w <= control.max_angular_speed) {
             return end(out, Status::Diverged, format!("commanded twist |v| = {v:.3} m/s, |ω| = {w:.3} rad/s exceeds the limits at t = {t:.3} s"));
         }
-        previous = Some(platform.apply_twist(&result.twist, dt));
+        match platform.apply_twist(&result.twist, dt) {
+            Ok(motion) => previous = Some(motion),
+            Err(fault) => {
+                let status = match fault {
+                    PlatformFault::JointLimit(_) => Status::JointLimit,
+                    PlatformFault::Singularity(_) => Status::KinematicSingularity,
+                    PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
+                };
+                return end(out, status, format!("t = {t:.3} s: {fault}"));
+            }
+        }
         step += 1;
     }
 }

@@ -39,6 +39,9 @@ use crate::observe::{
     CameraImage, RunContext, RunObserver, StepExtras, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
 };
 
+/// A time-series channel: topic, schema name and the schema's properties.
+type SeriesChannel<'a> = (&'static str, &'a str, Vec<(&'a str, Value)>);
+
 /// Period (simulated s) of the `/camera_path/actual` messages.
 pub const ACTUAL_PATH_EVERY_S: f64 = 0.5;
 /// Samples of each planned image path in the annotations.
@@ -252,7 +255,7 @@ impl McapRecorder {
             let schema = fg::schema(name).expect("a schema servocell writes");
             self.add_channel(topic, name, &schema);
         }
-        let series: [(&'static str, &str, Vec<(&str, Value)>); 4] = [
+        let series: [SeriesChannel; 4] = [
             (
                 topics::IMAGE_ERROR,
                 "servocell.ImageError",

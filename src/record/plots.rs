@@ -55,12 +55,10 @@ pub fn write_run_plots(dir: &Path, input: &RunPlotInput<'_>) -> std::io::Result<
     Ok(files)
 }
 
-fn time_panel(
-    title: &str,
-    y_label: &str,
-    trace: &[StepRecord],
-    series: Vec<(String, Box<dyn Fn(&StepRecord) -> f64 + '_>)>,
-) -> Panel {
+/// One named curve of a time panel: its label and how to read it from a step.
+type Curve<'a> = (String, Box<dyn Fn(&StepRecord) -> f64 + 'a>);
+
+fn time_panel(title: &str, y_label: &str, trace: &[StepRecord], series: Vec<Curve<'_>>) -> Panel {
     Panel {
         title: title.to_owned(),
         x_label: "t [s]".to_owned(),
@@ -167,7 +165,7 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
 
 /// Figs. 6.4–6.5.
 fn twist(trace: &[StepRecord]) -> Figure {
-    let comp = |names: [&str; 3], off: usize| -> Vec<(String, Box<dyn Fn(&StepRecord) -> f64>)> {
+    let comp = |names: [&str; 3], off: usize| -> Vec<Curve<'static>> {
         names
             .iter()
             .enumerate()
@@ -203,7 +201,7 @@ fn twist(trace: &[StepRecord]) -> Figure {
 /// Fig. 6.3a.
 fn image_error(trace: &[StepRecord]) -> Figure {
     let n = trace.first().map(|r| r.measured_px.len()).unwrap_or(0);
-    let mut series: Vec<(String, Box<dyn Fn(&StepRecord) -> f64>)> = Vec::new();
+    let mut series: Vec<Curve<'static>> = Vec::new();
     for j in 0..n {
         for (c, name) in ["u", "v"].iter().enumerate() {
             series.push((
