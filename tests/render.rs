@@ -11,33 +11,11 @@ use servocell::render::world::look_at;
 use servocell::render::{BackendChoice, Board, Dot, Lathe, Light, RenderSettings, Renderer, Scene};
 
 fn k61() -> Camera {
-    Camera {
-        intrinsics: Intrinsics {
-            fx: 458.0,
-            fy: 462.0,
-            skew: 0.01,
-            cx: 323.0,
-            cy: 237.0,
-        },
-        width: 640,
-        height: 480,
-        distortion: None,
-    }
+    Camera::vga(Intrinsics::THESIS_6_1)
 }
 
 fn k65() -> Camera {
-    Camera {
-        intrinsics: Intrinsics {
-            fx: 1120.10,
-            fy: 1120.19,
-            skew: 0.0,
-            cx: 342.05,
-            cy: 199.57,
-        },
-        width: 640,
-        height: 480,
-        distortion: None,
-    }
+    Camera::vga(Intrinsics::THESIS_6_5)
 }
 
 /// A renderer on any backend; without one the test fails unless

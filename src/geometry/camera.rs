@@ -24,6 +24,23 @@ pub struct Intrinsics {
 }
 
 impl Intrinsics {
+    /// K of thesis (6.1), the simulations of §6.1.1.
+    pub const THESIS_6_1: Intrinsics = Intrinsics {
+        fx: 458.0,
+        fy: 462.0,
+        skew: 0.01,
+        cx: 323.0,
+        cy: 237.0,
+    };
+    /// K of thesis (6.5), the calibrated camera of the robot experiments of §6.2.
+    pub const THESIS_6_5: Intrinsics = Intrinsics {
+        fx: 1120.10,
+        fy: 1120.19,
+        skew: 0.0,
+        cx: 342.05,
+        cy: 199.57,
+    };
+
     /// The matrix `K` of (2.26).
     pub fn matrix(&self) -> Matrix3<f64> {
         Matrix3::new(
@@ -121,6 +138,16 @@ pub const UNDISTORT_TOL: f64 = 1e-12;
 pub const UNDISTORT_MAX_ITER: usize = 50;
 
 impl Camera {
+    /// A 640×480 camera without distortion, the image size of every thesis experiment.
+    pub fn vga(intrinsics: Intrinsics) -> Self {
+        Self {
+            intrinsics,
+            width: 640,
+            height: 480,
+            distortion: None,
+        }
+    }
+
     /// Project a point given in the camera frame to pixels. `None` when the point is
     /// not in front of the camera (Z ≤ 0).
     pub fn project(&self, p: &Point3<f64>) -> Option<Vector2<f64>> {

@@ -80,13 +80,7 @@ mod tests {
 
     #[test]
     fn projected_circle_points_lie_on_the_conic() {
-        let k = Intrinsics {
-            fx: 458.0,
-            fy: 462.0,
-            skew: 0.01,
-            cx: 323.0,
-            cy: 237.0,
-        };
+        let k = Intrinsics::THESIS_6_1;
         let pose = Isometry3::from_parts(
             Translation3::new(0.1, -0.05, 0.9),
             UnitQuaternion::from_euler_angles(0.5, -0.3, 0.2),

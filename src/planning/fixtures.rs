@@ -80,18 +80,7 @@ pub fn simulation_ii() -> TwoView {
 
 /// The camera of (6.1), 640×480, no distortion.
 pub fn camera_6_1() -> Camera {
-    Camera {
-        intrinsics: Intrinsics {
-            fx: 458.0,
-            fy: 462.0,
-            skew: 0.01,
-            cx: 323.0,
-            cy: 237.0,
-        },
-        width: 640,
-        height: 480,
-        distortion: None,
-    }
+    Camera::vga(Intrinsics::THESIS_6_1)
 }
 
 /// A random configuration: `R_f^i` with angle in `angle`, `ts_f^i` in the unit cube, a

@@ -747,13 +747,7 @@ mod tests {
     fn calibration_carries_k_with_skew_and_plumb_bob_order() {
         use crate::geometry::{Camera, Intrinsics, PlumbBob};
         let cam = Camera {
-            intrinsics: Intrinsics {
-                fx: 458.0,
-                fy: 462.0,
-                skew: 0.01,
-                cx: 323.0,
-                cy: 237.0,
-            },
+            intrinsics: Intrinsics::THESIS_6_1,
             width: 640,
             height: 480,
             distortion: Some(PlumbBob {

@@ -35,18 +35,7 @@ pub struct RenderBench {
 /// Render `frames` frames (after 5 warm-up frames) of each scene, moving the camera a
 /// little every frame.
 pub fn bench_render(backend: BackendChoice, frames: u32) -> Result<RenderBench, RenderError> {
-    let camera = Camera {
-        intrinsics: Intrinsics {
-            fx: 458.0,
-            fy: 462.0,
-            skew: 0.01,
-            cx: 323.0,
-            cy: 237.0,
-        },
-        width: 640,
-        height: 480,
-        distortion: None,
-    };
+    let camera = Camera::vga(Intrinsics::THESIS_6_1);
     let settings = RenderSettings {
         backend,
         ..Default::default()

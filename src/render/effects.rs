@@ -167,13 +167,7 @@ mod tests {
     #[test]
     fn remap_sends_each_pixel_to_its_undistorted_position() {
         let cam = Camera {
-            intrinsics: Intrinsics {
-                fx: 458.0,
-                fy: 462.0,
-                skew: 0.01,
-                cx: 323.0,
-                cy: 237.0,
-            },
+            intrinsics: Intrinsics::THESIS_6_1,
             width: 640,
             height: 480,
             distortion: Some(PlumbBob {

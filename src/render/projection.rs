@@ -78,31 +78,9 @@ mod tests {
     fn cameras() -> [Camera; 2] {
         [
             // K of (6.1)
-            Camera {
-                intrinsics: Intrinsics {
-                    fx: 458.0,
-                    fy: 462.0,
-                    skew: 0.01,
-                    cx: 323.0,
-                    cy: 237.0,
-                },
-                width: 640,
-                height: 480,
-                distortion: None,
-            },
+            Camera::vga(Intrinsics::THESIS_6_1),
             // K of (6.5)
-            Camera {
-                intrinsics: Intrinsics {
-                    fx: 1120.10,
-                    fy: 1120.19,
-                    skew: 0.0,
-                    cx: 342.05,
-                    cy: 199.57,
-                },
-                width: 640,
-                height: 480,
-                distortion: None,
-            },
+            Camera::vga(Intrinsics::THESIS_6_5),
         ]
     }
 

@@ -82,18 +82,7 @@ mod tests {
     use nalgebra::Translation3;
 
     fn cam() -> Camera {
-        Camera {
-            intrinsics: Intrinsics {
-                fx: 458.0,
-                fy: 462.0,
-                skew: 0.01,
-                cx: 323.0,
-                cy: 237.0,
-            },
-            width: 640,
-            height: 480,
-            distortion: None,
-        }
+        Camera::vga(Intrinsics::THESIS_6_1)
     }
 
     #[test]

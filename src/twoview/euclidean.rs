@@ -108,13 +108,7 @@ mod tests {
 
     #[test]
     fn scale_and_sign_are_recovered_from_a_scaled_pixel_homography() {
-        let k = Intrinsics {
-            fx: 458.0,
-            fy: 462.0,
-            skew: 0.01,
-            cx: 323.0,
-            cy: 237.0,
-        };
+        let k = Intrinsics::THESIS_6_1;
         let r = rodrigues(&Vector3::new(0.3, -0.5, 0.8).normalize(), 0.4);
         let ts = Vector3::new(0.2, -0.1, 0.3);
         let n = Vector3::new(0.1, -0.2, 1.0).normalize();

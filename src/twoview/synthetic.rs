@@ -16,13 +16,7 @@ use crate::geometry::{rodrigues, Camera, EulerConvention, Intrinsics};
 
 /// K of thesis (6.1).
 pub fn k61() -> Intrinsics {
-    Intrinsics {
-        fx: 458.0,
-        fy: 462.0,
-        skew: 0.01,
-        cx: 323.0,
-        cy: 237.0,
-    }
+    Intrinsics::THESIS_6_1
 }
 
 /// A 640 × 480 camera with K of (6.1), no distortion.

@@ -26,18 +26,7 @@ fn scenario(name: &str) -> Scenario {
 
 /// K of (6.5), the real camera of thesis §6.2.
 fn camera65() -> Camera {
-    Camera {
-        intrinsics: Intrinsics {
-            fx: 1120.10,
-            fy: 1120.19,
-            skew: 0.0,
-            cx: 342.05,
-            cy: 199.57,
-        },
-        width: 640,
-        height: 480,
-        distortion: None,
-    }
+    Camera::vga(Intrinsics::THESIS_6_5)
 }
 
 /// A camera at `position` (in T) looking at `look_at`, image x roughly along `right`.
