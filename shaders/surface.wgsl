@@ -9,7 +9,8 @@
 //   1  planar board in z = 0 of the model frame, carrying analytic anti-aliased dots:
 //      each pixel's ray is intersected with the board plane exactly, and each dot's
 //      coverage is a box filter of width one pixel across its edge, using the exact
-//      Jacobian of the pixel → plane map (no MSAA, no screen-space derivatives)
+//      Jacobian of the pixel → plane map (no MSAA, no screen-space derivatives); the
+//      dot flagged as marker (w = 1) is painted in draw.mark_colour
 //   2  solid of revolution about the model z axis with painted bands (circles of
 //      constant z) and a reference mark (a disc about a 3D point)
 //   3  unlit colour (lines of the world view)
@@ -41,7 +42,7 @@ const MAX_DOTS: u32 = 256u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var<uniform> draw: Draw;
-// (x, y, radius, 0) of each dot, board plane coordinates.
+// (x, y, radius, marker flag) of each dot, board plane coordinates.
 @group(1) @binding(1) var<uniform> dots: array<vec4<f32>, 256>;
 
 struct VsOut {
@@ -72,8 +73,9 @@ fn lambert(view_normal: vec3<f32>, view_pos: vec3<f32>) -> f32 {
     return frame.light.x + frame.light.y * max(dot(n, to_light), 0.0);
 }
 
-// Coverage (0..1) of the union of the board's dots at the pixel `frag`.
-fn dot_coverage(frag: vec2<f32>) -> f32 {
+// Coverage (0..1) of the union of the board's plain dots (x) and of its marker dot (y)
+// at the pixel `frag`.
+fn dot_coverage(frag: vec2<f32>) -> vec2<f32> {
     let kinv = mat3x3<f32>(frame.k_inv[0].xyz, frame.k_inv[1].xyz, frame.k_inv[2].xyz);
     // Pixel centres at integer coordinates: framebuffer (i + 0.5) is pixel i.
     let m = kinv * vec3<f32>(frag.x - 0.5, frag.y - 0.5, 1.0);
@@ -92,7 +94,7 @@ fn dot_coverage(frag: vec2<f32>) -> f32 {
     let dpv = lam * (mv - m * (dot(n, mv) / nm));
     let qu = vec2<f32>(dot(r1, dpu), dot(r2, dpu));
     let qv = vec2<f32>(dot(r1, dpv), dot(r2, dpv));
-    var cov = 0.0;
+    var cov = vec2<f32>(0.0, 0.0);
     let count = min(u32(draw.params.y), MAX_DOTS);
     for (var i = 0u; i < count; i = i + 1u) {
         let d = q - dots[i].xy;
@@ -105,7 +107,12 @@ fn dot_coverage(frag: vec2<f32>) -> f32 {
         let dir = d / max(g, 1e-20);
         let grad = length(vec2<f32>(dot(dir, qu), dot(dir, qv)));
         let sd = (radius - g) / max(grad, 1e-20);
-        cov = max(cov, clamp(0.5 + sd, 0.0, 1.0));
+        let c = clamp(0.5 + sd, 0.0, 1.0);
+        if (dots[i].w > 0.5) {
+            cov.y = max(cov.y, c);
+        } else {
+            cov.x = max(cov.x, c);
+        }
     }
     return cov;
 }
@@ -125,7 +132,8 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     var colour = draw.base_colour.rgb;
     if (material == 1u) {
         let c = dot_coverage(in.clip.xy);
-        colour = mix(colour, draw.paint_colour.rgb, c);
+        colour = mix(colour, draw.paint_colour.rgb, c.x);
+        colour = mix(colour, draw.mark_colour.rgb, c.y);
     } else if (material == 2u) {
         let zgrad = max(length(vec2<f32>(dzx, dzy)), 1e-20);
         var c = 0.0;

@@ -238,14 +238,18 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             target,
             json,
         } => {
-            let img = image::open(&image)
+            let rgb = image::open(&image)
                 .with_context(|| format!("{}: cannot read the image", image.display()))?
-                .to_luma8();
+                .to_rgb8();
+            let mut grey = image::GrayImage::new(rgb.width(), rgb.height());
+            servocell::render::effects::luminance(&rgb, &mut grey);
             let kind = match target {
                 TargetArg::Planar => TargetKind::Planar,
                 TargetArg::Coaxial => TargetKind::Coaxial,
             };
-            let d = detect_image(&img, kind);
+            let colour = servocell::vision::colour::has_colour(&rgb, 2).then_some(&rgb);
+            let settings = servocell::sensing::VisionSettings::default().tracker.dots;
+            let d = detect_image(&grey, colour, kind, settings);
             if json {
                 say!("{}", serde_json::to_string_pretty(&d)?);
             } else {
@@ -294,7 +298,14 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             outputs.gif_fps = gif_fps;
             outputs.plots = !no_plots;
             outputs.quiet = quiet;
-            let (mut output, files) = record_run(&s, &RunOptions { no_plan }, &outputs)?;
+            let (mut output, files) = record_run(
+                &s,
+                &RunOptions {
+                    no_plan,
+                    backend: backend.map(Into::into),
+                },
+                &outputs,
+            )?;
             // Frames are rendered from the trace after the run; their adapter goes into
             // the summary, which is rewritten then (it was already written by the run).
             let rendered = frames.then(|| render_frames(&s, backend, &dir, &output.trace));

@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Vector2};
 use crate::geometry::Camera;
 use crate::planning::{choose_plan, PlanChoice, PlanningError, QuinticTimeLaw};
 use crate::scenario::Scenario;
-use crate::sensing::{FeatureLost, Sensor};
+use crate::sensing::{SensingError, Sensor};
 use crate::twoview::{self, PlanarOptions, PlanarReconstruction, TwoViewError};
 
 /// Pixel coordinates of the target points in the three views (same order).
@@ -35,10 +35,10 @@ pub struct OfflineTask {
 /// Why the off-line stage failed.
 #[derive(Debug, thiserror::Error)]
 pub enum OfflineError {
-    #[error("{view} view: {lost}")]
-    Lost {
+    #[error("{view} view: {error}")]
+    Sensing {
         view: &'static str,
-        lost: FeatureLost,
+        error: SensingError,
     },
     #[error("{view} view: point {feature}: {reason}")]
     Undistort {
@@ -79,9 +79,10 @@ fn acquire(
     pose: &Isometry3<f64>,
     view: &'static str,
 ) -> Result<Vec<Vector2<f64>>, OfflineError> {
+    sensor.new_view();
     sensor
         .measure(pose)
-        .map_err(|lost| OfflineError::Lost { view, lost })
+        .map_err(|error| OfflineError::Sensing { view, error })
 }
 
 /// Run the off-line steps. `sensor` produces the three views (the goal view first, as

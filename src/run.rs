@@ -20,7 +20,9 @@ use crate::record::{
 };
 use crate::robot::RobotPlatform;
 use crate::scenario::Scenario;
-use crate::sensing::{FeatureLost, ProjectedSensor, Sensor};
+use crate::sensing::{
+    FeatureLost, ProjectedSensor, RenderedSensor, SensingError, SensingKind, Sensor,
+};
 use crate::twoview::MotionKind;
 
 /// How a run ended.
@@ -52,11 +54,14 @@ pub enum Status {
     TorqueLimit,
     /// Robot: the rapier model could not be built from the URDF.
     RobotSetupFailed,
+    /// The sensor could not produce a measurement: the camera image could not be
+    /// rendered, or its dots could not be labelled with the target's points.
+    SensingFailed,
 }
 
 impl Status {
     /// Every status name, as written in `summary.json`.
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "converged",
         "timeout",
         "features_lost",
@@ -68,6 +73,7 @@ impl Status {
         "kinematic_singularity",
         "torque_limit",
         "robot_setup_failed",
+        "sensing_failed",
     ];
 
     pub fn name(self) -> &'static str {
@@ -83,15 +89,18 @@ impl Status {
             Status::KinematicSingularity => "kinematic_singularity",
             Status::TorqueLimit => "torque_limit",
             Status::RobotSetupFailed => "robot_setup_failed",
+            Status::SensingFailed => "sensing_failed",
         }
     }
 }
 
 /// Switches given on the command line.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RunOptions {
     /// Run without planning: `x_d = x_f`, `ẋ_d = 0`.
     pub no_plan: bool,
+    /// Graphics backend of `sensing = rendered` (overrides the scenario's).
+    pub backend: Option<crate::render::BackendChoice>,
 }
 
 /// Everything a run produced.
@@ -147,11 +156,43 @@ pub fn run_observed(
     let wall = Instant::now();
     let sensing = scenario.sensing();
     let seed = scenario.file.seed;
-    let mut acquisition = acquisition_sensor(scenario);
     let planning = scenario.planner().enabled && !options.no_plan;
     let mut run = Runner::new(scenario, planning);
+    // Rendered sensing: one camera for the off-line views and the loop. Projected: the
+    // off-line views and the loop draw their noise from streams of their own.
+    let mut rendered = None;
+    if sensing.kind == SensingKind::Rendered {
+        match RenderedSensor::from_scenario(scenario, options.backend) {
+            Ok(r) => {
+                run.render = Some(r.render_info().clone());
+                rendered = Some(r);
+            }
+            Err(e) => {
+                run.end(Status::SensingFailed, format!("rendered sensing: {e}"));
+                observer.on_start(&run.context(None));
+                let summary = run.summary(None, wall.elapsed().as_secs_f64());
+                observer.on_end(&summary);
+                return RunOutput {
+                    summary,
+                    trace: run.trace,
+                    offline: None,
+                };
+            }
+        }
+    }
+    let mut projected_acquisition = acquisition_sensor(scenario);
+    let mut projected_loop = ProjectedSensor::new(
+        scenario.camera.clone(),
+        scenario.points.clone(),
+        sensing.pixel_noise_px,
+        stream_seed(seed, 1),
+    );
+    let acquisition: &mut dyn Sensor = match &mut rendered {
+        Some(r) => r,
+        None => &mut projected_acquisition,
+    };
     let prepared = match &scenario.robot {
-        None => prepare(scenario, &mut acquisition, planning),
+        None => prepare(scenario, acquisition, planning),
         Some(r) => {
             // Thesis §4.1.1: move the robot to the goal pose and take the goal view, then
             // the auxiliary view, then go to the initial pose and start.
@@ -167,7 +208,7 @@ pub fn run_observed(
                     };
                 }
             };
-            let views = acquire_with_robot(scenario, &mut robot, &mut acquisition);
+            let views = acquire_with_robot(scenario, &mut robot, acquisition);
             run.platform = Box::new(robot);
             views.and_then(|v| prepare_views(scenario, v, planning))
         }
@@ -176,7 +217,13 @@ pub fn run_observed(
         Ok(o) => o,
         Err(e) => {
             let status = match &e {
-                OfflineError::Lost { .. } | OfflineError::Undistort { .. } => Status::FeaturesLost,
+                OfflineError::Sensing {
+                    error: SensingError::Render(_) | SensingError::Unidentified(_),
+                    ..
+                } => Status::SensingFailed,
+                OfflineError::Sensing { .. } | OfflineError::Undistort { .. } => {
+                    Status::FeaturesLost
+                }
                 OfflineError::Reconstruction(_) => Status::ReconstructionFailed,
                 OfflineError::Planning(_) => Status::PlanningFailed,
                 OfflineError::Robot(PlatformFault::JointLimit(_)) => Status::JointLimit,
@@ -194,14 +241,13 @@ pub fn run_observed(
             };
         }
     };
-    let mut sensor = ProjectedSensor::new(
-        scenario.camera.clone(),
-        scenario.points.clone(),
-        sensing.pixel_noise_px,
-        stream_seed(seed, 1),
-    );
+    let sensor: &mut dyn Sensor = match &mut rendered {
+        Some(r) => r,
+        None => &mut projected_loop,
+    };
+    sensor.new_view();
     observer.on_start(&run.context(Some(&offline)));
-    run.servo(&offline, &mut sensor, observer);
+    run.servo(&offline, sensor, observer);
     let summary = run.summary(Some(&offline), wall.elapsed().as_secs_f64());
     observer.on_end(&summary);
     RunOutput {
@@ -291,9 +337,10 @@ fn acquire_with_robot(
     let r = scenario.robot.as_ref().expect("robot scenario");
     let mut view = |q: &crate::robot::JointVector, name: &'static str| {
         robot.move_to(q).map_err(OfflineError::Robot)?;
+        sensor.new_view();
         sensor
             .measure(&robot.target_from_camera())
-            .map_err(|lost| OfflineError::Lost { view: name, lost })
+            .map_err(|error| OfflineError::Sensing { view: name, error })
     };
     let goal = view(&r.q_goal, "goal")?;
     let auxiliary = view(
@@ -325,6 +372,8 @@ struct Runner<'a> {
     max_after_plan_px: f64,
     final_rms_px: f64,
     depth_estimates: Vec<f64>,
+    /// The adapter of `sensing = rendered`.
+    render: Option<crate::render::RenderInfo>,
 }
 
 impl<'a> Runner<'a> {
@@ -343,6 +392,7 @@ impl<'a> Runner<'a> {
             max_after_plan_px: 0.0,
             final_rms_px: f64::NAN,
             depth_estimates: Vec::new(),
+            render: None,
         }
     }
 
@@ -419,8 +469,15 @@ impl<'a> Runner<'a> {
             let pose = self.platform.target_from_camera();
             let px = match sensor.measure(&pose) {
                 Ok(px) => px,
-                Err(lost) => {
+                Err(SensingError::Lost(lost)) => {
                     self.lose(lost, k, t);
+                    return;
+                }
+                Err(e) => {
+                    self.end(
+                        Status::SensingFailed,
+                        format!("frame {k} (t = {t:.3} s): {e}"),
+                    );
                     return;
                 }
             };
@@ -478,7 +535,11 @@ impl<'a> Runner<'a> {
                 joints: self.platform.joint_sample(),
             });
             if let Some(step) = self.trace.last() {
-                observer.on_step(step, &StepExtras::default());
+                let extras = StepExtras {
+                    image: sensor.image(),
+                    ..StepExtras::default()
+                };
+                observer.on_step(step, &extras);
             }
             let out = match out {
                 Ok(o) => o,
@@ -545,6 +606,16 @@ impl<'a> Runner<'a> {
                 }
             };
             previous = Some(motion);
+            if let Some(p) = plan {
+                // The tracker's prediction: the planned image motion over the next period.
+                let next: Vec<Vector2<f64>> = p
+                    .features(t + dt)
+                    .iter()
+                    .zip(&planned_px)
+                    .map(|(m, now)| camera.normalized_to_pixel(*m) - now)
+                    .collect();
+                sensor.expect_motion(&next);
+            }
             k += 1;
         }
     }
@@ -581,7 +652,7 @@ impl<'a> Runner<'a> {
             steps: self.steps,
             sim_time_s: self.time_s,
             wall_time_s,
-            render: None,
+            render: self.render.clone(),
             coaxial: None,
         }
     }

@@ -215,6 +215,8 @@ fn circle_silhouette_matches_the_projected_conic() {
                 centre: Vector2::new(0.01, -0.02),
                 radius,
             }],
+            marker: None,
+            marker_colour: [0.0; 3],
         });
         let scene = r.upload(&scene).unwrap();
         let far = camera.intrinsics.fx > 1000.0;

@@ -101,7 +101,13 @@ fn rotation_of_180_degrees_about_the_optical_axis() {
         panic!("{}", f.join("\n"));
     }
     // Without planning: whatever happens, the summary tells the truth about it.
-    let plain = run(&s, &RunOptions { no_plan: true });
+    let plain = run(
+        &s,
+        &RunOptions {
+            no_plan: true,
+            ..Default::default()
+        },
+    );
     let sum = &plain.summary;
     assert_eq!(sum.plan.variant, "none");
     let last = plain.trace.last().expect("at least one step");

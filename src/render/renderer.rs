@@ -313,14 +313,15 @@ impl Renderer {
         if let Some(board) = &scene.board {
             let mut d = base(board.colour, MATERIAL_BOARD);
             d.paint_colour = rgba(board.dot_colour);
+            d.mark_colour = rgba(board.marker_colour);
             d.params[1] = board.dots.len() as f32;
             let mut dots = vec![[0.0f32; 4]; MAX_DOTS];
-            for (slot, dot) in dots.iter_mut().zip(&board.dots) {
+            for (j, (slot, dot)) in dots.iter_mut().zip(&board.dots).enumerate() {
                 *slot = [
                     dot.centre.x as f32,
                     dot.centre.y as f32,
                     dot.radius as f32,
-                    0.0,
+                    if board.marker == Some(j) { 1.0 } else { 0.0 },
                 ];
             }
             draws.push(self.make_draw(&board.mesh(), Isometry3::identity(), d, Some(&dots)));

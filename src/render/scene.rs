@@ -48,7 +48,16 @@ pub struct Board {
     pub colour: Rgb,
     pub dot_colour: Rgb,
     pub dots: Vec<Dot>,
+    /// The dot painted in `marker_colour` instead of `dot_colour`: the vision's
+    /// correspondence marker (`vision::correspondence`). Choose a colour of the same
+    /// luminance as `dot_colour` so that every dot thresholds alike.
+    pub marker: Option<usize>,
+    pub marker_colour: Rgb,
 }
+
+/// The default marker colour: a dark red of the luminance of the default dots
+/// (Rec. 709: 0.2126 · 0.21 + 0.0722 · 0.07 ≈ 0.05), with a red − green excess of 0.21.
+pub const MARKER_COLOUR: Rgb = [0.21, 0.0, 0.07];
 
 /// The most dots a board can carry (the shader's uniform array).
 pub const MAX_DOTS: usize = 256;
@@ -71,6 +80,8 @@ impl Board {
             max: max + pad,
             colour: [0.9, 0.9, 0.9],
             dot_colour: [0.05, 0.05, 0.05],
+            marker: None,
+            marker_colour: MARKER_COLOUR,
             dots: points
                 .iter()
                 .map(|p| Dot {
@@ -250,6 +261,14 @@ impl Scene {
                 .any(|d| !(d.radius.is_finite() && d.radius > 0.0))
             {
                 return Err("dot radii must be positive".into());
+            }
+            if let Some(m) = b.marker {
+                if m >= b.dots.len() {
+                    return Err(format!(
+                        "the marker is dot {m}, but the board carries {} dots",
+                        b.dots.len()
+                    ));
+                }
             }
         }
         if let Some(l) = &self.lathe {

@@ -18,6 +18,8 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
     let mut board = Board::around(&s.points, radius, margin);
     board.colour = r.board_colour;
     board.dot_colour = r.dot_colour;
+    board.marker = Some(r.marker_point).filter(|&m| m < s.points.len());
+    board.marker_colour = r.marker_colour;
     Scene {
         background: r.background,
         light: Light {

@@ -57,6 +57,10 @@ pub struct RenderSpec {
     pub board_margin_m: Option<f64>,
     pub board_colour: [f64; 3],
     pub dot_colour: [f64; 3],
+    /// The target point drawn in `marker_colour`: the marker of the vision's
+    /// correspondence rule (a vertex of the points' convex hull).
+    pub marker_point: usize,
+    pub marker_colour: [f64; 3],
     pub background: [f64; 3],
     /// Direction the light travels, in the target frame.
     pub light_direction: [f64; 3],
@@ -80,6 +84,8 @@ impl Default for RenderSpec {
             board_margin_m: None,
             board_colour: [0.9, 0.9, 0.9],
             dot_colour: [0.05, 0.05, 0.05],
+            marker_point: 0,
+            marker_colour: crate::render::scene::MARKER_COLOUR,
             background: [0.25, 0.25, 0.25],
             light_direction: light.direction.into(),
             ambient: light.ambient,

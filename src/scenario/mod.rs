@@ -172,10 +172,29 @@ impl Scenario {
         }
         check_numbers(&file, &mut errs);
         if file.sensing.kind == SensingKind::Rendered {
-            errs.push(fe(
-                "sensing.kind",
-                "`rendered` is not available in this build yet (only `projected`)".into(),
-            ));
+            if coaxial.is_some() {
+                errs.push(fe(
+                    "sensing.kind",
+                    "`rendered` sensing of coaxial targets is not available yet: use `projected`"
+                        .into(),
+                ));
+            } else if let Some(points) = &points {
+                let m = file.render.marker_point;
+                if m >= points.len() {
+                    errs.push(fe(
+                        "render.marker_point",
+                        format!(
+                            "must index one of the {} target points, got {m}",
+                            points.len()
+                        ),
+                    ));
+                } else if let Err(e) = crate::vision::PlanarLayout::new(points, m) {
+                    errs.push(fe(
+                        "render.marker_point",
+                        format!("the vision cannot label this target's dots: {e}"),
+                    ));
+                }
+            }
         }
         if let (Some(camera), Some(target)) = (&camera, &coaxial) {
             if camera.distortion.is_some() {
@@ -641,6 +660,7 @@ fn check_render(r: &RenderSpec, errs: &mut Vec<FieldError>) {
     for (name, c) in [
         ("render.board_colour", r.board_colour),
         ("render.dot_colour", r.dot_colour),
+        ("render.marker_colour", r.marker_colour),
         ("render.background", r.background),
     ] {
         if !c.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)) {

@@ -1,14 +1,19 @@
 //! Where the features come from: `sensing = projected` (analytic projection of the
-//! target with optional seeded Gaussian pixel noise, thesis §6.1) or, in later builds,
-//! `sensing = rendered` (wgpu image → vision pipeline). Both give pixel coordinates of
-//! the target's features in a fixed order, or say which feature was lost and why.
+//! target with optional seeded Gaussian pixel noise, thesis §6.1) or `sensing =
+//! rendered` (the wgpu camera image → the vision pipeline, thesis §4.1.1). Both give
+//! pixel coordinates of the target's features in a fixed order, or say which feature
+//! was lost and why.
 
 pub mod projected;
+pub mod rendered;
 
 use nalgebra::{Isometry3, Vector2};
 use serde::{Deserialize, Serialize};
 
 pub use projected::ProjectedSensor;
+pub use rendered::{RenderedSensor, VisionSettings};
+
+use crate::observe::CameraImage;
 
 /// Which sensing chain a run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -65,11 +70,38 @@ pub struct FeatureLost {
     pub reason: LossReason,
 }
 
+/// Why a sensor gave no measurement.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SensingError {
+    /// A feature could not be measured (it left the image, was hidden, merged).
+    #[error(transparent)]
+    Lost(#[from] FeatureLost),
+    /// The features were seen but could not be labelled with the target's points.
+    #[error("the target's points could not be identified in the image: {0}")]
+    Unidentified(String),
+    /// The camera image could not be produced.
+    #[error("rendering the camera image failed: {0}")]
+    Render(String),
+}
+
 /// A source of feature measurements.
 pub trait Sensor {
     /// Pixel coordinates of every target feature seen from `target_from_camera`.
     fn measure(
         &mut self,
         target_from_camera: &Isometry3<f64>,
-    ) -> Result<Vec<Vector2<f64>>, FeatureLost>;
+    ) -> Result<Vec<Vector2<f64>>, SensingError>;
+
+    /// The next measurement is a view of its own (an off-line view, or the first frame
+    /// of the on-line loop): nothing is carried over from the previous one.
+    fn new_view(&mut self) {}
+
+    /// How far (pixels) each feature is expected to move in the image between the
+    /// last measurement and the next one: the planned motion `x_d(t_{k+1}) − x_d(t_k)`.
+    fn expect_motion(&mut self, _motion_px: &[Vector2<f64>]) {}
+
+    /// The camera image of the last measurement, when the sensor has one.
+    fn image(&self) -> Option<CameraImage<'_>> {
+        None
+    }
 }

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{FeatureLost, LossReason, Sensor};
+use super::{FeatureLost, LossReason, SensingError, Sensor};
 use crate::geometry::Camera;
 
 /// Projects target points (target frame) into the camera.
@@ -63,7 +63,7 @@ impl Sensor for ProjectedSensor {
     fn measure(
         &mut self,
         target_from_camera: &Isometry3<f64>,
-    ) -> Result<Vec<Vector2<f64>>, FeatureLost> {
+    ) -> Result<Vec<Vector2<f64>>, SensingError> {
         let mut px = self.project_exact(target_from_camera)?;
         if let Some(noise) = &self.noise {
             for p in &mut px {

@@ -166,6 +166,11 @@ impl PlanarLayout {
         })
     }
 
+    /// The target points' coordinates in their plane (x, y of T).
+    pub fn points(&self) -> &[Vector2<f64>] {
+        &self.points
+    }
+
     /// Number of target points.
     pub fn len(&self) -> usize {
         self.points.len()

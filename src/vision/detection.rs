@@ -1,10 +1,11 @@
 //! One-shot detection of a whole image, as `servocell detect` prints it: every dot
 //! with its centroid and rim ellipse, the markers, and the dots' labelling order.
 
-use image::GrayImage;
+use image::{GrayImage, RgbImage};
 use nalgebra::Vector2;
 use serde::Serialize;
 
+use super::colour::{mark_colour_markers, MIN_MARKER_EXCESS};
 use super::correspondence::convex_hull;
 use super::dots::{Dot, DotDetector, DotSettings};
 use super::edges::{rim_points, RimSearch};
@@ -83,11 +84,21 @@ fn fit_rim(image: &GrayImage, dot: &Dot) -> (Option<Conic>, usize) {
     (fit, n)
 }
 
-/// Detect every dot of `image` and fit its rim.
-pub fn detect_image(image: &GrayImage, target: TargetKind) -> Detection {
-    let mut detector = DotDetector::new(DotSettings::default());
+/// Detect every dot of `image` and fit its rim. With `colour` (the same image in
+/// colour, when it has any), planar markers are told by their colour
+/// ([`super::colour`]) instead of their hole.
+pub fn detect_image(
+    image: &GrayImage,
+    colour: Option<&RgbImage>,
+    target: TargetKind,
+    settings: DotSettings,
+) -> Detection {
+    let mut detector = DotDetector::new(settings);
     let mut dots = Vec::new();
     let levels = detector.detect(image, &super::Window::full(image), &mut dots);
+    if let (Some(rgb), Some(l), TargetKind::Planar) = (colour, &levels, target) {
+        mark_colour_markers(rgb, image, l, &mut dots, MIN_MARKER_EXCESS, settings.pad_px);
+    }
     let detected: Vec<DetectedDot> = dots
         .iter()
         .map(|d| {
@@ -119,8 +130,13 @@ pub fn detect_image(image: &GrayImage, target: TargetKind) -> Detection {
             let markers: Vec<usize> = (0..dots.len()).filter(|&i| dots[i].marker).collect();
             if markers.len() != 1 {
                 out.note = Some(format!(
-                    "no labelling order: {} marker dots (rings) found, the rule needs exactly one",
-                    markers.len()
+                    "no labelling order: {} marker dots ({}) found, the rule needs exactly one",
+                    markers.len(),
+                    if colour.is_some() {
+                        "coloured"
+                    } else {
+                        "rings"
+                    }
                 ));
             } else {
                 let c: Vec<_> = dots.iter().map(|d| d.centre).collect();

@@ -36,6 +36,8 @@ pub struct DotSettings {
     pub min_contrast: u8,
     /// Pixels around a component's bounding box that contribute to its centroid.
     pub pad_px: u32,
+    /// The box is grown beyond `pad_px`, up to this, while its border carries weight.
+    pub max_pad_px: u32,
     /// Least hole area (pixels) that makes a dot a marker.
     pub min_hole_px: u32,
 }
@@ -51,6 +53,7 @@ impl Default for DotSettings {
             max_aspect: 10.0,
             min_contrast: 24,
             pad_px: 2,
+            max_pad_px: 5,
             min_hole_px: 2,
         }
     }
@@ -189,44 +192,76 @@ impl DotDetector {
                 continue;
             }
             let marker = r.holes > 0 && r.hole_area >= s.min_hole_px;
-            // Intensity-weighted moments over the padded bounding box.
-            let bw = r.bbox.padded(s.pad_px, window);
+            // Intensity-weighted moments over the padded bounding box (within the
+            // searched window: pixels outside it are not labelled).
+            let labeller = &self.labeller;
+            let coverage = |x: u32, y: u32| -> Option<f64> {
+                let own = labeller.region_at(x, y).unwrap_or(u32::MAX);
+                let oreg = regions.get(own as usize);
+                let mut w = match oreg {
+                    Some(o) if o.foreground && own as usize != idx => return None,
+                    Some(o) if !o.foreground && o.enclosing == Some(idx as u32) => 1.0,
+                    _ => {
+                        let v = raw[y as usize * iw + x as usize] as f64;
+                        let c = match s.polarity {
+                            Polarity::DarkOnLight => (light - v) / (light - dark),
+                            Polarity::LightOnDark => (v - dark) / (light - dark),
+                        };
+                        c.clamp(0.0, 1.0)
+                    }
+                };
+                if marker && own as usize == idx && w < 1.0 {
+                    // Rim pixels of the hole belong to the filled disc.
+                    let hole_next =
+                        [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)]
+                            .iter()
+                            .any(|(dx, dy)| {
+                                let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+                                nx >= 0
+                                    && ny >= 0
+                                    && labeller
+                                        .region_at(nx as u32, ny as u32)
+                                        .and_then(|q| regions.get(q as usize))
+                                        .is_some_and(|q| q.enclosing == Some(idx as u32))
+                            });
+                    if hole_next {
+                        w = 1.0;
+                    }
+                }
+                Some(w)
+            };
+            // The box is grown (up to `max_pad_px`) while its border carries weight, so
+            // that the centroid is a continuous function of the pixel values: a faint rim
+            // pixel that crosses the threshold between two frames then moves no pixel
+            // into or out of the sum. A box that reaches the searched window's border
+            // makes the dot `clipped` (the tracker searches a larger window).
+            let border_weighs = |b: &Window| {
+                let rows = [b.y0, b.y1 - 1];
+                let cols = [b.x0, b.x1 - 1];
+                let weighs = |x: u32, y: u32| coverage(x, y).is_some_and(|w| w > 0.0);
+                rows.iter().any(|&y| (b.x0..b.x1).any(|x| weighs(x, y)))
+                    || cols.iter().any(|&x| (b.y0..b.y1).any(|y| weighs(x, y)))
+            };
+            let mut pad = s.pad_px;
+            let mut bw = r.bbox.padded(pad, window);
+            let mut padded_clipped = false;
+            loop {
+                let wanted = r.bbox.padded(pad, &full);
+                if wanted != bw {
+                    // Cut by the window (not by the image).
+                    padded_clipped = true;
+                    break;
+                }
+                if pad >= s.max_pad_px || !border_weighs(&bw) {
+                    break;
+                }
+                pad += 1;
+                bw = r.bbox.padded(pad, window);
+            }
             let mut acc = [0.0f64; 6];
             for y in bw.y0..bw.y1 {
                 for x in bw.x0..bw.x1 {
-                    let own = self.labeller.region_at(x, y).unwrap_or(u32::MAX);
-                    let oreg = regions.get(own as usize);
-                    let mut w = match oreg {
-                        Some(o) if o.foreground && own as usize != idx => continue,
-                        Some(o) if !o.foreground && o.enclosing == Some(idx as u32) => 1.0,
-                        _ => {
-                            let v = raw[y as usize * iw + x as usize] as f64;
-                            let c = match s.polarity {
-                                Polarity::DarkOnLight => (light - v) / (light - dark),
-                                Polarity::LightOnDark => (v - dark) / (light - dark),
-                            };
-                            c.clamp(0.0, 1.0)
-                        }
-                    };
-                    if marker && own as usize == idx && w < 1.0 {
-                        // Rim pixels of the hole belong to the filled disc.
-                        let hole_next =
-                            [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)]
-                                .iter()
-                                .any(|(dx, dy)| {
-                                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                                    nx >= 0
-                                        && ny >= 0
-                                        && self
-                                            .labeller
-                                            .region_at(nx as u32, ny as u32)
-                                            .and_then(|q| regions.get(q as usize))
-                                            .is_some_and(|q| q.enclosing == Some(idx as u32))
-                                });
-                        if hole_next {
-                            w = 1.0;
-                        }
-                    }
+                    let Some(w) = coverage(x, y) else { continue };
                     if w > 0.0 {
                         let (fx, fy) = (x as f64, y as f64);
                         acc[0] += w;
@@ -258,7 +293,7 @@ impl DotDetector {
                     || b.y0 == full.y0
                     || b.x1 == full.x1
                     || b.y1 == full.y1,
-                clipped: r.touches_window,
+                clipped: r.touches_window || padded_clipped,
                 bbox: (b.x0, b.y0, b.x1, b.y1),
             });
         }

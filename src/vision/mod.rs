@@ -4,6 +4,7 @@
 //!
 //! - [`threshold`]: Otsu's threshold per window (adapts to the lighting);
 //! - [`components`]: connected components with holes, reusable buffers;
+//! - [`colour`]: the colour marker of rendered (colour) images;
 //! - [`dots`]: area/shape filters, sub-pixel intensity-weighted centroids, ring markers;
 //! - [`perspective`]: the perspective bias of a disc's centroid and its correction;
 //! - [`edges`]: sub-pixel rim points from the image gradient along normals;
@@ -13,6 +14,7 @@
 //! - [`detection`]: one-shot detection of a whole image (`servocell detect`);
 //! - [`undistort`]: measured pixels to undistorted ones (§2.4.4.1).
 
+pub mod colour;
 pub mod components;
 pub mod correspondence;
 pub mod detection;

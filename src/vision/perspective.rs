@@ -23,6 +23,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use super::dots::Dot;
 use super::ellipse::Conic;
 use crate::geometry::Intrinsics;
 
@@ -51,4 +52,48 @@ pub fn centroid_bias(f_px: f64, radius: f64, depth: f64, tilt: f64) -> f64 {
 /// (as `sin θ cos θ ≤ 1/2` and `sin² θ ≤ 1`).
 pub fn centroid_bias_bound(f_px: f64, radius: f64, depth: f64) -> f64 {
     f_px * radius * radius / (2.0 * (depth * depth - radius * radius))
+}
+
+/// The vanishing line (homogeneous pixels) of the plane carrying the points `layout`
+/// (their coordinates in the plane) imaged at `image`: `l_v = H⁻ᵀ (0, 0, 1)ᵀ` for the
+/// homography `H` plane → image (DLT, [`crate::twoview::pixel_homography`]), the image
+/// of the plane's line at infinity.
+///
+/// Only the *affine* shape of the layout matters: a layout `A p` (with `A` affine, e.g.
+/// the target at another scale) gives `H A⁻¹`, and `(H A⁻¹)⁻ᵀ e₃ = H⁻ᵀ Aᵀ e₃ = H⁻ᵀ e₃`
+/// since an affine `A` has `Aᵀ e₃ = e₃`. So the vision needs the target's shape (as
+/// the correspondence rule does), not its size: the servo's depth scale stays unknown.
+/// `None` when the homography is degenerate (three image points nearly collinear:
+/// grazing views, where the bias vanishes with the ellipse's minor axis anyway).
+pub fn vanishing_line_of_layout(
+    layout: &[Vector2<f64>],
+    image: &[Vector2<f64>],
+) -> Option<Vector3<f64>> {
+    let h = crate::twoview::pixel_homography(layout, image).ok()?;
+    let l = h.try_inverse()?.transpose() * Vector3::z();
+    (l.iter().all(|v| v.is_finite()) && l.xy().norm() > 0.0).then_some(l)
+}
+
+/// The images of the centres of `dots` (in layout order), corrected for the
+/// perspective bias with the vanishing line estimated from the dots themselves
+/// ([`vanishing_line_of_layout`]): the bias is second order in `R/Z`, so the line from
+/// the biased centroids is already close, and `iterations` (2 suffice) refine it.
+/// `None` when no vanishing line can be estimated (the centroids are then the best
+/// estimate).
+pub fn corrected_centres(
+    layout: &[Vector2<f64>],
+    dots: &[Dot],
+    iterations: usize,
+) -> Option<Vec<Vector2<f64>>> {
+    let conics: Vec<Conic> = dots.iter().map(|d| d.moment_ellipse().conic()).collect();
+    let mut centres: Vec<Vector2<f64>> = dots.iter().map(|d| d.centre).collect();
+    for _ in 0..iterations.max(1) {
+        let l = vanishing_line_of_layout(layout, &centres)?;
+        centres = conics
+            .iter()
+            .zip(dots)
+            .map(|(c, d)| imaged_circle_centre(c, &l).unwrap_or(d.centre))
+            .collect();
+    }
+    Some(centres)
 }

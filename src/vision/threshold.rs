@@ -12,7 +12,7 @@ use super::components::Window;
 pub struct Levels {
     /// Pixels `≤ threshold` are the dark class.
     pub threshold: u8,
-    /// The most frequent level of the dark class.
+    /// The dark class's level: its 1st percentile (see [`otsu`]).
     pub dark: u8,
     /// The most frequent level of the light class.
     pub light: u8,
@@ -39,7 +39,8 @@ pub fn histogram(image: &GrayImage, window: &Window) -> [u32; 256] {
     h
 }
 
-/// Otsu's threshold of a histogram, with the modes of both classes. `None` for an
+/// Otsu's threshold of a histogram, with the levels of both classes (the light class's
+/// mode, the dark class's 1st percentile). `None` for an
 /// empty or single-level histogram (nothing to separate).
 pub fn otsu(hist: &[u32; 256]) -> Option<Levels> {
     let total: f64 = hist.iter().map(|&c| c as f64).sum();
@@ -68,9 +69,23 @@ pub fn otsu(hist: &[u32; 256]) -> Option<Levels> {
     }
     let (_, t) = best?;
     let mode = |r: std::ops::Range<usize>| r.max_by_key(|&i| (hist[i], std::cmp::Reverse(i)));
+    // The dark level is the 1st percentile of the dark class, not its mode: a dot imaged
+    // thinner than a pixel (a grazing view) has no fully covered pixel, so its most
+    // frequent level is some partial coverage, while its darkest pixels are nearly
+    // fully covered. For a resolved dot without noise both are the dot's level; with
+    // noise the percentile sits about 2.3 σ darker, which scales every coverage weight
+    // alike (centroids unchanged, areas a few % smaller, consistently).
+    let dark_count: u32 = hist[..=t].iter().sum();
+    let rank = (dark_count / 100).max(1);
+    let mut seen = 0;
+    let dark = (0..=t).find(|&i| {
+        seen += hist[i];
+        seen >= rank
+    })?;
+    mode(0..t + 1)?;
     Some(Levels {
         threshold: t as u8,
-        dark: mode(0..t + 1)? as u8,
+        dark: dark as u8,
         light: mode(t + 1..256)? as u8,
     })
 }

@@ -37,6 +37,9 @@ pub struct TrackerSettings {
     /// Accepted change of a dot's area between two frames.
     pub min_area_ratio: f64,
     pub max_area_ratio: f64,
+    /// Margin (pixels) around a found dot's bounding box of the window it is measured in
+    /// (see [`Tracker::track`]).
+    pub refine_margin_px: u32,
 }
 
 impl Default for TrackerSettings {
@@ -47,6 +50,7 @@ impl Default for TrackerSettings {
             window_radii: 2.5,
             min_area_ratio: 0.4,
             max_area_ratio: 2.5,
+            refine_margin_px: 8,
         }
     }
 }
@@ -122,6 +126,42 @@ impl Tracker {
     /// The dots matched in the last frame, in target order.
     pub fn dots(&self) -> &[Dot] {
         &self.chosen
+    }
+
+    /// The dot `d` measured again in a window of its own: its bounding box padded by
+    /// `refine_margin_px`. The measurement (threshold, coverage weights) then depends
+    /// on the image around the dot only, not on where the search window was put, so a
+    /// view measured as a new view and the same view reached by tracking give the same
+    /// pixels (otherwise the servo can stall on the inconsistency). `d` itself when the
+    /// refined window finds nothing comparable.
+    fn refine(
+        detector: &mut DotDetector,
+        candidates: &mut Vec<Dot>,
+        m: u32,
+        image: &GrayImage,
+        d: Dot,
+    ) -> Dot {
+        let (x0, y0, x1, y1) = d.bbox;
+        let full = Window::full(image);
+        let win = Window {
+            x0: x0.saturating_sub(m).max(full.x0),
+            y0: y0.saturating_sub(m).max(full.y0),
+            x1: (x1 + m).min(full.x1),
+            y1: (y1 + m).min(full.y1),
+        };
+        candidates.clear();
+        detector.detect(image, &win, candidates);
+        candidates
+            .iter()
+            .filter(|c| !c.clipped || c.at_image_border)
+            .min_by(|a, b| {
+                (a.centre - d.centre)
+                    .norm_squared()
+                    .total_cmp(&(b.centre - d.centre).norm_squared())
+            })
+            .filter(|c| (c.centre - d.centre).norm() < d.radius_px().max(1.0))
+            .copied()
+            .unwrap_or(d)
     }
 
     /// Track the next frame: the measured pixel of every feature, in target order.
@@ -225,6 +265,13 @@ impl Tracker {
             {
                 return Err(lost(j, LossReason::Merged));
             }
+            let d = Self::refine(
+                &mut self.detector,
+                &mut self.candidates,
+                self.settings.refine_margin_px,
+                image,
+                d,
+            );
             self.chosen.push(d);
         }
         for (j, (t, d)) in self.tracks.iter_mut().zip(&self.chosen).enumerate() {

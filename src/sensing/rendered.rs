@@ -1,0 +1,307 @@
+//! `sensing = rendered`: the camera image drawn by the wgpu renderer ([`crate::render`])
+//! and measured by the vision pipeline ([`crate::vision`]), as on the thesis' robot
+//! (§4.1.1: features extraction, matching, tracking).
+//!
+//! - A **new view** (each off-line view, and the first frame of the on-line loop) is
+//!   rendered in colour; every dot of the whole image is detected, the marker is found
+//!   by its colour ([`crate::vision::colour`]; by its hole for a grey image) and the
+//!   dots are labelled by the rule of [`crate::vision::correspondence`].
+//! - The **following frames** are rendered in grey and tracked
+//!   ([`crate::vision::tracking`]): each dot is searched in a window around its
+//!   prediction (its last position moved by the planned image motion given by
+//!   [`Sensor::expect_motion`], else by its last motion).
+//!
+//! The pixels returned are the measured (distorted, when the lens is) centroids; the
+//! loop undistorts and normalizes them with the camera model (§2.4.4.1), exactly as it
+//! does for the projected sensor.
+
+use image::{GrayImage, RgbImage};
+use nalgebra::{Isometry3, Vector2};
+
+use super::{SensingError, Sensor};
+use crate::observe::CameraImage;
+use crate::render::effects::luminance;
+use crate::render::{GpuScene, RenderError, RenderInfo, Renderer};
+use crate::vision::colour::{has_colour, mark_colour_markers};
+use crate::vision::perspective::corrected_centres;
+use crate::vision::tracking::Prior;
+use crate::vision::{
+    Dot, DotDetector, DotSettings, PlanarLayout, Tracker, TrackerSettings, Window,
+};
+
+/// Settings of the vision chain of a rendered sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VisionSettings {
+    pub tracker: TrackerSettings,
+    /// Least red − green excess (grey levels) of the colour marker
+    /// ([`crate::vision::colour::red_excess`]).
+    pub min_marker_excess: f64,
+}
+
+impl Default for VisionSettings {
+    fn default() -> Self {
+        let dots = DotSettings {
+            // Grazing views (thesis §6.1.1 Simulation II's goal view) image the dots
+            // as sub-pixel-thin slivers 15–20 px long.
+            max_aspect: 60.0,
+            min_area_px: 3.0,
+            min_fill: 0.5,
+            max_fill: 1.6,
+            ..DotSettings::default()
+        };
+        Self {
+            tracker: TrackerSettings {
+                dots,
+                ..TrackerSettings::default()
+            },
+            min_marker_excess: crate::vision::colour::MIN_MARKER_EXCESS,
+        }
+    }
+}
+
+/// The rendered camera and its vision pipeline.
+pub struct RenderedSensor {
+    renderer: Renderer,
+    scene: GpuScene,
+    layout: PlanarLayout,
+    settings: VisionSettings,
+    detector: DotDetector,
+    tracker: Option<Tracker>,
+    planned_motion: Option<Vec<Vector2<f64>>>,
+    dots: Vec<Dot>,
+    rgb: RgbImage,
+    grey: GrayImage,
+}
+
+impl RenderedSensor {
+    /// A sensor drawing `scene` (already uploaded to `renderer`) and labelling its dots
+    /// with `layout`.
+    pub fn new(
+        renderer: Renderer,
+        scene: GpuScene,
+        layout: PlanarLayout,
+        settings: VisionSettings,
+    ) -> Self {
+        let (w, h) = (renderer.camera().width, renderer.camera().height);
+        Self {
+            renderer,
+            scene,
+            layout,
+            detector: DotDetector::new(settings.tracker.dots),
+            settings,
+            tracker: None,
+            planned_motion: None,
+            dots: Vec::new(),
+            rgb: RgbImage::new(w, h),
+            grey: GrayImage::new(w, h),
+        }
+    }
+
+    /// The sensor of a planar scenario: its `[render]` scene and settings (`backend`
+    /// from the command line overrides the scenario's), its marker point.
+    pub fn from_scenario(
+        s: &crate::scenario::Scenario,
+        backend: Option<crate::render::BackendChoice>,
+    ) -> Result<Self, RenderError> {
+        let settings = crate::render::scenario_settings(s, backend)?;
+        let renderer = Renderer::new(&s.camera, &settings)?;
+        let scene = renderer.upload(&crate::render::scenario_scene(s))?;
+        let layout = PlanarLayout::new(&s.points, s.file.render.marker_point)
+            .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?;
+        Ok(Self::new(
+            renderer,
+            scene,
+            layout,
+            VisionSettings::default(),
+        ))
+    }
+
+    /// The adapter and backend the frames are rendered with.
+    pub fn render_info(&self) -> &RenderInfo {
+        self.renderer.info()
+    }
+
+    /// The dots matched in the last frame, in target order.
+    pub fn dots(&self) -> &[Dot] {
+        match &self.tracker {
+            Some(t) => t.dots(),
+            None => &[],
+        }
+    }
+
+    /// The measured pixels of the tracked dots: the images of the dots' centres
+    /// ([`crate::vision::perspective`]: centroids corrected for the perspective bias with
+    /// the vanishing line of the target plane estimated from the same frame), or the
+    /// centroids when no vanishing line can be estimated.
+    fn centres(&self) -> Vec<Vector2<f64>> {
+        let dots = self.dots();
+        corrected_centres(self.layout.points(), dots, 2)
+            .unwrap_or_else(|| dots.iter().map(|d| d.centre).collect())
+    }
+
+    fn render_error(e: RenderError) -> SensingError {
+        SensingError::Render(e.to_string())
+    }
+
+    /// Detect and label every dot of a new view; start tracking them.
+    fn detect_view(&mut self, pose: &Isometry3<f64>) -> Result<Vec<Vector2<f64>>, SensingError> {
+        let rgb = self
+            .renderer
+            .render_rgb(&self.scene, pose)
+            .map_err(Self::render_error)?;
+        self.rgb.copy_from_slice(rgb);
+        luminance(&self.rgb, &mut self.grey);
+        self.dots.clear();
+        let window = Window::full(&self.grey);
+        let levels = self
+            .detector
+            .detect(&self.grey, &window, &mut self.dots)
+            .ok_or_else(|| {
+                SensingError::Unidentified("the image has too little contrast to hold dots".into())
+            })?;
+        if has_colour(&self.rgb, 2) {
+            mark_colour_markers(
+                &self.rgb,
+                &self.grey,
+                &levels,
+                &mut self.dots,
+                self.settings.min_marker_excess,
+                self.settings.tracker.dots.pad_px,
+            );
+        }
+        // Blobs cut by the image border (the background beyond the board's corner, a
+        // dot leaving the view) cannot be measured: they are left out of the labelling.
+        let cut = self.dots.iter().filter(|d| d.at_image_border).count();
+        self.dots.retain(|d| !d.at_image_border);
+        let order = self.layout.order(&self.dots).map_err(|e| {
+            SensingError::Unidentified(if cut > 0 {
+                format!("{e} ({cut} more cut by the image border)")
+            } else {
+                e.to_string()
+            })
+        })?;
+        let ordered: Vec<Dot> = order.iter().map(|&i| self.dots[i]).collect();
+        // The labelled dots are measured once more by the tracker, in the same image: its
+        // windowed thresholds (not the whole image's) weigh the pixels, so that a view
+        // and the tracked frames that reach it measure a dot alike.
+        let mut tracker = Tracker::new(self.settings.tracker, &ordered);
+        let still = vec![Vector2::zeros(); ordered.len()];
+        let prior = Prior {
+            planned_motion: Some(&still),
+            vanishing_line: None,
+        };
+        tracker.track(&self.grey, &prior).map_err(|e| e.lost)?;
+        self.tracker = Some(tracker);
+        Ok(self.centres())
+    }
+}
+
+impl Sensor for RenderedSensor {
+    fn measure(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<Vec<Vector2<f64>>, SensingError> {
+        if self.tracker.is_none() {
+            return self.detect_view(target_from_camera);
+        }
+        let grey = self
+            .renderer
+            .render(&self.scene, target_from_camera)
+            .map_err(Self::render_error)?;
+        self.grey.copy_from_slice(grey);
+        let tracker = self.tracker.as_mut().expect("checked above");
+        let prior = Prior {
+            planned_motion: self.planned_motion.as_deref(),
+            vanishing_line: None,
+        };
+        tracker.track(&self.grey, &prior).map_err(|e| e.lost)?;
+        self.planned_motion = None;
+        Ok(self.centres())
+    }
+
+    fn new_view(&mut self) {
+        self.tracker = None;
+        self.planned_motion = None;
+    }
+
+    fn expect_motion(&mut self, motion_px: &[Vector2<f64>]) {
+        self.planned_motion = Some(motion_px.to_vec());
+    }
+
+    fn image(&self) -> Option<CameraImage<'_>> {
+        Some(CameraImage::Gray(&self.grey))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensing::ProjectedSensor;
+
+    fn scenario(path: &str) -> crate::scenario::Scenario {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+        crate::scenario::Scenario::load(&p).expect("shipped scenario")
+    }
+
+    /// Every view of the shipped planar scenarios: the labelled, measured dots lie
+    /// where the analytic projection puts the points (issue 4: mean < 0.05 px, max <
+    /// 0.15 px). The exception is Simulation II's grazing goal view, whose dots are
+    /// imaged as slivers 0.8–0.9 px thick and 20–27 px long: there the error along the
+    /// sliver is bounded by 0.3 px (a pixel-grid effect of the sub-pixel thickness; the
+    /// perspective correction cannot apply, its four points being nearly collinear).
+    /// Without the perspective correction the initial views would be off by up to
+    /// 0.24 px.
+    #[test]
+    fn views_of_the_shipped_scenarios_are_measured_at_the_projections() {
+        for path in ["scenarios/sim1_planar.toml", "scenarios/sim2_planar.toml"] {
+            let s = scenario(path);
+            let mut sensor = RenderedSensor::from_scenario(&s, None).expect("a renderer");
+            let exact = ProjectedSensor::new(s.camera.clone(), s.points.clone(), 0.0, 0);
+            let views = [
+                ("initial", s.target_from_initial),
+                ("goal", s.target_from_goal),
+                ("auxiliary", s.target_from_auxiliary.unwrap()),
+            ];
+            for (name, pose) in views {
+                sensor.new_view();
+                let m = sensor
+                    .measure(&pose)
+                    .unwrap_or_else(|e| panic!("{path} {name}: {e}"));
+                let truth = exact.project_exact(&pose).unwrap();
+                let err: Vec<f64> = m.iter().zip(&truth).map(|(a, b)| (a - b).norm()).collect();
+                let mean = err.iter().sum::<f64>() / err.len() as f64;
+                let max = err.iter().copied().fold(0.0, f64::max);
+                let grazing = path.contains("sim2") && name == "goal";
+                let (mean_bound, max_bound) = if grazing { (0.3, 0.3) } else { (0.05, 0.15) };
+                assert!(
+                    mean < mean_bound && max < max_bound,
+                    "{path} {name}: errors {err:.4?} px"
+                );
+            }
+        }
+    }
+
+    /// A new view after tracking starts again from detection: a pose far from the last
+    /// one is measured correctly, and tracking then carries on from it.
+    #[test]
+    fn a_new_view_is_detected_afresh_and_then_tracked() {
+        let s = scenario("scenarios/sim1_planar.toml");
+        let mut sensor = RenderedSensor::from_scenario(&s, None).expect("a renderer");
+        let exact = ProjectedSensor::new(s.camera.clone(), s.points.clone(), 0.0, 0);
+        sensor.measure(&s.target_from_initial).unwrap();
+        sensor.new_view();
+        let goal = sensor.measure(&s.target_from_goal).unwrap();
+        let truth = exact.project_exact(&s.target_from_goal).unwrap();
+        for (a, b) in goal.iter().zip(&truth) {
+            assert!((a - b).norm() < 0.05, "{a} vs {b}");
+        }
+        // A small step: tracked (no new view), still at the projections.
+        let step = s.target_from_goal * Isometry3::translation(0.002, -0.001, 0.003);
+        let tracked = sensor.measure(&step).unwrap();
+        let truth = exact.project_exact(&step).unwrap();
+        for (a, b) in tracked.iter().zip(&truth) {
+            assert!((a - b).norm() < 0.05, "{a} vs {b}");
+        }
+        assert!(matches!(sensor.image(), Some(CameraImage::Gray(g)) if g.width() == 640));
+    }
+}

@@ -1,0 +1,88 @@
+//! The whole chain with `sensing = rendered` (issue 4, item 6): the wgpu camera image →
+//! dot detection, colour-marker labelling, tracking → the planner and the IBVS loop.
+//! Measured features come from pixels only; ground truth is used for the assertions.
+
+use std::path::Path;
+
+use servocell::run::{run, RunOptions, RunOutput, Status};
+use servocell::scenario::Scenario;
+use servocell::sensing::{LossReason, SensingKind};
+
+fn scenario_text(name: &str) -> (String, std::path::PathBuf) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    (text, path)
+}
+
+fn rendered(text: &str, path: &Path) -> Scenario {
+    let mut s = Scenario::from_toml(text, path).unwrap_or_else(|e| panic!("{e}"));
+    s.file.sensing.kind = SensingKind::Rendered;
+    // Re-validate as rendered (marker rule, layout).
+    Scenario::from_file(s.file, path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The thesis' bounds of issue 4: |e_p| < 1 mm, rotation < 0.05°, every feature within
+/// 2 px of its planned trajectory.
+fn assert_converged_on_plan(out: &RunOutput) {
+    let s = &out.summary;
+    assert_eq!(s.status, Status::Converged, "{}", s.one_line());
+    assert_eq!(s.sensing, "rendered");
+    let render = s.render.as_ref().expect("the summary names the adapter");
+    assert!(!render.adapter.is_empty());
+    assert!(s.final_error.translation_norm_mm < 1.0, "{}", s.one_line());
+    assert!(s.final_error.rotation_angle_deg < 0.05, "{}", s.one_line());
+    for r in &out.trace {
+        for (m, d) in r.measured_px.iter().zip(&r.planned_px) {
+            let dist = ((m[0] - d[0]).powi(2) + (m[1] - d[1]).powi(2)).sqrt();
+            assert!(
+                dist <= 2.0,
+                "t = {:.3} s: feature {dist:.3} px from its plan",
+                r.time_s
+            );
+        }
+    }
+}
+
+#[test]
+fn sim1_converges_on_rendered_images() {
+    let (text, path) = scenario_text("sim1_planar.toml");
+    let out = run(&rendered(&text, &path), &RunOptions::default());
+    assert_converged_on_plan(&out);
+    // The reconstruction from measured dots is close to the truth.
+    let rec = out.summary.reconstruction.as_ref().unwrap();
+    assert!(rec.rotation_error_deg < 0.5, "{rec:?}");
+}
+
+#[test]
+fn sim2_converges_on_rendered_images() {
+    let (text, path) = scenario_text("sim2_planar.toml");
+    let out = run(&rendered(&text, &path), &RunOptions::default());
+    assert_converged_on_plan(&out);
+}
+
+/// The `convexity_flip` variant of Simulation I leaves the image (its planned margin is
+/// about −208 px): the tracker reports which point left, at which frame, and the run
+/// ends `features_lost` with the camera at rest.
+#[test]
+fn a_point_driven_out_of_view_is_reported_by_name_and_frame() {
+    let (text, path) = scenario_text("sim1_planar.toml");
+    let text = text.replace("variant = \"auto\"", "variant = \"convexity_flip\"");
+    let out = run(&rendered(&text, &path), &RunOptions::default());
+    let s = &out.summary;
+    assert_eq!(s.status, Status::FeaturesLost, "{}", s.one_line());
+    let lost = s.lost_feature.as_ref().expect("names the lost feature");
+    assert_eq!(lost.reason, LossReason::OutOfView, "{lost:?}");
+    assert!(
+        lost.frame > 0 && lost.frame == s.steps,
+        "{lost:?} after {} steps",
+        s.steps
+    );
+    assert!(s.status_detail.contains(&format!("point {}", lost.index)));
+    // Where it was last measured, the point was near the border of the image.
+    let last = out.trace.last().unwrap();
+    let [u, v] = last.measured_px[lost.index];
+    let margin = u.min(v).min(639.0 - u).min(479.0 - v);
+    assert!(margin < 40.0, "last seen {margin:.1} px from the border");
+}
