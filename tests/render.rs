@@ -475,3 +475,58 @@ fn gl_when_present() {
         Ok(r) => assert_eq!(r.info().backend, "gl"),
     }
 }
+
+/// A coaxial scenario is drawn as its solid of revolution: both circles are painted
+/// bands centred on the circles' projections, and `P_r` carries the reference mark.
+#[test]
+fn coaxial_scenarios_render_their_solid_of_revolution() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join("coaxial_axis_target.toml");
+    let s = servocell::scenario::Scenario::load(&path).unwrap();
+    let target = s.coaxial.expect("a coaxial scenario");
+    let settings = servocell::render::scenario_settings(&s, None).unwrap();
+    let Some(mut r) = renderer(&s.camera, settings) else {
+        return;
+    };
+    let scene = r.upload(&servocell::render::scenario_scene(&s)).unwrap();
+    let pose = s.target_from_initial;
+    let img = r.render_rgb(&scene, &pose).unwrap().clone();
+    let camera_from_target = pose.inverse();
+    let eye = pose.translation.vector;
+    let grey = |p: Point3<f64>| {
+        let px = s.camera.project(&(camera_from_target * p)).unwrap();
+        let v = img.get_pixel(px.x.round() as u32, px.y.round() as u32).0;
+        (v, px)
+    };
+    let mut dark = 0;
+    let mut facing = 0;
+    for c in &target.circles {
+        for k in 0..36 {
+            let phi = k as f64 * std::f64::consts::TAU / 36.0;
+            let p = c.point(phi);
+            // Points of the rim facing the camera (outward normal towards the eye).
+            let normal = Vector3::new(phi.cos(), phi.sin(), 0.0);
+            if normal.dot(&(eye - p.coords)) <= 0.0 || (p - target.reference_point()).norm() < 0.02
+            {
+                continue;
+            }
+            facing += 1;
+            let (v, _) = grey(p);
+            if v.iter().all(|&c| c < 60) {
+                dark += 1;
+            }
+        }
+    }
+    assert!(facing > 20, "{facing} facing rim samples");
+    assert!(
+        dark * 10 >= facing * 9,
+        "{dark} of {facing} rim samples on a dark band"
+    );
+    let (mark, px) = grey(target.reference_point());
+    // Red (shaded by the side light), not the dark band nor the light body.
+    assert!(
+        mark[0] > 60 && mark[0] as u32 > 4 * mark[1] as u32,
+        "P_r at {px} is {mark:?}, not the red mark"
+    );
+}
