@@ -4,6 +4,7 @@
 //!
 //! One module per stage of the data flow described in `DESIGN.md`.
 
+pub mod bench;
 pub mod coaxial;
 pub mod control;
 pub mod geometry;

@@ -73,10 +73,39 @@ enum ViewArg {
     World,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum BenchWhat {
+#[derive(Subcommand)]
+enum BenchCommand {
     /// Milliseconds per 640×480 frame including readback (planar and lathe scenes).
-    Render,
+    Render {
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        /// Frames per scene.
+        #[arg(long, default_value_t = 200)]
+        frames: u32,
+    },
+    /// Milliseconds per frame of each vision stage, on frames rendered from a planar
+    /// scenario (along the screw motion from its initial to its auxiliary view).
+    Vision {
+        scenario: PathBuf,
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        #[arg(long, default_value_t = 200)]
+        frames: usize,
+    },
+    /// Real-time factor of a whole run (no recorders) and where the time goes.
+    Run {
+        scenario: PathBuf,
+        #[arg(long, value_enum)]
+        sensing: Option<SensingArg>,
+        #[arg(long, value_enum)]
+        backend: Option<BackendArg>,
+        /// Repetitions (the fastest is reported).
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -135,13 +164,8 @@ enum Command {
     },
     /// Benchmarks.
     Bench {
-        #[arg(value_enum)]
-        what: BenchWhat,
-        #[arg(long, value_enum)]
-        backend: Option<BackendArg>,
-        /// Frames per scene.
-        #[arg(long, default_value_t = 200)]
-        frames: u32,
+        #[command(subcommand)]
+        what: BenchCommand,
     },
     /// Plan off-line only; writes the planned trajectories and the FOV report.
     Plan {
@@ -447,29 +471,63 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench {
-            what: BenchWhat::Render,
-            backend,
-            frames,
-        } => {
-            let b = bench_render(
-                BackendChoice::resolve(backend.map(Into::into))?,
-                frames.max(1),
-            )?;
-            say!("adapter: {}", b.info);
-            for t in &b.scenes {
-                say!(
-                    "{}×{} {}: {:.3} ms/frame mean, {:.3} ms min ({} frames, incl. readback)",
-                    b.width,
-                    b.height,
-                    t.scene,
-                    t.mean_ms,
-                    t.min_ms,
-                    t.frames
-                );
+        Command::Bench { what } => match what {
+            BenchCommand::Render { backend, frames } => {
+                let b = bench_render(
+                    BackendChoice::resolve(backend.map(Into::into))?,
+                    frames.max(1),
+                )?;
+                say!("adapter: {}", b.info);
+                for t in &b.scenes {
+                    say!(
+                        "{}×{} {}: {:.3} ms/frame mean, {:.3} ms min ({} frames, incl. readback)",
+                        b.width,
+                        b.height,
+                        t.scene,
+                        t.mean_ms,
+                        t.min_ms,
+                        t.frames
+                    );
+                }
+                Ok(ExitCode::SUCCESS)
             }
-            Ok(ExitCode::SUCCESS)
-        }
+            BenchCommand::Vision {
+                scenario,
+                backend,
+                frames,
+            } => {
+                let s = load(&scenario, None)?;
+                if s.coaxial.is_some() {
+                    anyhow::bail!(
+                        "{}: bench vision needs a planar scenario",
+                        scenario.display()
+                    );
+                }
+                let b = servocell::bench::bench_vision(&s, backend.map(Into::into), frames)?;
+                say!("{}", b.report());
+                Ok(ExitCode::SUCCESS)
+            }
+            BenchCommand::Run {
+                scenario,
+                sensing,
+                backend,
+                repeat,
+                json,
+            } => {
+                let s = load(&scenario, sensing)?;
+                let options = RunOptions {
+                    no_plan: false,
+                    backend: backend.map(Into::into),
+                };
+                let b = servocell::bench::bench_run(&s, &options, repeat);
+                if json {
+                    say!("{}", serde_json::to_string_pretty(&b)?);
+                } else {
+                    say!("{}", b.report());
+                }
+                Ok(ExitCode::SUCCESS)
+            }
+        },
         Command::Sweep {
             sweep,
             dir,

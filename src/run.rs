@@ -110,6 +110,28 @@ pub struct RunOutput {
     pub trace: Vec<StepRecord>,
     /// The off-line stage, when it succeeded.
     pub offline: Option<OfflineTask>,
+    /// Where the wall time went (not in the summary: it depends on the machine).
+    pub timing: RunTiming,
+}
+
+/// Wall time (s) of a run by stage, for `servocell bench run`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct RunTiming {
+    /// The whole run.
+    pub wall_s: f64,
+    /// Setting up the sensor (rendered: the device, pipelines and scene upload).
+    pub setup_s: f64,
+    /// The off-line stage: acquisition of the three views, reconstruction, planning
+    /// (and, on the robot, moving the arm to the views).
+    pub offline_s: f64,
+    /// The on-line loop's measurements (render and vision, or projection).
+    pub sensing: crate::sensing::SensorBusy,
+    /// Depth estimation and the control law.
+    pub control_s: f64,
+    /// The platform: the free camera's motion, or the robot's DLS, PD and physics.
+    pub platform_s: f64,
+    /// Control steps run.
+    pub steps: u64,
 }
 
 /// Seeds of the independent random streams of a run, derived from the scenario seed.
@@ -161,6 +183,7 @@ pub fn run_observed(
     // Rendered sensing: one camera for the off-line views and the loop. Projected: the
     // off-line views and the loop draw their noise from streams of their own.
     let mut rendered = None;
+    let setup = Instant::now();
     if sensing.kind == SensingKind::Rendered {
         match RenderedSensor::from_scenario(scenario, options.backend) {
             Ok(r) => {
@@ -172,14 +195,18 @@ pub fn run_observed(
                 observer.on_start(&run.context(None));
                 let summary = run.summary(None, wall.elapsed().as_secs_f64());
                 observer.on_end(&summary);
+                run.timing.wall_s = wall.elapsed().as_secs_f64();
                 return RunOutput {
                     summary,
                     trace: run.trace,
                     offline: None,
+                    timing: run.timing,
                 };
             }
         }
     }
+    run.timing.setup_s = setup.elapsed().as_secs_f64();
+    let offline_start = Instant::now();
     let mut projected_acquisition = acquisition_sensor(scenario);
     let mut projected_loop = ProjectedSensor::new(
         scenario.camera.clone(),
@@ -200,11 +227,15 @@ pub fn run_observed(
                 Ok(p) => p,
                 Err(e) => {
                     run.end(Status::RobotSetupFailed, e.to_string());
+                    observer.on_start(&run.context(None));
                     let summary = run.summary(None, wall.elapsed().as_secs_f64());
+                    observer.on_end(&summary);
+                    run.timing.wall_s = wall.elapsed().as_secs_f64();
                     return RunOutput {
                         summary,
                         trace: run.trace,
                         offline: None,
+                        timing: run.timing,
                     };
                 }
             };
@@ -213,6 +244,7 @@ pub fn run_observed(
             views.and_then(|v| prepare_views(scenario, v, planning))
         }
     };
+    run.timing.offline_s = offline_start.elapsed().as_secs_f64();
     let offline = match prepared {
         Ok(o) => o,
         Err(e) => {
@@ -234,10 +266,12 @@ pub fn run_observed(
             observer.on_start(&run.context(None));
             let summary = run.summary(None, wall.elapsed().as_secs_f64());
             observer.on_end(&summary);
+            run.timing.wall_s = wall.elapsed().as_secs_f64();
             return RunOutput {
                 summary,
                 trace: run.trace,
                 offline: None,
+                timing: run.timing,
             };
         }
     };
@@ -247,13 +281,23 @@ pub fn run_observed(
     };
     sensor.new_view();
     observer.on_start(&run.context(Some(&offline)));
+    let before = sensor.busy();
     run.servo(&offline, sensor, observer);
+    let after = sensor.busy();
+    run.timing.sensing = crate::sensing::SensorBusy {
+        render_s: after.render_s - before.render_s,
+        measure_s: after.measure_s - before.measure_s,
+        frames: after.frames - before.frames,
+    };
+    run.timing.steps = run.steps;
     let summary = run.summary(Some(&offline), wall.elapsed().as_secs_f64());
     observer.on_end(&summary);
+    run.timing.wall_s = wall.elapsed().as_secs_f64();
     RunOutput {
         summary,
         trace: run.trace,
         offline: Some(offline),
+        timing: run.timing,
     }
 }
 
@@ -324,6 +368,11 @@ fn run_coaxial_scenario(sc: &Scenario, task: &CoaxialTask) -> RunOutput {
         summary,
         trace: r.trace,
         offline: None,
+        timing: RunTiming {
+            wall_s: r.wall_time_s,
+            steps: r.steps,
+            ..RunTiming::default()
+        },
     }
 }
 
@@ -374,6 +423,7 @@ struct Runner<'a> {
     depth_estimates: Vec<f64>,
     /// The adapter of `sensing = rendered`.
     render: Option<crate::render::RenderInfo>,
+    timing: RunTiming,
 }
 
 impl<'a> Runner<'a> {
@@ -393,6 +443,7 @@ impl<'a> Runner<'a> {
             final_rms_px: f64::NAN,
             depth_estimates: Vec::new(),
             render: None,
+            timing: RunTiming::default(),
         }
     }
 
@@ -488,6 +539,7 @@ impl<'a> Runner<'a> {
                     return;
                 }
             };
+            let control_start = Instant::now();
             if let Some(motion) = &previous {
                 depth.update(&x, motion, dt);
             }
@@ -513,6 +565,7 @@ impl<'a> Runner<'a> {
             }
             self.final_rms_px = rms;
             let out = law.compute(&x, &x_d, &x_d_dot, &depths);
+            self.timing.control_s += control_start.elapsed().as_secs_f64();
             let camera_from_target = pose.inverse();
             let depth_true: Vec<f64> = sc
                 .points
@@ -592,7 +645,10 @@ impl<'a> Runner<'a> {
                 );
                 return;
             }
-            let motion = match self.platform.apply_twist(&out.twist, dt) {
+            let platform_start = Instant::now();
+            let applied = self.platform.apply_twist(&out.twist, dt);
+            self.timing.platform_s += platform_start.elapsed().as_secs_f64();
+            let motion = match applied {
                 Ok(m) => m,
                 Err(fault) => {
                     let status = match &fault {

@@ -16,6 +16,14 @@ fn scenario_text(name: &str) -> (String, std::path::PathBuf) {
     (text, path)
 }
 
+/// The software rasterizers (llvmpipe, lavapipe) use every core for each frame: runs
+/// rendering at the same time only contend, so these tests take turns.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn turn() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn rendered(text: &str, path: &Path) -> Scenario {
     let mut s = Scenario::from_toml(text, path).unwrap_or_else(|e| panic!("{e}"));
     s.file.sensing.kind = SensingKind::Rendered;
@@ -47,6 +55,7 @@ fn assert_converged_on_plan(out: &RunOutput) {
 
 #[test]
 fn sim1_converges_on_rendered_images() {
+    let _turn = turn();
     let (text, path) = scenario_text("sim1_planar.toml");
     let out = run(&rendered(&text, &path), &RunOptions::default());
     assert_converged_on_plan(&out);
@@ -57,6 +66,7 @@ fn sim1_converges_on_rendered_images() {
 
 #[test]
 fn sim2_converges_on_rendered_images() {
+    let _turn = turn();
     let (text, path) = scenario_text("sim2_planar.toml");
     let out = run(&rendered(&text, &path), &RunOptions::default());
     assert_converged_on_plan(&out);
@@ -67,6 +77,7 @@ fn sim2_converges_on_rendered_images() {
 /// ends `features_lost` with the camera at rest.
 #[test]
 fn a_point_driven_out_of_view_is_reported_by_name_and_frame() {
+    let _turn = turn();
     let (text, path) = scenario_text("sim1_planar.toml");
     let text = text.replace("variant = \"auto\"", "variant = \"convexity_flip\"");
     let out = run(&rendered(&text, &path), &RunOptions::default());

@@ -428,11 +428,8 @@ impl Renderer {
 
     /// Draw the scene seen from `target_from_camera` and read it back into the RGB
     /// buffer (before distortion and noise).
-    fn draw(
-        &mut self,
-        scene: &GpuScene,
-        target_from_camera: &Isometry3<f64>,
-    ) -> Result<(), RenderError> {
+    /// Encode and submit the frame and the copy of its colour target.
+    fn submit(&mut self, scene: &GpuScene, target_from_camera: &Isometry3<f64>) {
         let camera_from_target = target_from_camera.inverse();
         let light = camera_from_target.rotation * scene.light.direction;
         let frame = FrameUniform {
@@ -509,6 +506,15 @@ impl Renderer {
         }
         self.target.encode_copy(&mut encoder);
         queue.submit(std::iter::once(encoder.finish()));
+    }
+
+    /// Draw, read back and (with a lens) distort the colour frame into `self.rgb`.
+    fn draw(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<(), RenderError> {
+        self.submit(scene, target_from_camera);
         match &self.remap {
             None => self.target.read_into(&self.gpu.device, &mut self.rgb),
             Some(remap) => {
@@ -540,8 +546,15 @@ impl Renderer {
         scene: &GpuScene,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<&GrayImage, RenderError> {
-        self.draw(scene, target_from_camera)?;
-        luminance(&self.rgb, &mut self.grey);
+        if self.remap.is_some() {
+            self.draw(scene, target_from_camera)?;
+            luminance(&self.rgb, &mut self.grey);
+        } else {
+            // Straight from the mapped RGBA rows: no RGB intermediate.
+            self.submit(scene, target_from_camera);
+            self.target
+                .read_grey_into(&self.gpu.device, &mut self.grey)?;
+        }
         if let Some(n) = &mut self.noise {
             n.apply_grey(&mut self.grey);
         }

@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 
-use image::RgbImage;
+use image::{GrayImage, RgbImage};
 
 use super::device::RenderError;
 
@@ -102,6 +102,44 @@ impl OffscreenTarget {
     /// buffer is reused).
     pub fn read_into(&self, device: &wgpu::Device, out: &mut RgbImage) -> Result<(), RenderError> {
         debug_assert_eq!(out.dimensions(), (self.width, self.height));
+        let w = self.width as usize;
+        let dst: &mut [u8] = out;
+        self.with_rows(device, |row, src| {
+            for (d, s) in dst[row * 3 * w..][..3 * w]
+                .chunks_exact_mut(3)
+                .zip(src.chunks_exact(4))
+            {
+                d[0] = s[0];
+                d[1] = s[1];
+                d[2] = s[2];
+            }
+        })
+    }
+
+    /// Wait for the copy, then write the Rec. 709 luminance of the RGBA rows into
+    /// `out` (the same integer weights as [`super::effects::luminance`], so a grey
+    /// frame equals the luminance of the colour frame), without an RGB intermediate.
+    pub fn read_grey_into(
+        &self,
+        device: &wgpu::Device,
+        out: &mut GrayImage,
+    ) -> Result<(), RenderError> {
+        debug_assert_eq!(out.dimensions(), (self.width, self.height));
+        let w = self.width as usize;
+        let dst: &mut [u8] = out;
+        self.with_rows(device, |row, src| {
+            for (g, p) in dst[row * w..][..w].iter_mut().zip(src.chunks_exact(4)) {
+                *g = super::effects::luma(p[0], p[1], p[2]);
+            }
+        })
+    }
+
+    /// Map the readback buffer and hand every row's `4 · width` RGBA bytes to `f`.
+    fn with_rows(
+        &self,
+        device: &wgpu::Device,
+        mut f: impl FnMut(usize, &[u8]),
+    ) -> Result<(), RenderError> {
         let slice = self.readback.slice(..);
         // 0: pending, 1: mapped, 2: failed (an Arc clone, no allocation per frame).
         self.mapped.store(0, Ordering::SeqCst);
@@ -125,12 +163,8 @@ impl OffscreenTarget {
                 .get_mapped_range()
                 .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
             let w = self.width as usize;
-            let dst: &mut [u8] = out;
-            for (row, chunk) in dst.chunks_exact_mut(3 * w).enumerate() {
-                let src = &data[row * self.padded_row as usize..][..4 * w];
-                for (d, s) in chunk.chunks_exact_mut(3).zip(src.chunks_exact(4)) {
-                    d.copy_from_slice(&s[..3]);
-                }
+            for row in 0..self.height as usize {
+                f(row, &data[row * self.padded_row as usize..][..4 * w]);
             }
         }
         self.readback.unmap();

@@ -104,4 +104,21 @@ pub trait Sensor {
     fn image(&self) -> Option<CameraImage<'_>> {
         None
     }
+
+    /// Wall time spent so far drawing images and measuring them.
+    fn busy(&self) -> SensorBusy {
+        SensorBusy::default()
+    }
+}
+
+/// Wall time (s) a sensor spent, by stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct SensorBusy {
+    /// Producing the camera image (render + readback).
+    pub render_s: f64,
+    /// Measuring the features in it (detection, labelling, tracking, correction), or
+    /// projecting them.
+    pub measure_s: f64,
+    /// Measurements made.
+    pub frames: u64,
 }

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{FeatureLost, LossReason, SensingError, Sensor};
+use super::{FeatureLost, LossReason, SensingError, Sensor, SensorBusy};
 use crate::geometry::Camera;
 
 /// Projects target points (target frame) into the camera.
@@ -17,6 +17,7 @@ pub struct ProjectedSensor {
     points: Vec<Point3<f64>>,
     noise: Option<Normal<f64>>,
     rng: ChaCha8Rng,
+    busy: SensorBusy,
 }
 
 impl ProjectedSensor {
@@ -29,6 +30,7 @@ impl ProjectedSensor {
             points,
             noise,
             rng: ChaCha8Rng::seed_from_u64(seed),
+            busy: SensorBusy::default(),
         }
     }
 
@@ -64,14 +66,23 @@ impl Sensor for ProjectedSensor {
         &mut self,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<Vec<Vector2<f64>>, SensingError> {
-        let mut px = self.project_exact(target_from_camera)?;
-        if let Some(noise) = &self.noise {
-            for p in &mut px {
-                p.x += noise.sample(&mut self.rng);
-                p.y += noise.sample(&mut self.rng);
+        let start = std::time::Instant::now();
+        let px = self.project_exact(target_from_camera).map(|mut px| {
+            if let Some(noise) = &self.noise {
+                for p in &mut px {
+                    p.x += noise.sample(&mut self.rng);
+                    p.y += noise.sample(&mut self.rng);
+                }
             }
-        }
-        Ok(px)
+            px
+        });
+        self.busy.frames += 1;
+        self.busy.measure_s += start.elapsed().as_secs_f64();
+        Ok(px?)
+    }
+
+    fn busy(&self) -> SensorBusy {
+        self.busy
     }
 }
 

@@ -18,7 +18,9 @@
 use image::{GrayImage, RgbImage};
 use nalgebra::{Isometry3, Vector2};
 
-use super::{SensingError, Sensor};
+use std::time::Instant;
+
+use super::{SensingError, Sensor, SensorBusy};
 use crate::observe::CameraImage;
 use crate::render::effects::luminance;
 use crate::render::{GpuScene, RenderError, RenderInfo, Renderer};
@@ -71,6 +73,7 @@ pub struct RenderedSensor {
     dots: Vec<Dot>,
     rgb: RgbImage,
     grey: GrayImage,
+    busy: SensorBusy,
 }
 
 impl RenderedSensor {
@@ -94,6 +97,7 @@ impl RenderedSensor {
             dots: Vec::new(),
             rgb: RgbImage::new(w, h),
             grey: GrayImage::new(w, h),
+            busy: SensorBusy::default(),
         }
     }
 
@@ -145,12 +149,22 @@ impl RenderedSensor {
 
     /// Detect and label every dot of a new view; start tracking them.
     fn detect_view(&mut self, pose: &Isometry3<f64>) -> Result<Vec<Vector2<f64>>, SensingError> {
+        let start = Instant::now();
         let rgb = self
             .renderer
             .render_rgb(&self.scene, pose)
             .map_err(Self::render_error)?;
         self.rgb.copy_from_slice(rgb);
         luminance(&self.rgb, &mut self.grey);
+        let rendered = Instant::now();
+        self.busy.render_s += (rendered - start).as_secs_f64();
+        let out = self.label_view();
+        self.busy.measure_s += rendered.elapsed().as_secs_f64();
+        out
+    }
+
+    /// Detect and label the dots of the new view in `self.rgb` / `self.grey`.
+    fn label_view(&mut self) -> Result<Vec<Vector2<f64>>, SensingError> {
         self.dots.clear();
         let window = Window::full(&self.grey);
         let levels = self
@@ -201,22 +215,31 @@ impl Sensor for RenderedSensor {
         &mut self,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<Vec<Vector2<f64>>, SensingError> {
+        self.busy.frames += 1;
         if self.tracker.is_none() {
             return self.detect_view(target_from_camera);
         }
+        let start = Instant::now();
         let grey = self
             .renderer
             .render(&self.scene, target_from_camera)
             .map_err(Self::render_error)?;
         self.grey.copy_from_slice(grey);
+        let rendered = Instant::now();
+        self.busy.render_s += (rendered - start).as_secs_f64();
         let tracker = self.tracker.as_mut().expect("checked above");
         let prior = Prior {
             planned_motion: self.planned_motion.as_deref(),
             vanishing_line: None,
         };
-        tracker.track(&self.grey, &prior).map_err(|e| e.lost)?;
+        let tracked = tracker
+            .track(&self.grey, &prior)
+            .map(|_| ())
+            .map_err(|e| e.lost);
         self.planned_motion = None;
-        Ok(self.centres())
+        let out = tracked.map(|()| self.centres());
+        self.busy.measure_s += rendered.elapsed().as_secs_f64();
+        Ok(out?)
     }
 
     fn new_view(&mut self) {
@@ -230,6 +253,10 @@ impl Sensor for RenderedSensor {
 
     fn image(&self) -> Option<CameraImage<'_>> {
         Some(CameraImage::Gray(&self.grey))
+    }
+
+    fn busy(&self) -> SensorBusy {
+        self.busy
     }
 }
 

@@ -1,0 +1,273 @@
+//! Benchmarks behind `servocell bench` (speed is measured here, never asserted in
+//! tests): the real-time factor of whole runs with their per-stage times, and the
+//! vision pipeline per 640×480 frame on rendered images. `servocell bench render`
+//! lives in [`crate::render::bench`].
+
+use std::time::Instant;
+
+use image::GrayImage;
+use nalgebra::Isometry3;
+use serde::Serialize;
+
+use crate::geometry::{twist_exp, twist_log};
+use crate::render::{scenario_scene, scenario_settings, BackendChoice, RenderError, Renderer};
+use crate::run::{run, RunOptions, RunTiming, Status};
+use crate::scenario::Scenario;
+use crate::vision::colour::{has_colour, mark_colour_markers, MIN_MARKER_EXCESS};
+use crate::vision::perspective::corrected_centres;
+use crate::vision::tracking::Prior;
+use crate::vision::{
+    fit_ellipse, fit_ellipse_robust, rim_points, DotDetector, PlanarLayout, RimSearch, RobustFit,
+    Tracker, Window,
+};
+
+/// One run of [`bench_run`].
+#[derive(Debug, Clone, Serialize)]
+pub struct RunBench {
+    pub scenario: String,
+    pub platform: String,
+    pub sensing: String,
+    /// Adapter and backend, for rendered sensing.
+    pub render: Option<String>,
+    pub status: Status,
+    pub sim_time_s: f64,
+    /// The fastest of the repetitions.
+    pub timing: RunTiming,
+    pub repeats: u32,
+}
+
+impl RunBench {
+    /// Simulated seconds per wall second.
+    pub fn real_time_factor(&self) -> f64 {
+        self.sim_time_s / self.timing.wall_s
+    }
+
+    /// A few lines for the terminal.
+    pub fn report(&self) -> String {
+        let t = &self.timing;
+        let steps = t.steps.max(1) as f64;
+        let per = |s: f64| 1e3 * s / steps;
+        let mut out = format!(
+            "{} ({}, {} sensing{}): {} after {:.2} s simulated in {:.3} s wall → real-time factor {:.1}× (best of {})\n",
+            self.scenario,
+            self.platform,
+            self.sensing,
+            self.render
+                .as_ref()
+                .map(|r| format!(" on {r}"))
+                .unwrap_or_default(),
+            self.status.name(),
+            self.sim_time_s,
+            t.wall_s,
+            self.real_time_factor(),
+            self.repeats
+        );
+        out += &format!(
+            "  setup {:.3} s, off-line stage {:.3} s (3 views, reconstruction, planning)\n",
+            t.setup_s, t.offline_s
+        );
+        out += &format!(
+            "  per control step ({} steps): render {:.3} ms, measure {:.3} ms, control {:.4} ms, platform {:.4} ms",
+            t.steps,
+            per(t.sensing.render_s),
+            per(t.sensing.measure_s),
+            per(t.control_s),
+            per(t.platform_s)
+        );
+        out
+    }
+}
+
+/// Run `scenario` `repeats` times (no recorders) and keep the fastest.
+pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> RunBench {
+    let mut best: Option<RunBench> = None;
+    for _ in 0..repeats.max(1) {
+        let out = run(scenario, options);
+        let b = RunBench {
+            scenario: scenario.name.clone(),
+            platform: scenario.file.platform.name().to_owned(),
+            sensing: scenario.sensing().kind.name().to_owned(),
+            render: out.summary.render.as_ref().map(|r| r.to_string()),
+            status: out.summary.status,
+            sim_time_s: out.summary.sim_time_s,
+            timing: out.timing,
+            repeats: repeats.max(1),
+        };
+        if best
+            .as_ref()
+            .is_none_or(|x| b.timing.wall_s < x.timing.wall_s)
+        {
+            best = Some(b);
+        }
+    }
+    best.expect("at least one repetition")
+}
+
+/// Milliseconds per frame of each vision stage.
+#[derive(Debug, Clone, Serialize)]
+pub struct VisionBench {
+    pub render: String,
+    pub frames: usize,
+    pub width: u32,
+    pub height: u32,
+    /// Whole-image detection, colour marker and labelling (a new view).
+    pub detect_label_ms: f64,
+    /// Tracking the 4 dots in their windows with the planned-motion prior, and the
+    /// perspective correction.
+    pub track_ms: f64,
+    /// Rim points along the normals + the direct (Halíř–Flusser) fit, 2 ellipses.
+    pub ellipses_direct_ms: f64,
+    /// The same with RANSAC (50 iterations).
+    pub ellipses_robust_ms: f64,
+}
+
+impl VisionBench {
+    pub fn report(&self) -> String {
+        format!(
+            "vision on {} rendered {}×{} frames (rendered by {}), one thread:\n  \
+             detection + colour marker + labelling : {:.3} ms/frame\n  \
+             tracking 4 dots + perspective correction: {:.3} ms/frame\n  \
+             2 ellipses, rim points + direct fit   : {:.3} ms/frame\n  \
+             2 ellipses, rim points + RANSAC(50)   : {:.3} ms/frame",
+            self.frames,
+            self.width,
+            self.height,
+            self.render,
+            self.detect_label_ms,
+            self.track_ms,
+            self.ellipses_direct_ms,
+            self.ellipses_robust_ms
+        )
+    }
+}
+
+/// Render `frames` frames of `scenario` (a planar one) along the screw motion from its
+/// initial to its auxiliary view, then time every vision stage on them (rendering is
+/// not timed).
+pub fn bench_vision(
+    scenario: &Scenario,
+    backend: Option<BackendChoice>,
+    frames: usize,
+) -> Result<VisionBench, RenderError> {
+    let settings = scenario_settings(scenario, backend)?;
+    let mut renderer = Renderer::new(&scenario.camera, &settings)?;
+    let scene = renderer.upload(&scenario_scene(scenario))?;
+    let start = scenario.target_from_initial;
+    let end = scenario
+        .target_from_auxiliary
+        .unwrap_or(scenario.target_from_goal);
+    let screw = twist_log(&(start.inverse() * end));
+    let n = frames.max(2);
+    let poses: Vec<Isometry3<f64>> = (0..n)
+        .map(|k| start * twist_exp(&screw, k as f64 / (n - 1) as f64))
+        .collect();
+    let first_rgb = renderer.render_rgb(&scene, &poses[0])?.clone();
+    let images: Vec<GrayImage> = poses
+        .iter()
+        .map(|p| renderer.render(&scene, p).cloned())
+        .collect::<Result<_, _>>()?;
+    let layout = PlanarLayout::new(&scenario.points, scenario.file.render.marker_point)
+        .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?;
+    let dot_settings = crate::sensing::VisionSettings::default().tracker;
+    let mut detector = DotDetector::new(dot_settings.dots);
+    let mut dots = Vec::new();
+    let colour = has_colour(&first_rgb, 2);
+    // A new view: whole-image detection, colour marker, labelling.
+    let t0 = Instant::now();
+    for img in &images {
+        dots.clear();
+        if let Some(levels) = detector.detect(img, &Window::full(img), &mut dots) {
+            if colour {
+                // The marker's colour is read from the first view's colour image for
+                // every frame (the timing is what matters here).
+                mark_colour_markers(&first_rgb, img, &levels, &mut dots, MIN_MARKER_EXCESS, 2);
+            }
+        }
+        let _ = layout.order(&dots);
+    }
+    let detect_label = t0.elapsed().as_secs_f64() / n as f64;
+    dots.clear();
+    detector.detect(&images[0], &Window::full(&images[0]), &mut dots);
+    mark_colour_markers(
+        &first_rgb,
+        &images[0],
+        &crate::vision::threshold::otsu(&crate::vision::threshold::histogram(
+            &images[0],
+            &Window::full(&images[0]),
+        ))
+        .expect("a contrasted image"),
+        &mut dots,
+        MIN_MARKER_EXCESS,
+        2,
+    );
+    let order0 = layout
+        .order(&dots)
+        .map_err(|e| RenderError::Config(format!("the first frame cannot be labelled: {e}")))?;
+    let labelled: Vec<_> = order0.iter().map(|&i| dots[i]).collect();
+    let mut tracker = Tracker::new(dot_settings, &labelled);
+    // The planned motion: the exact motion of the points between frames.
+    let exact = crate::sensing::ProjectedSensor::new(
+        scenario.camera.clone(),
+        scenario.points.clone(),
+        0.0,
+        0,
+    );
+    let px: Vec<_> = poses
+        .iter()
+        .map(|p| exact.project_exact(p).unwrap_or_default())
+        .collect();
+    let motions: Vec<Vec<_>> = px
+        .windows(2)
+        .map(|w| w[1].iter().zip(&w[0]).map(|(b, a)| b - a).collect())
+        .collect();
+    let t0 = Instant::now();
+    let mut tracked = 0;
+    for (img, motion) in images.iter().skip(1).zip(&motions) {
+        let prior = Prior {
+            planned_motion: (motion.len() == labelled.len()).then_some(motion.as_slice()),
+            vanishing_line: None,
+        };
+        if tracker.track(img, &prior).is_err() {
+            break;
+        }
+        let _ = corrected_centres(layout.points(), tracker.dots(), 2);
+        tracked += 1;
+    }
+    let track = t0.elapsed().as_secs_f64() / tracked.max(1) as f64;
+    let mut pts = Vec::with_capacity(256);
+    let (mut direct, mut robust) = (0.0, 0.0);
+    for img in &images {
+        dots.clear();
+        detector.detect(img, &Window::full(img), &mut dots);
+        let t0 = Instant::now();
+        for d in dots.iter().take(2) {
+            pts.clear();
+            rim_points(img, &d.moment_ellipse(), &RimSearch::default(), &mut pts);
+            let _ = fit_ellipse(&pts);
+        }
+        direct += t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        for d in dots.iter().take(2) {
+            pts.clear();
+            rim_points(img, &d.moment_ellipse(), &RimSearch::default(), &mut pts);
+            let _ = fit_ellipse_robust(
+                &pts,
+                &RobustFit {
+                    iterations: 50,
+                    ..Default::default()
+                },
+            );
+        }
+        robust += t0.elapsed().as_secs_f64();
+    }
+    Ok(VisionBench {
+        render: renderer.info().to_string(),
+        frames: n,
+        width: scenario.camera.width,
+        height: scenario.camera.height,
+        detect_label_ms: 1e3 * detect_label,
+        track_ms: 1e3 * track,
+        ellipses_direct_ms: 1e3 * direct / n as f64,
+        ellipses_robust_ms: 1e3 * robust / n as f64,
+    })
+}
