@@ -6,7 +6,7 @@ use std::path::Path;
 
 use servocell::run::{run, RunOptions, RunOutput, Status};
 use servocell::scenario::Scenario;
-use servocell::sweep::{aggregate, Shard, Sweep};
+use servocell::sweep::{aggregate, NoiseTarget, Shard, Sweep, TrialResult};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -82,16 +82,65 @@ fn online_noise_scenario_meets_its_bounds() {
 fn small_sweep_is_independent_of_sharding() {
     let sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();
     let all = sw.run(None, &|| {});
-    assert_eq!(all.len(), 6);
+    assert_eq!(all.len(), 24);
     let mut merged = Vec::new();
     for k in 0..2 {
         merged.extend(sw.run(Some(Shard { index: k, count: 2 }), &|| {}));
     }
     merged.sort_by_key(|r| r.index);
     assert_eq!(all, merged);
+    // Up to σ = 0.1 px every trial reaches the goal within a few percent of the camera
+    // displacement; at σ = 0.2 px (thesis §6.1.2.2: ≈ 3.6 % / 1.8 %) at most one of the
+    // eight may fail (the goal view is 5° above the singular plane π₁, see
+    // `offline_noise_monte_carlo_reaches_the_goal`). Before the six-point homography of
+    // π_r, several of these trials ended in the mirror pose under the target (≈ 105 %)
+    // or lost the reference point.
+    let reached =
+        |r: &&TrialResult| r.translation_error_percent < 5.0 && r.rotation_error_percent < 5.0;
+    for r in all.iter().filter(|r| r.sigma_px <= 0.1) {
+        assert!(reached(&r), "{r:?}");
+    }
+    let missed: Vec<&TrialResult> = all
+        .iter()
+        .filter(|r| r.sigma_px > 0.1)
+        .filter(|r| !reached(r))
+        .collect();
+    assert!(missed.len() <= 1, "{missed:#?}");
     let agg = aggregate(&all);
-    assert_eq!(agg.len(), 2);
-    // Noise-free trials are exact; noisy ones are not, and err more.
+    assert_eq!(agg.len(), 3);
+    assert!(agg[0].failed + agg[1].failed == 0, "{agg:?}");
+    assert!(agg[2].translation_percent_mean.is_finite(), "{agg:?}");
+    // Noise-free trials are exact; the error grows with σ.
     assert!(agg[0].translation_percent_mean < 0.1, "{agg:?}");
     assert!(agg[1].translation_percent_mean > agg[0].translation_percent_mean);
+    assert!(agg[2].translation_percent_mean > agg[1].translation_percent_mean);
+    assert!(agg[2].rotation_percent_mean > agg[1].rotation_percent_mean);
+}
+
+/// Regression for issue 6: σ = 0.2 px on the off-line views only, exact on-line
+/// measurements, 40 seeded trials. The goal view is 5° above the plane `π₁` of the top
+/// rim (a singular plane of Fig. 5.5); with the four-point homography (5.6) of the thin
+/// quadrangle, 11 of these 40 trials put the reconstructed goal below `π₁`, planned a
+/// helix through it and failed (reference point hidden, or the mirror local minimum
+/// under the target). The six points of `π_r` (with the antipodes `p_v`, `q_v`) leave
+/// at most a few.
+#[test]
+fn offline_noise_monte_carlo_reaches_the_goal() {
+    let mut sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();
+    sw.file.sigmas_px = vec![0.2];
+    sw.file.trials = 40;
+    sw.file.seed = 2026;
+    sw.file.noise = NoiseTarget::Offline;
+    let rows = sw.run(None, &|| {});
+    let bad: Vec<&TrialResult> = rows
+        .iter()
+        .filter(|r| !(r.status == "converged" && r.translation_error_percent < 5.0))
+        .collect();
+    assert!(
+        bad.len() <= 3,
+        "{} of 40 trials failed: {bad:#?}",
+        bad.len()
+    );
+    let agg = aggregate(&rows);
+    assert!(agg[0].translation_percent_mean < 3.0, "{agg:?}");
 }

@@ -3,7 +3,8 @@
 //! self-calibrated `K̂`, its decomposition (5.7), and the choice between the two
 //! physical solutions with the synthetic view of Fig. 5.3 — all through the planar
 //! pipeline of `twoview` ([`reconstruct_planar_with`]), the synthetic quadrangle of the
-//! goal image playing the auxiliary view.
+//! goal image playing the auxiliary view. The homography is fitted to the six points of
+//! `π_r` (the vertices and the antipodes `p_v`, `q_v`), see [`reconstruct_quadrangles`].
 //!
 //! The synthetic view: rotating the target about its axis by π maps the quadrangle
 //! `P_r O₁ O₂ Q_r` onto `P_v O₁ O₂ Q_v` (`P_v` the antipode of `P_r`), so the goal image
@@ -15,7 +16,7 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::calibration::{calibrate, CalibrationError, SelfCalibration};
-use super::imaged::{quadrangle_pixels, ImagedCandidates, ImagedError, ImagedTarget};
+use super::imaged::{quadrangle_pixels, ImagedCandidates, ImagedError, ImagedTarget, Quadrangle2};
 use crate::twoview::{reconstruct_planar_with, PlanarOptions, PlanarReconstruction, TwoViewError};
 
 /// Why the off-line reconstruction failed.
@@ -93,16 +94,34 @@ fn imaged_target_with(
 }
 
 /// (5.6)–(5.7) and the synthetic-view disambiguation, with `K̂`.
+///
+/// The homography `G_i^f` of `π_r` is fitted to six points, not only to the four
+/// vertices of (5.6): `π_r` contains the axis, so it also contains the antipodes `P_v`
+/// of `P_r` on `C₁` and `Q_v` of `Q_r` on `C₂` (Fig. 5.3), imaged at the second
+/// intersections `p_v`, `q_v` of the lines `o₁ ∧ v_r`, `o₂ ∧ v_r` with the ellipses.
+/// The quadrangle is thin (a few tens of pixels across `o₁p_r` and `o₂q_r`), and when
+/// a view is close to the plane of a rim (a singular plane of Fig. 5.5) `q_r` carries
+/// pixel-sized errors; with four points the homography interpolates them exactly, and
+/// at σ = 0.2 px about a quarter of the reconstructions put the goal camera on the
+/// wrong side of `π₁`, so that the planned helix crossed it (issue 6). The synthetic
+/// view gets the six points in the order of the turned target: `[p_v, o₁, o₂, q_v, p_r,
+/// q_r]`. Only the depths of the four vertices are returned (the control uses them).
 pub fn reconstruct_quadrangles(
     calibration: &SelfCalibration,
     initial: &ImagedTarget,
     goal: &ImagedTarget,
     options: &PlanarOptions,
 ) -> Result<PlanarReconstruction, TwoViewError> {
-    let q_i = quadrangle_pixels(&initial.quadrangle);
-    let q_f = quadrangle_pixels(&goal.quadrangle);
-    let q_v = quadrangle_pixels(&goal.synthetic);
-    reconstruct_planar_with(&calibration.intrinsics, &q_i, &q_f, &q_v, options)
+    let six = |a: &Quadrangle2, b: &Quadrangle2| -> Vec<Vector2<f64>> {
+        let (a, b) = (quadrangle_pixels(a), quadrangle_pixels(b));
+        vec![a[0], a[1], a[2], a[3], b[0], b[3]]
+    };
+    let q_i = six(&initial.quadrangle, &initial.synthetic);
+    let q_f = six(&goal.quadrangle, &goal.synthetic);
+    let q_v = six(&goal.synthetic, &goal.quadrangle);
+    let mut rec = reconstruct_planar_with(&calibration.intrinsics, &q_i, &q_f, &q_v, options)?;
+    rec.scaled_depths_initial.truncate(4);
+    Ok(rec)
 }
 
 /// `n = Kᵀl / ‖Kᵀl‖`: the unit normal, in the camera frame, of the plane through the
