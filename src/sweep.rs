@@ -16,7 +16,8 @@
 //! Outputs (in the output folder): `trials.csv` (or `trials-K-of-N.csv` for a shard),
 //! one row per trial; `aggregate.csv` and `aggregate.json`, the mean and standard
 //! deviation of the translational and rotational positioning errors in % of the camera
-//! displacement per σ. `docs/sweeps.md` explains sharding on a cluster.
+//! displacement per σ; `monte_carlo.svg` and `monte_carlo.png`, the plot of Fig. 6.18.
+//! `docs/sweeps.md` explains sharding on a cluster.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -385,11 +386,43 @@ pub fn aggregate(rows: &[TrialResult]) -> Vec<LevelAggregate> {
         .collect()
 }
 
-/// A plot of the aggregate (Fig. 6.18), supplied by the caller (the recording module
-/// draws it); `None` writes the numbers only.
+/// A plot of the aggregate; `None` draws the default, [`monte_carlo_plot`] (Fig. 6.18).
 pub type PlotHook<'a> = Option<&'a dyn Fn(&[LevelAggregate], &Path) -> std::io::Result<()>>;
 
-/// Write `aggregate.csv` and `aggregate.json` into `dir`, then call the plot hook.
+/// Fig. 6.18 (thesis §6.1.2.2): mean ± one standard deviation of the translational and
+/// rotational positioning errors, in % of the camera displacement, against σ; written
+/// as `dir/monte_carlo.svg` and `dir/monte_carlo.png` by
+/// [`crate::record::write_monte_carlo_plot`]. Levels without a single measurable trial
+/// (NaN statistics) are left out of the curves.
+pub fn monte_carlo_plot(agg: &[LevelAggregate], dir: &Path) -> std::io::Result<()> {
+    let points: Vec<crate::record::MonteCarloPoint> = agg
+        .iter()
+        .filter(|a| {
+            [
+                a.translation_percent_mean,
+                a.translation_percent_std,
+                a.rotation_percent_mean,
+                a.rotation_percent_std,
+            ]
+            .iter()
+            .all(|x| x.is_finite())
+        })
+        .map(|a| crate::record::MonteCarloPoint {
+            sigma_px: a.sigma_px,
+            translation_mean: a.translation_percent_mean,
+            translation_std: a.translation_percent_std,
+            rotation_mean: a.rotation_percent_mean,
+            rotation_std: a.rotation_percent_std,
+        })
+        .collect();
+    if points.is_empty() {
+        return Ok(());
+    }
+    crate::record::write_monte_carlo_plot(dir, &points, "%", "%").map(|_| ())
+}
+
+/// Write `aggregate.csv` and `aggregate.json` into `dir`, then the plot (`plot`, or
+/// [`monte_carlo_plot`] when `None`) next to them.
 pub fn write_aggregate(dir: &Path, agg: &[LevelAggregate], plot: PlotHook) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("aggregate.csv"))?);
     writeln!(f, "sigma_px,trials,converged,failed,translation_percent_mean,translation_percent_std,rotation_percent_mean,rotation_percent_std,translation_mm_mean,rotation_deg_mean,fx_rel_error_std,fy_rel_error_std")?;
@@ -414,10 +447,10 @@ pub fn write_aggregate(dir: &Path, agg: &[LevelAggregate], plot: PlotHook) -> st
     f.flush()?;
     let json = serde_json::to_string_pretty(agg).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("aggregate.json"), json + "\n")?;
-    if let Some(plot) = plot {
-        plot(agg, dir)?;
+    match plot {
+        Some(plot) => plot(agg, dir),
+        None => monte_carlo_plot(agg, dir),
     }
-    Ok(())
 }
 
 /// `servocell sweep merge`: read every `trials-*-of-N.csv` in `dir`, check that the
@@ -508,5 +541,39 @@ mod tests {
         assert_eq!((a[1].trials, a[1].converged, a[1].failed), (3, 1, 1));
         assert!((a[1].translation_percent_mean - 2.0).abs() < 1e-15);
         assert!((a[1].translation_percent_std - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_aggregate_comes_with_the_fig_6_18_plot() {
+        let dir = std::env::temp_dir().join(format!("servocell-sweep-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let level = |sigma_px: f64, m: f64| LevelAggregate {
+            sigma_px,
+            trials: 10,
+            converged: 10,
+            failed: 0,
+            translation_percent_mean: m,
+            translation_percent_std: m / 3.0,
+            rotation_percent_mean: m / 2.0,
+            rotation_percent_std: m / 6.0,
+            translation_mm_mean: m,
+            rotation_deg_mean: m,
+            fx_rel_error_std: 0.0,
+            fy_rel_error_std: 0.0,
+        };
+        let agg = [level(0.0, 0.0), level(0.5, 2.0), level(1.0, f64::NAN)];
+        write_aggregate(&dir, &agg, None).unwrap();
+        for f in [
+            "aggregate.csv",
+            "aggregate.json",
+            "monte_carlo.svg",
+            "monte_carlo.png",
+        ] {
+            let len = std::fs::metadata(dir.join(f)).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 0, "{f} not written");
+        }
+        let svg = std::fs::read_to_string(dir.join("monte_carlo.svg")).unwrap();
+        assert!(svg.contains("translational error") && svg.contains("rotational error"));
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
