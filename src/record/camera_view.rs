@@ -22,8 +22,9 @@ pub const SYNTHETIC_DOT_RADIUS: f64 = 4.0;
 
 /// The synthetic camera view of one step (`width × height`, the scenario's image size).
 pub fn synthetic_view(width: u32, height: u32, features_px: &[[f64; 2]]) -> GrayImage {
-    let mut img = GrayImage::from_pixel(width, height, Luma([SYNTHETIC_BACKGROUND]));
-    fill_convex_hull(&mut img, features_px, Luma([SYNTHETIC_TARGET]));
+    let raw = vec![SYNTHETIC_BACKGROUND; width as usize * height as usize];
+    let mut img = GrayImage::from_raw(width, height, raw).expect("the buffer has the size");
+    fill_convex_hull(&mut img, features_px, SYNTHETIC_TARGET);
     for p in features_px {
         fill_disk(&mut img, *p, SYNTHETIC_DOT_RADIUS, Luma([255]));
     }

@@ -69,16 +69,27 @@ pub fn draw_polyline<I: GenericImage>(img: &mut I, pts: &[[f64; 2]], closed: boo
     }
 }
 
-/// Fill the convex hull of `pts` (scanline, pixel centres inside the hull).
-pub fn fill_convex_hull<I: GenericImage>(img: &mut I, pts: &[[f64; 2]], c: I::Pixel) {
+/// Fill the convex hull of `pts` on a grey image (scanline, pixel centres inside the
+/// hull; one slice fill per row).
+pub fn fill_convex_hull(img: &mut image::GrayImage, pts: &[[f64; 2]], level: u8) {
+    let (w, h) = (img.width(), img.height());
+    let raw: &mut [u8] = img;
+    hull_spans(w, h, pts, |y, x0, x1| {
+        raw[(y * w + x0) as usize..=(y * w + x1) as usize].fill(level);
+    });
+}
+
+/// The pixel spans `(y, x0, x1)` (inclusive, inside a `w × h` image) covered by the
+/// convex hull of `pts`.
+fn hull_spans(w: u32, h: u32, pts: &[[f64; 2]], mut span: impl FnMut(u32, u32, u32)) {
     let hull = convex_hull(pts);
-    if hull.len() < 3 {
+    if hull.len() < 3 || w == 0 || h == 0 {
         return;
     }
     let ymin = hull.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
     let ymax = hull.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
     let y0 = ymin.ceil().max(0.0) as i64;
-    let y1 = ymax.floor().min(img.height() as f64 - 1.0) as i64;
+    let y1 = ymax.floor().min(h as f64 - 1.0) as i64;
     for y in y0..=y1 {
         let yf = y as f64;
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -95,10 +106,10 @@ pub fn fill_convex_hull<I: GenericImage>(img: &mut I, pts: &[[f64; 2]], c: I::Pi
                 hi = hi.max(x);
             }
         }
-        let x0 = lo.ceil().max(0.0) as i64;
-        let x1 = hi.floor().min(img.width() as f64 - 1.0) as i64;
-        for x in x0..=x1 {
-            put(img, x, y, c);
+        let x0 = lo.ceil().max(0.0);
+        let x1 = hi.floor().min(w as f64 - 1.0);
+        if x0.is_finite() && x1.is_finite() && x0 <= x1 {
+            span(y as u32, x0 as u32, x1 as u32);
         }
     }
 }
@@ -146,8 +157,7 @@ mod tests {
 
     #[test]
     fn hull_fill_covers_the_square_and_nothing_else() {
-        let mut img = RgbImage::new(20, 20);
-        let white = Rgb([255, 255, 255]);
+        let mut img = image::GrayImage::new(20, 20);
         // Corners given out of order, plus an interior point.
         fill_convex_hull(
             &mut img,
@@ -158,16 +168,13 @@ mod tests {
                 [9.0, 9.0],
                 [5.0, 14.0],
             ],
-            white,
+            255,
         );
-        let inside = img
-            .enumerate_pixels()
-            .filter(|(_, _, p)| **p == white)
-            .count();
+        let inside = img.pixels().filter(|p| p.0[0] == 255).count();
         assert_eq!(inside, 100);
-        assert_eq!(*img.get_pixel(5, 5), white);
-        assert_eq!(*img.get_pixel(14, 14), white);
-        assert_eq!(*img.get_pixel(4, 5), Rgb([0, 0, 0]));
+        assert_eq!(img.get_pixel(5, 5).0[0], 255);
+        assert_eq!(img.get_pixel(14, 14).0[0], 255);
+        assert_eq!(img.get_pixel(4, 5).0[0], 0);
     }
 
     #[test]
