@@ -44,7 +44,7 @@ fn exp00_no_planning() {
     check("robot_exp00_no_planning");
 }
 #[test]
-#[ignore = "open: ends as joint_limit (joint_a1 passes +185°) on this arm model; see docs/results.md"]
+#[ignore = "open: the goal of experiments I and V is reachable only elbow-down (A3 = -54.8°), the initial pose only elbow-up; the servo cannot cross the stretched-arm singularity and A5 reaches -130°; see docs/results.md"]
 fn exp01() {
     check("robot_exp01");
 }
@@ -61,34 +61,29 @@ fn exp04() {
     check("robot_exp04");
 }
 #[test]
-#[ignore = "open (scenarios/robot_open/, refused at validation): this arm model cannot reach the thesis' initial pose (or the auxiliary pose) of this experiment; see docs/results.md"]
+#[ignore = "open: the goal of experiments I and V is reachable only elbow-down (A3 = -54.8°), the initial pose only elbow-up; the servo cannot cross the stretched-arm singularity and A5 reaches -130°; see docs/results.md"]
 fn exp05() {
-    check("robot_open/robot_exp05");
+    check("robot_exp05");
 }
 #[test]
-#[ignore = "open (scenarios/robot_open/, refused at validation): this arm model cannot reach the thesis' initial pose (or the auxiliary pose) of this experiment; see docs/results.md"]
 fn exp06() {
-    check("robot_open/robot_exp06");
+    check("robot_exp06");
 }
 #[test]
-#[ignore = "open (scenarios/robot_open/, refused at validation): this arm model cannot reach the thesis' initial pose (or the auxiliary pose) of this experiment; see docs/results.md"]
 fn exp07() {
-    check("robot_open/robot_exp07");
+    check("robot_exp07");
 }
 #[test]
-#[ignore = "open (scenarios/robot_open/, refused at validation): this arm model cannot reach the thesis' initial pose (or the auxiliary pose) of this experiment; see docs/results.md"]
 fn exp08() {
-    check("robot_open/robot_exp08");
+    check("robot_exp08");
 }
 #[test]
-#[ignore = "open (scenarios/robot_open/, refused at validation): this arm model cannot reach the thesis' initial pose (or the auxiliary pose) of this experiment; see docs/results.md"]
 fn exp09() {
-    check("robot_open/robot_exp09");
+    check("robot_exp09");
 }
 #[test]
-#[ignore = "open (scenarios/robot_open/, refused at validation): this arm model cannot reach the thesis' initial pose (or the auxiliary pose) of this experiment; see docs/results.md"]
 fn exp10() {
-    check("robot_open/robot_exp10");
+    check("robot_exp10");
 }
 #[test]
 fn calib_00() {
@@ -99,17 +94,14 @@ fn calib_10() {
     check("robot_calib_10");
 }
 #[test]
-#[ignore = "open: diverges (commanded speed) with this K error; under investigation, see docs/results.md"]
 fn calib_20() {
     check("robot_calib_20");
 }
 #[test]
-#[ignore = "open: diverges (commanded speed) with this K error; under investigation, see docs/results.md"]
 fn calib_30() {
     check("robot_calib_30");
 }
 #[test]
-#[ignore = "open: diverges (commanded speed) with this K error; under investigation, see docs/results.md"]
 fn calib_40() {
     check("robot_calib_40");
 }
@@ -128,4 +120,80 @@ fn unreachable_goal_is_refused_with_the_field_and_the_reason() {
         err.contains("poses.goal") && err.contains("unreachable"),
         "{err}"
     );
+}
+
+/// The root cause of the §6.2.4 divergence at 20–40 % (docs/results.md, "Coarse
+/// calibration"): with the table's K the measured normalized points disagree with the
+/// motion the encoders predict, the adaptive depth filter explains the disagreement by
+/// the depths, and one estimate runs to `depth.max_depth` (1000 m): the translational
+/// columns of (4.21) vanish and the commanded speed explodes. The shipped calib_20–40
+/// scenarios therefore keep the encoder-predicted depths (`[depth] adaptive = false`).
+#[test]
+fn calib_40_with_the_adaptive_depth_filter_diverges() {
+    let path = scenario("robot_calib_40");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        text.contains("[depth]\nadaptive = false\n"),
+        "calib_40 layout changed"
+    );
+    let adaptive = text.replace("[depth]\nadaptive = false\n", "[depth]\nadaptive = true\n");
+    let s = Scenario::from_toml(&adaptive, &path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    assert_eq!(
+        out.summary.status,
+        Status::Diverged,
+        "{}",
+        out.summary.status_detail
+    );
+}
+
+/// Frames of §6.2 (docs/results.md): with W = the arm's base turned 180° about z (URDF
+/// link `world`) and E = KUKA's flange frame, x out of the flange (link `flange`), every
+/// end-effector pose the thesis prints (§6.2.1–§6.2.4, 22 poses, as printed, before any
+/// re-aiming) is reachable within the joint limits; with E = the ROS tool0 (z out of the
+/// flange) three initial poses are not, and with W = the base frame the A1 range (±185°)
+/// is centred behind the poses.
+#[test]
+fn every_thesis_pose_is_reachable_in_w_and_the_kuka_flange_frame() {
+    use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion};
+    use servocell::geometry::euler::EulerConvention;
+    use servocell::robot::{solve_ik, JointVector, Kinematics, RobotModel};
+    #[rustfmt::skip]
+    let poses: [[f64; 6]; 22] = [
+        [-0.9, -0.4, 0.9, -89.4, 17.8, 34.3], [-0.9, -0.4, 0.8, -95.1, 18.79, 48.58],
+        [-0.8, -0.16, 0.62, -112.0, 30.0, 0.0], [-1.2, 0.6, 0.8, -37.0, -31.5, 40.0],
+        [-0.8, -0.3, 1.2, -91.7, 23.0, 83.0], [-0.65, -0.55, 0.9, -68.8, 34.4, 51.6],
+        [-0.67, -0.5, 0.6, -91.7, 23.0, 83.1], [-0.8, -0.3, 0.9, -68.8, 22.9, 54.4],
+        [-0.8, -0.1, 0.4, -137.5, 33.2, -5.7], [-1.2, 0.6, 0.8, -37.0, -31.5, 65.9],
+        [-0.8, -0.3, 1.2, -91.7, 22.9, 83.1], [-0.8, 0.3, 1.2, -80.2, 29.9, 68.8],
+        [-0.8, -0.16, 0.4, -137.5, 35.5, -17.2], [-0.67, -0.5, 0.6, -68.75, 22.9, 54.4],
+        [-0.65, -0.55, 1.15, -68.75, 34.4, 45.8], [-0.65, -0.55, 0.7, -68.7, 28.6, 45.8],
+        [-0.8, -0.16, 0.62, -112.97, 28.65, 0.0], [-0.9, -0.4, 0.8, -95.11, 18.79, 48.59],
+        [-0.8, -0.16, 0.45, -130.0, 31.5, -5.7], [-0.65, -0.55, 0.7, -68.7, 34.3, 45.8],
+        [-0.8, -0.16, 0.62, -112.9, 29.79, 0.0], [-0.67, -0.5, 0.6, -68.7, 22.9, 54.4],
+    ];
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf");
+    let reachable = |tip: &str| -> Vec<bool> {
+        let model = RobotModel::load(&urdf, "world", tip).unwrap();
+        let kin = Kinematics::new(&model);
+        poses
+            .iter()
+            .map(|p| {
+                let r = EulerConvention::Rpy.to_matrix([
+                    p[3].to_radians(),
+                    p[4].to_radians(),
+                    p[5].to_radians(),
+                ]);
+                let pose = Isometry3::from_parts(
+                    Translation3::new(p[0], p[1], p[2]),
+                    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+                );
+                solve_ik(&model, &kin, &pose, &JointVector::zeros()).is_ok()
+            })
+            .collect()
+    };
+    let flange = reachable("flange");
+    assert!(flange.iter().all(|&ok| ok), "{flange:?}");
+    let tool0 = reachable("tool0");
+    assert_eq!(tool0.iter().filter(|&&ok| !ok).count(), 3, "{tool0:?}");
 }

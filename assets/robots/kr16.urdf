@@ -9,6 +9,14 @@
   <material name="kuka_orange"><color rgba="0.96 0.47 0.0 1.0"/></material>
   <material name="dark"><color rgba="0.15 0.15 0.15 1.0"/></material>
 
+  <!-- W of thesis §6.2 (the "ground frame of the manipulator"): the base turned 180° about
+       z, so that the thesis' poses (all at x < 0 in W) lie in front of the arm, where the
+       ±185° range of A1 is centred (assets/robots/README.md, docs/results.md). -->
+  <link name="world"/>
+  <joint name="world-base_link" type="fixed">
+    <origin xyz="0 0 0" rpy="0 0 3.141592653589793"/><parent link="world"/><child link="base_link"/>
+  </joint>
+
   <link name="base_link">
     <inertial><origin xyz="0 0 0.15"/><mass value="80"/><inertia ixx="2.0" ixy="0" ixz="0" iyy="2.0" iyz="0" izz="2.0"/></inertial>
     <visual><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.25" length="0.3"/></geometry><material name="dark"/></visual>
@@ -51,7 +59,10 @@
     <collision><origin xyz="-0.01 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
   </link>
 
-  <!-- The end-effector frame E of thesis §6.2: the flange, z out of the flange (ROS tool0). -->
+  <!-- The end-effector frame E of thesis §6.2: KUKA's FLANGE frame, x out of the flange
+       (the frame KUKA's controller reports poses of with a null tool). -->
+  <link name="flange"/>
+  <!-- The same flange with z out of it (the ROS-Industrial tool0). -->
   <link name="tool0"/>
 
   <!-- The camera: body (0.4 kg) and its optical frame (OpenCV: x right, y down, z forward). -->
@@ -85,11 +96,17 @@
     <origin xyz="0.158 0 0" rpy="0 0 0"/><parent link="link_5"/><child link="link_6"/>
     <axis xyz="-1 0 0"/><limit lower="-6.1086523819801535" upper="6.1086523819801535" effort="150" velocity="11.292280260403312"/>
   </joint>
-  <joint name="joint_a6-tool0" type="fixed">
-    <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/><parent link="link_6"/><child link="tool0"/>
+  <joint name="joint_a6-flange" type="fixed">
+    <origin xyz="0 0 0" rpy="0 0 0"/><parent link="link_6"/><child link="flange"/>
   </joint>
-  <!-- Hand-eye transform M_c^e of thesis (4.3): camera optical frame in E (= tool0). -->
+  <joint name="flange-tool0" type="fixed">
+    <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/><parent link="flange"/><child link="tool0"/>
+  </joint>
+  <!-- Hand-eye transform M_c^e of thesis (4.3). In E (= flange): R_c^e = I, t_c^e =
+       (0.04, 0, 0.07) m: the camera sits on the side of the flange, 4 cm out along the
+       flange normal (x of E) and 7 cm off its axis, looking along z of E. Written here in
+       tool0 (= flange * Ry(90°)): R = Ry(-90°), t = (-0.07, 0, 0.04). -->
   <joint name="tool0-camera" type="fixed">
-    <origin xyz="0 -0.07 0.04" rpy="0 0 1.5707963267948966"/><parent link="tool0"/><child link="camera_link"/>
+    <origin xyz="-0.07 0 0.04" rpy="0 -1.5707963267948966 0"/><parent link="tool0"/><child link="camera_link"/>
   </joint>
 </robot>
