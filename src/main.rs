@@ -132,6 +132,10 @@ enum Command {
         /// Write no plots.
         #[arg(long)]
         no_plots: bool,
+        /// Write summary.json without the wall time, so that the same scenario and seed
+        /// give a byte-identical file (regression tests).
+        #[arg(long)]
+        reproducible: bool,
         /// Servo without planning (x_d = x_f, ẋ_d = 0).
         #[arg(long)]
         no_plan: bool,
@@ -305,6 +309,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             gif,
             gif_fps,
             no_plots,
+            reproducible,
             no_plan,
             sensing,
             frames,
@@ -321,6 +326,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             outputs.gif = gif;
             outputs.gif_fps = gif_fps;
             outputs.plots = !no_plots;
+            outputs.reproducible = reproducible;
             outputs.quiet = quiet;
             let (mut output, files) = record_run(
                 &s,
@@ -338,7 +344,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                 let summary_path = dir.join("summary.json");
                 output
                     .summary
-                    .write(&summary_path)
+                    .write_as(&summary_path, reproducible)
                     .with_context(|| format!("{}: cannot write", summary_path.display()))?;
             }
             say!("{}", output.summary.one_line());

@@ -28,6 +28,8 @@ pub struct OutputOptions {
     pub plots: bool,
     /// No progress bar.
     pub quiet: bool,
+    /// `summary.json` without the wall time (byte-identical for the same seed).
+    pub reproducible: bool,
 }
 
 impl OutputOptions {
@@ -40,6 +42,7 @@ impl OutputOptions {
             gif_fps: super::gif::GIF_FPS,
             plots: true,
             quiet: false,
+            reproducible: false,
         }
     }
 }
@@ -98,7 +101,7 @@ pub fn record_run(
     };
     output
         .summary
-        .write(&files.summary)
+        .write_as(&files.summary, out.reproducible)
         .map_err(|e| io_error(&files.summary, e))?;
     write_trace_csv(&files.trace, &output.trace).map_err(|e| io_error(&files.trace, e))?;
     if let Some(mut m) = mcap {

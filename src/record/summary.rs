@@ -144,7 +144,18 @@ pub struct LostFeature {
 impl Summary {
     /// Write as pretty JSON.
     pub fn write(&self, path: &Path) -> std::io::Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
+        self.write_as(path, false)
+    }
+
+    /// Write as pretty JSON; `reproducible` writes `wall_time_s` as `null`, the one
+    /// field that depends on the machine, so that the same scenario and seed give a
+    /// byte-identical file (`servocell run --reproducible`).
+    pub fn write_as(&self, path: &Path, reproducible: bool) -> std::io::Result<()> {
+        let mut value = serde_json::to_value(self).map_err(std::io::Error::other)?;
+        if reproducible {
+            value["wall_time_s"] = serde_json::Value::Null;
+        }
+        let text = serde_json::to_string_pretty(&value).map_err(std::io::Error::other)?;
         std::fs::write(path, text + "\n")
     }
 
