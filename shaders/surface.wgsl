@@ -42,8 +42,9 @@ const MAX_DOTS: u32 = 256u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var<uniform> draw: Draw;
-// (x, y, radius, marker flag) of each dot, board plane coordinates.
-@group(1) @binding(1) var<uniform> dots: array<vec4<f32>, 256>;
+// [0, 256): (x, y, radius, marker flag) of each dot, board plane coordinates;
+// [256, 512): each dot's screen box (u0, v0, u1, v1) in pixels, written every frame.
+@group(1) @binding(1) var<uniform> dots: array<vec4<f32>, 512>;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -76,6 +77,21 @@ fn lambert(view_normal: vec3<f32>, view_pos: vec3<f32>) -> f32 {
 // Coverage (0..1) of the union of the board's plain dots (x) and of its marker dot (y)
 // at the pixel `frag`.
 fn dot_coverage(frag: vec2<f32>) -> vec2<f32> {
+    let count = min(u32(draw.params.y), MAX_DOTS);
+    // Pixel centres at integer coordinates: framebuffer (i + 0.5) is pixel i.
+    let pix = frag - vec2<f32>(0.5, 0.5);
+    // Most of the board is far from every dot: test the dots' screen boxes first.
+    var near_one = false;
+    for (var i = 0u; i < count; i = i + 1u) {
+        let b = dots[MAX_DOTS + i];
+        if (pix.x >= b.x && pix.x <= b.z && pix.y >= b.y && pix.y <= b.w) {
+            near_one = true;
+            break;
+        }
+    }
+    if (!near_one) {
+        return vec2<f32>(0.0, 0.0);
+    }
     let kinv = mat3x3<f32>(frame.k_inv[0].xyz, frame.k_inv[1].xyz, frame.k_inv[2].xyz);
     // Pixel centres at integer coordinates: framebuffer (i + 0.5) is pixel i.
     let m = kinv * vec3<f32>(frag.x - 0.5, frag.y - 0.5, 1.0);
@@ -95,8 +111,11 @@ fn dot_coverage(frag: vec2<f32>) -> vec2<f32> {
     let qu = vec2<f32>(dot(r1, dpu), dot(r2, dpu));
     let qv = vec2<f32>(dot(r1, dpv), dot(r2, dpv));
     var cov = vec2<f32>(0.0, 0.0);
-    let count = min(u32(draw.params.y), MAX_DOTS);
     for (var i = 0u; i < count; i = i + 1u) {
+        let b = dots[MAX_DOTS + i];
+        if (pix.x < b.x || pix.x > b.z || pix.y < b.y || pix.y > b.w) {
+            continue;
+        }
         let d = q - dots[i].xy;
         let g = length(d);
         let radius = dots[i].z;
@@ -120,11 +139,6 @@ fn dot_coverage(frag: vec2<f32>) -> vec2<f32> {
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let material = u32(draw.params.x + 0.5);
-    // Screen-space derivatives in uniform control flow (used by the lathe bands).
-    let dzx = dpdxFine(in.model_pos.z);
-    let dzy = dpdyFine(in.model_pos.z);
-    let dpx = dpdxFine(in.model_pos);
-    let dpy = dpdyFine(in.model_pos);
     if (material == 3u) {
         return vec4<f32>(draw.base_colour.rgb, 1.0);
     }
@@ -135,6 +149,12 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
         colour = mix(colour, draw.paint_colour.rgb, c.x);
         colour = mix(colour, draw.mark_colour.rgb, c.y);
     } else if (material == 2u) {
+        // Screen-space derivatives (the material comes from a uniform: this branch is
+        // uniform control flow, and only the lathe pays for them).
+        let dzx = dpdxFine(in.model_pos.z);
+        let dzy = dpdyFine(in.model_pos.z);
+        let dpx = dpdxFine(in.model_pos);
+        let dpy = dpdyFine(in.model_pos);
         let zgrad = max(length(vec2<f32>(dzx, dzy)), 1e-20);
         var c = 0.0;
         let nb = min(u32(draw.params.z), 8u);

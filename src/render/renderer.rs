@@ -96,6 +96,9 @@ struct GpuDraw {
     group: wgpu::BindGroup,
     target_from_model: Isometry3<f64>,
     draw: DrawUniform,
+    /// A board's dots (centre x, y and radius in the model plane) and their buffer,
+    /// whose second half receives each dot's screen box every frame.
+    dots: Option<(Vec<[f64; 3]>, wgpu::Buffer)>,
 }
 
 /// A scene uploaded to the GPU by [`Renderer::upload`]; draw it with the renderer that
@@ -126,6 +129,8 @@ pub struct Renderer {
     raw: RgbImage,
     rgb: RgbImage,
     grey: GrayImage,
+    /// The screen boxes of a board's dots (reused every frame).
+    boxes: Vec<[f32; 4]>,
 }
 
 impl Renderer {
@@ -250,7 +255,7 @@ impl Renderer {
         });
         let no_dots = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("no dots"),
-            size: (16 * MAX_DOTS) as u64,
+            size: (2 * 16 * MAX_DOTS) as u64,
             usage: wgpu::BufferUsages::UNIFORM,
             mapped_at_creation: false,
         });
@@ -266,6 +271,7 @@ impl Renderer {
             raw: RgbImage::new(raster.width, raster.height),
             rgb: RgbImage::new(camera.width, camera.height),
             grey: GrayImage::new(camera.width, camera.height),
+            boxes: Vec::with_capacity(MAX_DOTS),
             noise: PixelNoise::new(settings.noise_levels, settings.seed),
             camera: camera.clone(),
             raster,
@@ -315,7 +321,8 @@ impl Renderer {
             d.paint_colour = rgba(board.dot_colour);
             d.mark_colour = rgba(board.marker_colour);
             d.params[1] = board.dots.len() as f32;
-            let mut dots = vec![[0.0f32; 4]; MAX_DOTS];
+            // Dots, then (filled each frame) their screen boxes.
+            let mut dots = vec![[0.0f32; 4]; 2 * MAX_DOTS];
             for (j, (slot, dot)) in dots.iter_mut().zip(&board.dots).enumerate() {
                 *slot = [
                     dot.centre.x as f32,
@@ -394,7 +401,7 @@ impl Renderer {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("dots"),
                 contents: bytemuck::cast_slice(d),
-                usage: wgpu::BufferUsages::UNIFORM,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             })
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -423,11 +430,51 @@ impl Renderer {
             group,
             target_from_model,
             draw,
+            dots: dots.zip(dots_buffer).map(|(d, b)| {
+                let n = draw.params[1] as usize;
+                (
+                    d[..n]
+                        .iter()
+                        .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+                        .collect(),
+                    b,
+                )
+            }),
         }
     }
 
     /// Draw the scene seen from `target_from_camera` and read it back into the RGB
     /// buffer (before distortion and noise).
+    /// A conservative box (pixels, `[u0, v0, u1, v1]`) around the image of the dot
+    /// `(x, y, r)` of a board in z = 0 of its model frame: the projections of the
+    /// corners of the dot's bounding square (a convex quadrilateral containing the disc
+    /// projects to one containing its image) with a 2-pixel margin for the
+    /// anti-aliasing; the whole plane when a corner is not in front of the camera.
+    /// The shader evaluates the dot's coverage only inside its box.
+    fn screen_box(&self, view_from_model: &Isometry3<f64>, dot: &[f64; 3]) -> [f32; 4] {
+        let k = &self.raster.intrinsics;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let p = view_from_model
+                * nalgebra::Point3::new(dot[0] + sx * dot[2], dot[1] + sy * dot[2], 0.0);
+            if p.z <= self.settings.near {
+                return [-1e9, -1e9, 1e9, 1e9];
+            }
+            let (x, y) = (p.x / p.z, p.y / p.z);
+            let u = k.fx * x + k.skew * y + k.cx;
+            let v = k.fy * y + k.cy;
+            lo = [lo[0].min(u), lo[1].min(v)];
+            hi = [hi[0].max(u), hi[1].max(v)];
+        }
+        let m = 2.0;
+        [
+            (lo[0] - m) as f32,
+            (lo[1] - m) as f32,
+            (hi[0] + m) as f32,
+            (hi[1] + m) as f32,
+        ]
+    }
+
     /// Encode and submit the frame and the copy of its colour target.
     fn submit(&mut self, scene: &GpuScene, target_from_camera: &Isometry3<f64>) {
         let camera_from_target = target_from_camera.inverse();
@@ -455,6 +502,14 @@ impl Renderer {
             let mut u = d.draw;
             u.view_from_model = view_from_model.cast::<f32>().into();
             queue.write_buffer(&d.uniform, 0, bytemuck::bytes_of(&u));
+            if let Some((dots, buffer)) = &d.dots {
+                let view_from_model = camera_from_target * d.target_from_model;
+                let mut boxes = std::mem::take(&mut self.boxes);
+                boxes.clear();
+                boxes.extend(dots.iter().map(|c| self.screen_box(&view_from_model, c)));
+                queue.write_buffer(buffer, (16 * MAX_DOTS) as u64, bytemuck::cast_slice(&boxes));
+                self.boxes = boxes;
+            }
         }
         let mut encoder = self
             .gpu
