@@ -476,8 +476,8 @@ impl<'a> Runner<'a> {
             scenario: self.scenario,
             offline,
             dt: 1.0 / self.scenario.control().rate_hz,
-            world_from_target: Isometry3::identity(),
-            scene: Vec::new(),
+            world_from_target: self.platform.world_from_target(),
+            scene: self.platform.scene(),
         }
     }
 
@@ -588,8 +588,12 @@ impl<'a> Runner<'a> {
                 joints: self.platform.joint_sample(),
             });
             if let Some(step) = self.trace.last() {
+                let joints = self.platform.joint_states();
+                let links = self.platform.frame_chain();
                 let extras = StepExtras {
                     image: sensor.image(),
+                    joints: joints.as_ref(),
+                    links: &links,
                     ..StepExtras::default()
                 };
                 observer.on_step(step, &extras);

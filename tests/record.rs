@@ -439,3 +439,49 @@ fn monte_carlo_plot_is_written() {
     assert_eq!(img.dimensions(), (1120, 460));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A robot run's recording carries the arm: joint states every step, the frame chain
+/// world → links → flange → camera every step, and the links' geometry in the scene.
+#[test]
+fn robot_mcap_has_joints_the_link_frames_and_the_arm_in_the_scene() {
+    let s = Scenario::load(&scenario_path("robot_exp02.toml")).unwrap();
+    let (output, files, _dir) = record(&s, "robot", false);
+    assert_eq!(output.summary.status, Status::Converged);
+    let steps = output.trace.len();
+    let (path, _) = files.mcap.clone().unwrap();
+    let log = read_mcap(&path);
+    let joints = log.get(topics::JOINTS).expect("a /robot/joints channel");
+    assert_eq!(joints.messages.len(), steps);
+    let first = &joints.messages[0];
+    assert_eq!(first["position"].as_array().unwrap().len(), 6);
+    assert_eq!(first["names"].as_array().unwrap().len(), 6);
+    assert_eq!(first["names"][0], "joint_a1");
+    // Frames: every link and the camera, parented so that the chain reaches the camera.
+    let tf = &log[topics::TF];
+    let children: std::collections::BTreeSet<&str> = tf
+        .messages
+        .iter()
+        .filter_map(|m| m["child_frame_id"].as_str())
+        .collect();
+    for frame in ["link_1", "link_6", "flange", "camera_optical", "target"] {
+        assert!(
+            children.contains(frame),
+            "no transform to {frame}: {children:?}"
+        );
+    }
+    let cam = tf
+        .messages
+        .iter()
+        .find(|m| m["child_frame_id"] == "camera_optical")
+        .unwrap();
+    assert_eq!(cam["parent_frame_id"], "flange");
+    // The scene: the target and one entity per link with visuals, locked to the link.
+    let scene = &log[topics::SCENE].messages[0];
+    let entities = scene["entities"].as_array().unwrap();
+    let robot: Vec<&Value> = entities
+        .iter()
+        .filter(|e| e["id"].as_str().unwrap_or("").starts_with("robot/"))
+        .collect();
+    assert!(robot.len() >= 7, "{} robot entities", robot.len());
+    assert!(robot.iter().any(|e| e["frame_id"] == "link_2"));
+}

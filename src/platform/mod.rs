@@ -54,6 +54,24 @@ pub trait Platform {
     fn world_from_tip(&self) -> Option<Isometry3<f64>> {
         None
     }
+    /// The target frame in the world frame of recordings (identity for the free
+    /// camera, whose world is the target frame).
+    fn world_from_target(&self) -> Isometry3<f64> {
+        Isometry3::identity()
+    }
+    /// The frame chain world → … → camera at the current state, for recordings
+    /// (empty: the camera pose is recorded directly).
+    fn frame_chain(&self) -> Vec<crate::observe::FrameLink> {
+        Vec::new()
+    }
+    /// The joint states of the last sample, named (robots only).
+    fn joint_states(&self) -> Option<crate::observe::JointStates> {
+        None
+    }
+    /// The platform's own geometry for a recording's 3D scene (a robot's links).
+    fn scene(&self) -> Vec<crate::record::foxglove::SceneEntity> {
+        Vec::new()
+    }
 }
 
 /// Why a platform could not follow a twist.

@@ -9,6 +9,7 @@ pub mod kinematics;
 pub mod model;
 pub mod pd;
 pub mod platform;
+pub mod recording;
 pub mod world;
 
 pub use dls::{dls_solve, DlsOutput, DlsSettings};

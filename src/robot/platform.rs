@@ -363,4 +363,39 @@ impl Platform for RobotPlatform {
     fn world_from_tip(&self) -> Option<Isometry3<f64>> {
         Some(RobotPlatform::world_from_tip(self))
     }
+
+    fn world_from_target(&self) -> Isometry3<f64> {
+        self.cfg.world_from_target
+    }
+
+    fn frame_chain(&self) -> Vec<crate::observe::FrameLink> {
+        super::recording::frame_chain(
+            &self.cfg.model,
+            &self.world.link_poses(),
+            &self.cfg.tip_from_camera,
+        )
+    }
+
+    fn joint_states(&self) -> Option<crate::observe::JointStates> {
+        Some(match self.samples.last() {
+            Some(s) => super::recording::joint_states(&self.cfg.model, s),
+            // Before the first control step: the state the arm rests in.
+            None => crate::observe::JointStates {
+                names: self
+                    .cfg
+                    .model
+                    .joints
+                    .iter()
+                    .map(|j| j.name.clone())
+                    .collect(),
+                position: arr(&self.world.joint_positions()).to_vec(),
+                reference: arr(&self.q_ref).to_vec(),
+                torque: arr(&self.world.torques()).to_vec(),
+            },
+        })
+    }
+
+    fn scene(&self) -> Vec<crate::record::foxglove::SceneEntity> {
+        super::recording::link_entities(&self.cfg.model)
+    }
 }

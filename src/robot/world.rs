@@ -259,6 +259,16 @@ impl RobotWorld {
     }
 
     /// The pose of a URDF link in W, from rapier's body (ground truth).
+    /// Every link's pose in the base frame, sorted by name.
+    pub fn link_poses(&self) -> Vec<(String, Isometry3<f64>)> {
+        let mut names: Vec<&String> = self.link_bodies.keys().collect();
+        names.sort();
+        names
+            .into_iter()
+            .filter_map(|n| self.link_pose(n).map(|p| (n.clone(), p)))
+            .collect()
+    }
+
     pub fn link_pose(&self, link: &str) -> Option<Isometry3<f64>> {
         let h = self.link_bodies.get(link)?;
         Some(self.rapier_from_base.inverse() * iso_from_rapier(self.world.bodies[*h].position()))
