@@ -16,6 +16,12 @@ pub enum UrdfError {
     Io { file: PathBuf, reason: String },
     #[error("{file}: malformed URDF: {reason}")]
     Malformed { file: PathBuf, reason: String },
+    #[error("{file}: {element}: {reason}")]
+    Invalid {
+        file: PathBuf,
+        element: String,
+        reason: String,
+    },
     #[error("{file}: <link name=\"{link}\"> not found (named as {role})")]
     MissingLink {
         file: PathBuf,
@@ -142,6 +148,11 @@ impl RobotModel {
         let mut urdf = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Malformed {
             file: f(),
             reason: e.to_string(),
+        })?;
+        check_numbers(&urdf).map_err(|(element, reason)| UrdfError::Invalid {
+            file: f(),
+            element,
+            reason,
         })?;
         let warnings = replace_unreadable_meshes(&mut urdf, mesh_dir);
         for (name, role) in [(base_link, "base_link"), (tip_link, "tip_link")] {
@@ -330,6 +341,109 @@ impl RobotModel {
         }
         Some(self.tip_from_fixed_link(&j.parent.link)? * urdf_pose(&j.origin))
     }
+}
+
+/// Every number the dynamics and the collision shapes use must make sense (the physics
+/// engine asserts on some of them): finite poses, positive sizes, non-negative masses
+/// and inertia diagonals, non-zero axes, ordered finite limits. The error names the
+/// element and the attribute.
+fn check_numbers(urdf: &urdf_rs::Robot) -> Result<(), (String, String)> {
+    fn finite(v: &[f64]) -> bool {
+        v.iter().all(|x| x.is_finite())
+    }
+    let pose = |what: &str, p: &urdf_rs::Pose| -> Result<(), (String, String)> {
+        if finite(&p.xyz.0) && finite(&p.rpy.0) {
+            Ok(())
+        } else {
+            Err((
+                format!("{what} <origin>"),
+                format!("xyz {:?} and rpy {:?} must be finite", p.xyz.0, p.rpy.0),
+            ))
+        }
+    };
+    let geometry = |what: &str, g: &urdf_rs::Geometry| -> Result<(), (String, String)> {
+        use urdf_rs::Geometry as G;
+        let positive = |name: &str, v: &[f64]| {
+            if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+                Ok(())
+            } else {
+                Err((
+                    format!("{what} <{name}>"),
+                    format!("sizes must be finite and positive, got {v:?}"),
+                ))
+            }
+        };
+        match g {
+            G::Box { size } => positive("box size", &size.0),
+            G::Cylinder { radius, length } => positive("cylinder", &[*radius, *length]),
+            G::Capsule { radius, length } => positive("capsule", &[*radius, *length]),
+            G::Sphere { radius } => positive("sphere", &[*radius]),
+            G::Mesh { scale, .. } => match scale {
+                Some(sc) if !sc.0.iter().all(|x| x.is_finite() && *x != 0.0) => Err((
+                    format!("{what} <mesh scale>"),
+                    format!("must be finite and non-zero, got {:?}", sc.0),
+                )),
+                _ => Ok(()),
+            },
+        }
+    };
+    for l in &urdf.links {
+        let at = format!("<link name=\"{}\">", l.name);
+        let i = &l.inertial;
+        pose(&format!("{at} <inertial>"), &i.origin)?;
+        if !(i.mass.value.is_finite() && i.mass.value >= 0.0) {
+            return Err((
+                format!("{at} <inertial> <mass value>"),
+                format!("must be finite and ≥ 0, got {}", i.mass.value),
+            ));
+        }
+        let t = &i.inertia;
+        let all = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+        if !finite(&all) || t.ixx < 0.0 || t.iyy < 0.0 || t.izz < 0.0 {
+            return Err((
+                format!("{at} <inertial> <inertia>"),
+                format!("entries must be finite with a non-negative diagonal, got {all:?}"),
+            ));
+        }
+        for v in &l.visual {
+            pose(&format!("{at} <visual>"), &v.origin)?;
+            geometry(&format!("{at} <visual>"), &v.geometry)?;
+        }
+        for c in &l.collision {
+            pose(&format!("{at} <collision>"), &c.origin)?;
+            geometry(&format!("{at} <collision>"), &c.geometry)?;
+        }
+    }
+    for j in &urdf.joints {
+        let at = format!("<joint name=\"{}\">", j.name);
+        pose(&at, &j.origin)?;
+        let a = j.axis.xyz.0;
+        if !finite(&a) || a.iter().all(|x| *x == 0.0) {
+            return Err((
+                format!("{at} <axis xyz>"),
+                format!("must be a finite non-zero vector, got {a:?}"),
+            ));
+        }
+        let lim = &j.limit;
+        if !(finite(&[lim.lower, lim.upper]) && lim.lower <= lim.upper) {
+            return Err((
+                format!("{at} <limit lower upper>"),
+                format!(
+                    "must be finite with lower ≤ upper, got {} and {}",
+                    lim.lower, lim.upper
+                ),
+            ));
+        }
+        for (name, v) in [("effort", lim.effort), ("velocity", lim.velocity)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((
+                    format!("{at} <limit {name}>"),
+                    format!("must be finite and ≥ 0, got {v}"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Meshes the loader cannot read (missing file, unknown format) are replaced by a small

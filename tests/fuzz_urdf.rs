@@ -1,0 +1,176 @@
+//! The URDF loading path under generated input (issue 8): parsing and chain extraction
+//! (`RobotModel::from_str`), and for every model that loads, the rapier multibody
+//! (`RobotWorld::new`) and the kinematics — never a panic, and every error names the
+//! file. Two generators: byte-level mutations of the shipped arm (XML punctuation,
+//! tags, numbers), and hostile attribute values (NaN, ±inf, 0, negatives, huge) put
+//! into every numeric attribute. `PROPTEST_CASES` raises the count; the default runs
+//! 100 000 cases in total.
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use servocell::robot::kinematics::Kinematics;
+use servocell::robot::model::RobotModel;
+use servocell::robot::world::RobotWorld;
+
+fn urdf() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf"))
+        .unwrap()
+}
+
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+const TOKENS: &[&str] = &[
+    "<",
+    ">",
+    "/>",
+    "</link>",
+    "</joint>",
+    "\"",
+    "=",
+    " ",
+    "<joint name=\"j\" type=\"revolute\">",
+    "<link name=\"x\"/>",
+    "type=\"prismatic\"",
+    "type=\"floating\"",
+    "<mesh filename=\"none.stl\"/>",
+    "nan",
+    "inf",
+    "-1",
+    "0",
+    "1e308",
+    "<!--",
+    "-->",
+    "&amp;",
+    "&bogus;",
+];
+
+#[derive(Debug, Clone)]
+enum Edit {
+    Delete { at: usize, len: usize },
+    Insert { at: usize, token: usize },
+    Flip { at: usize, byte: u8 },
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (any::<usize>(), 1usize..60).prop_map(|(at, len)| Edit::Delete { at, len }),
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Edit::Insert { at, token }),
+        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Edit::Flip { at, byte }),
+    ]
+}
+
+fn apply(text: &str, edits: &[Edit]) -> String {
+    let mut bytes = text.as_bytes().to_vec();
+    for e in edits {
+        let n = bytes.len().max(1);
+        match *e {
+            Edit::Delete { at, len } => {
+                let a = (at % n).min(bytes.len());
+                let b = (a + len).min(bytes.len());
+                bytes.drain(a..b);
+            }
+            Edit::Insert { at, token } => {
+                let a = (at % n).min(bytes.len());
+                bytes.splice(a..a, TOKENS[token].bytes());
+            }
+            Edit::Flip { at, byte } => {
+                if !bytes.is_empty() {
+                    let a = at % bytes.len();
+                    bytes[a] = byte;
+                }
+            }
+        }
+    }
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// Load, and when the model loads, build its multibody and evaluate its kinematics.
+fn load_all_the_way(text: &str) -> Result<(), String> {
+    let file = Path::new("fuzz.urdf");
+    let model = RobotModel::from_str(text, file, Path::new("/nonexistent"), "world", "flange")
+        .map_err(|e| e.to_string())?;
+    let kin = Kinematics::new(&model);
+    let q = nalgebra::Vector6::new(0.1, -0.5, 0.4, 0.2, 0.3, -0.1);
+    let _ = kin.forward(&q);
+    let _ = kin.jacobian(&q);
+    let armature = nalgebra::Vector6::repeat(0.01);
+    RobotWorld::new(&model, &armature, 1000.0).map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+const VALUES: &[&str] = &[
+    "nan", "inf", "-inf", "0", "-1", "1e308", "-1e308", "1e-320", "", "x", "1 2",
+];
+
+/// Replace the `k`-th number inside an attribute value by a hostile one.
+fn replace_number(text: &str, k: usize, v: &str) -> String {
+    let bytes = text.as_bytes();
+    let mut spans = Vec::new();
+    let mut i = 0;
+    let mut in_attr = false;
+    while i < bytes.len() {
+        if bytes[i] == b'"' {
+            in_attr = !in_attr;
+            i += 1;
+            continue;
+        }
+        let c = bytes[i];
+        if in_attr && (c.is_ascii_digit() || c == b'-' || c == b'.') {
+            let s = i;
+            while i < bytes.len()
+                && (bytes[i].is_ascii_digit() || matches!(bytes[i], b'-' | b'.' | b'e' | b'E'))
+            {
+                i += 1;
+            }
+            spans.push((s, i));
+            continue;
+        }
+        i += 1;
+    }
+    if spans.is_empty() {
+        return text.to_owned();
+    }
+    let (a, b) = spans[k % spans.len()];
+    format!("{}{}{}", &text[..a], v, &text[b..])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(70_000), failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn mutated_urdfs_never_panic(edits in prop::collection::vec(edit(), 1..5)) {
+        let text = apply(&urdf(), &edits);
+        if let Err(msg) = load_all_the_way(&text) {
+            prop_assert!(msg.contains("fuzz.urdf"), "message does not name the file: {msg}");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(30_000), failure_persistence: None, ..ProptestConfig::default() })]
+    #[test]
+    fn hostile_numbers_never_panic_and_are_named(k in any::<usize>(), v in 0..VALUES.len()) {
+        let text = replace_number(&urdf(), k, VALUES[v]);
+        if let Err(msg) = load_all_the_way(&text) {
+            prop_assert!(msg.contains("fuzz.urdf"), "message does not name the file: {msg}");
+        }
+    }
+}
+
+/// The case the fuzzer found: a negative cylinder radius reached the physics engine's
+/// assertion. It is now refused, naming the file, the element and the reason.
+#[test]
+fn a_negative_cylinder_radius_is_refused_by_name() {
+    let text = urdf().replacen("radius=\"0.25\"", "radius=\"-0.25\"", 1);
+    let err = load_all_the_way(&text).unwrap_err();
+    assert!(
+        err.starts_with("fuzz.urdf: <link name=\"base_link\"> <visual> <cylinder>"),
+        "{err}"
+    );
+    assert!(err.contains("finite and positive"), "{err}");
+}
