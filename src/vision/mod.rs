@@ -27,8 +27,6 @@ pub mod tracking;
 pub mod undistort;
 
 #[cfg(test)]
-mod bench;
-#[cfg(test)]
 pub(crate) mod fixture;
 #[cfg(test)]
 mod tests;
