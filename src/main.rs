@@ -637,12 +637,13 @@ fn render_frames(
 ) -> Result<(usize, servocell::render::RenderInfo)> {
     let settings = scenario_settings(s, backend.map(Into::into))?;
     let mut renderer = Renderer::new(&s.camera, &settings)?;
-    let scene = renderer.upload(&scenario_scene(s))?;
+    let mut scene = renderer.upload(&scenario_scene(s))?;
     let n = write_frames(
         &dir.join("frames"),
         &mut renderer,
-        &scene,
-        trace.iter().map(|r| &r.target_from_camera),
+        &mut scene,
+        trace.iter().map(|r| (&r.target_from_camera, r.time_s)),
+        s.file.occluder.as_ref(),
     )?;
     Ok((n, renderer.info().clone()))
 }

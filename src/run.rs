@@ -213,7 +213,8 @@ pub fn run_observed(
         scenario.points.clone(),
         sensing.pixel_noise_px,
         stream_seed(seed, 1),
-    );
+    )
+    .with_occluder(scenario.file.occluder);
     let acquisition: &mut dyn Sensor = match &mut rendered {
         Some(r) => r,
         None => &mut projected_acquisition,
@@ -518,6 +519,7 @@ impl<'a> Runner<'a> {
             self.time_s = t;
             self.steps = k;
             let pose = self.platform.target_from_camera();
+            sensor.set_time(t);
             let px = match sensor.measure(&pose) {
                 Ok(px) => px,
                 Err(SensingError::Lost(lost)) => {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Isometry3;
 
 use crate::render::{GpuScene, RenderError, Renderer};
+use crate::sensing::Occluder;
 
 /// Why a frame could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -28,20 +29,26 @@ pub fn frame_path(dir: &Path, k: usize) -> PathBuf {
     dir.join(format!("{k:06}.png"))
 }
 
-/// Render the camera at each pose and write `dir/000000.png …` (grey, linear 8-bit).
+/// Render the camera at each `(pose, time)` and write `dir/000000.png …` (grey, linear
+/// 8-bit); an `occluder` (the scene's first extra mesh, as
+/// [`crate::render::scenario_scene`] places it) is moved to where it is at that time.
 /// Returns how many frames were written.
 pub fn write_frames<'a>(
     dir: &Path,
     renderer: &mut Renderer,
-    scene: &GpuScene,
-    poses: impl IntoIterator<Item = &'a Isometry3<f64>>,
+    scene: &mut GpuScene,
+    frames: impl IntoIterator<Item = (&'a Isometry3<f64>, f64)>,
+    occluder: Option<&Occluder>,
 ) -> Result<usize, FrameError> {
     std::fs::create_dir_all(dir).map_err(|source| FrameError::Folder {
         path: dir.to_owned(),
         source,
     })?;
     let mut n = 0;
-    for pose in poses {
+    for (pose, t) in frames {
+        if let Some(o) = occluder {
+            scene.set_mesh_pose(0, Isometry3::from(o.centre_at(t).coords));
+        }
         let img = renderer.render(scene, pose)?;
         let path = frame_path(dir, n);
         img.save(&path)

@@ -104,6 +104,19 @@ impl Mesh {
     }
 
     /// A set of line segments (normals unused).
+    /// A sphere of `radius` about the origin (a lathe of a half circle, `segments`
+    /// around, `segments / 2` from pole to pole).
+    pub fn sphere(radius: f64, segments: u32) -> Mesh {
+        let n = (segments / 2).max(4);
+        let profile: Vec<[f64; 2]> = (0..=n)
+            .map(|i| {
+                let a = std::f64::consts::PI * i as f64 / n as f64;
+                [radius * a.sin(), -radius * a.cos()]
+            })
+            .collect();
+        Mesh::lathe(&profile, segments.max(8)).expect("a half circle is a valid profile")
+    }
+
     pub fn lines(segments: &[(Point3<f64>, Point3<f64>)]) -> Mesh {
         let mut positions = Vec::with_capacity(2 * segments.len());
         for (a, b) in segments {

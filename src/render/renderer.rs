@@ -107,6 +107,23 @@ pub struct GpuScene {
     draws: Vec<GpuDraw>,
     background: Rgb,
     light: super::scene::Light,
+    /// Index in `draws` of each of the scene's `meshes`.
+    mesh_draws: Vec<usize>,
+}
+
+impl GpuScene {
+    /// Move the `k`-th of the scene's extra meshes (`Scene::meshes`) to `target_from_mesh`
+    /// for the next frames (moving objects: an occluder, robot links). `false` when
+    /// there is no such mesh.
+    pub fn set_mesh_pose(&mut self, k: usize, target_from_mesh: Isometry3<f64>) -> bool {
+        match self.mesh_draws.get(k) {
+            Some(&i) => {
+                self.draws[i].target_from_model = target_from_mesh;
+                true
+            }
+            None => false,
+        }
+    }
 }
 
 /// The headless renderer of one camera (intrinsics, image size, distortion).
@@ -349,7 +366,9 @@ impl Renderer {
             }
             draws.push(self.make_draw(&mesh, Isometry3::identity(), d, None));
         }
+        let mut mesh_draws = Vec::with_capacity(scene.meshes.len());
         for m in &scene.meshes {
+            mesh_draws.push(draws.len());
             let material = if m.lit && m.mesh.topology == Topology::Triangles {
                 MATERIAL_PLAIN
             } else {
@@ -359,6 +378,7 @@ impl Renderer {
         }
         Ok(GpuScene {
             draws,
+            mesh_draws,
             background: scene.background,
             light: scene.light,
         })

@@ -5,7 +5,10 @@ use nalgebra::Vector3;
 
 use super::device::{BackendChoice, RenderError};
 use super::renderer::RenderSettings;
-use super::scene::{Band, Board, Lathe, Light, Scene};
+use nalgebra::Isometry3;
+
+use super::mesh::Mesh;
+use super::scene::{Band, Board, Lathe, Light, PosedMesh, Scene};
 use crate::coaxial::CoaxialTarget;
 use crate::scenario::file::RenderSpec;
 use crate::scenario::Scenario;
@@ -83,8 +86,26 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
         light,
         board: Some(board),
         lathe: None,
-        meshes: Vec::new(),
+        meshes: occluder_meshes(s),
     }
+}
+
+/// Colour of an occluder (a light grey: it hides dots without looking like one).
+pub const OCCLUDER_COLOUR: [f64; 3] = [0.75, 0.75, 0.75];
+
+/// The scenario's occluder as the first of the scene's extra meshes (placed at its
+/// start; `GpuScene::set_mesh_pose(0, …)` moves it).
+fn occluder_meshes(s: &Scenario) -> Vec<PosedMesh> {
+    s.file
+        .occluder
+        .iter()
+        .map(|o| PosedMesh {
+            mesh: Mesh::sphere(o.radius_m, 64),
+            target_from_mesh: Isometry3::from(o.centre_at(0.0).coords),
+            colour: OCCLUDER_COLOUR,
+            lit: true,
+        })
+        .collect()
 }
 
 /// The render settings of a scenario; `backend` (a CLI flag) overrides the scenario's,

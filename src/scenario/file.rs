@@ -43,6 +43,8 @@ pub struct ScenarioFile {
     pub render: RenderSpec,
     /// `[robot]`: the arm carrying the camera (`platform = "robot"`).
     pub robot: Option<RobotSpec>,
+    /// `[occluder]`: a sphere crossing the view during the run (a fault).
+    pub occluder: Option<crate::sensing::Occluder>,
 }
 
 /// `[render]`: the rendered scene and image effects. Colours are linear RGB in [0, 1].

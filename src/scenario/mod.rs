@@ -171,6 +171,17 @@ impl Scenario {
             ));
         }
         check_numbers(&file, &mut errs);
+        if let Some(o) = &file.occluder {
+            for (field, reason) in o.problems() {
+                errs.push(fe(&format!("occluder.{field}"), reason));
+            }
+            if coaxial.is_some() {
+                errs.push(fe(
+                    "occluder",
+                    "occluders are implemented for planar targets only".into(),
+                ));
+            }
+        }
         if file.sensing.kind == SensingKind::Rendered {
             if coaxial.is_some() {
                 errs.push(fe(

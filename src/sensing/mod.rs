@@ -4,12 +4,14 @@
 //! pixel coordinates of the target's features in a fixed order, or say which feature
 //! was lost and why.
 
+pub mod occluder;
 pub mod projected;
 pub mod rendered;
 
 use nalgebra::{Isometry3, Vector2};
 use serde::{Deserialize, Serialize};
 
+pub use occluder::Occluder;
 pub use projected::ProjectedSensor;
 pub use rendered::{RenderedSensor, VisionSettings};
 
@@ -91,6 +93,10 @@ pub trait Sensor {
         &mut self,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<Vec<Vector2<f64>>, SensingError>;
+
+    /// The simulation time of the next measurements (the on-line loop sets it; the
+    /// off-line views have none): time-dependent scene content (an occluder) follows it.
+    fn set_time(&mut self, _t_s: f64) {}
 
     /// The next measurement is a view of its own (an off-line view, or the first frame
     /// of the on-line loop): nothing is carried over from the previous one.

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{FeatureLost, LossReason, SensingError, Sensor, SensorBusy};
+use super::{FeatureLost, LossReason, Occluder, SensingError, Sensor, SensorBusy};
 use crate::geometry::Camera;
 
 /// Projects target points (target frame) into the camera.
@@ -18,6 +18,8 @@ pub struct ProjectedSensor {
     noise: Option<Normal<f64>>,
     rng: ChaCha8Rng,
     busy: SensorBusy,
+    /// An occluder crossing the view, and the simulation time (none off-line).
+    occluder: Option<(Occluder, Option<f64>)>,
 }
 
 impl ProjectedSensor {
@@ -31,7 +33,14 @@ impl ProjectedSensor {
             noise,
             rng: ChaCha8Rng::seed_from_u64(seed),
             busy: SensorBusy::default(),
+            occluder: None,
         }
+    }
+
+    /// With an occluder crossing the view during the run (not in the off-line views).
+    pub fn with_occluder(mut self, occluder: Option<Occluder>) -> Self {
+        self.occluder = occluder.map(|o| (o, None));
+        self
     }
 
     /// The noise-free pixel of every point, or the first point that cannot be seen.
@@ -67,6 +76,17 @@ impl Sensor for ProjectedSensor {
         target_from_camera: &Isometry3<f64>,
     ) -> Result<Vec<Vector2<f64>>, SensingError> {
         let start = std::time::Instant::now();
+        if let Some((o, Some(t))) = &self.occluder {
+            let eye = nalgebra::Point3::from(target_from_camera.translation.vector);
+            if let Some(j) = self.points.iter().position(|p| o.hides(&eye, p, *t)) {
+                self.busy.frames += 1;
+                return Err(FeatureLost {
+                    feature: j,
+                    reason: LossReason::Occluded,
+                }
+                .into());
+            }
+        }
         let px = self.project_exact(target_from_camera).map(|mut px| {
             if let Some(noise) = &self.noise {
                 for p in &mut px {
@@ -83,6 +103,12 @@ impl Sensor for ProjectedSensor {
 
     fn busy(&self) -> SensorBusy {
         self.busy
+    }
+
+    fn set_time(&mut self, t_s: f64) {
+        if let Some((_, t)) = &mut self.occluder {
+            *t = Some(t_s);
+        }
     }
 }
 

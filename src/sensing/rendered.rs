@@ -74,6 +74,8 @@ pub struct RenderedSensor {
     rgb: RgbImage,
     grey: GrayImage,
     busy: SensorBusy,
+    /// The scenario's occluder (the scene's first extra mesh) and the time it is at.
+    occluder: Option<super::Occluder>,
 }
 
 impl RenderedSensor {
@@ -98,6 +100,7 @@ impl RenderedSensor {
             rgb: RgbImage::new(w, h),
             grey: GrayImage::new(w, h),
             busy: SensorBusy::default(),
+            occluder: None,
         }
     }
 
@@ -112,12 +115,9 @@ impl RenderedSensor {
         let scene = renderer.upload(&crate::render::scenario_scene(s))?;
         let layout = PlanarLayout::new(&s.points, s.file.render.marker_point)
             .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?;
-        Ok(Self::new(
-            renderer,
-            scene,
-            layout,
-            VisionSettings::default(),
-        ))
+        let mut sensor = Self::new(renderer, scene, layout, VisionSettings::default());
+        sensor.occluder = s.file.occluder;
+        Ok(sensor)
     }
 
     /// The adapter and backend the frames are rendered with.
@@ -240,6 +240,13 @@ impl Sensor for RenderedSensor {
         let out = tracked.map(|()| self.centres());
         self.busy.measure_s += rendered.elapsed().as_secs_f64();
         Ok(out?)
+    }
+
+    fn set_time(&mut self, t_s: f64) {
+        if let Some(o) = &self.occluder {
+            self.scene
+                .set_mesh_pose(0, Isometry3::from(o.centre_at(t_s).coords));
+        }
     }
 
     fn new_view(&mut self) {
