@@ -58,16 +58,19 @@ pub struct ImagedCandidates {
 /// mean centre to the origin, scaled by its distance from the image origin (≈ the image
 /// size).
 pub fn conditioning_of(conics: &[Matrix3<f64>]) -> Matrix3<f64> {
-    let cs: Vec<Vector3<f64>> = conics
+    let (mut sum, mut count) = (Vector3::zeros(), 0usize);
+    for x in conics
         .iter()
         .filter_map(|c| c.try_inverse().map(|i| i * Vector3::z()))
         .filter(|x| x.z.abs() > 0.0)
-        .map(|x| x / x.z)
-        .collect();
-    if cs.is_empty() {
+    {
+        sum += x / x.z;
+        count += 1;
+    }
+    if count == 0 {
         return Matrix3::identity();
     }
-    let mean = cs.iter().sum::<Vector3<f64>>() / cs.len() as f64;
+    let mean = sum / count as f64;
     let s = mean.xy().norm().max(1.0);
     Matrix3::new(
         1.0 / s,
@@ -250,8 +253,21 @@ pub fn imaged_target(
     let t_inv = t
         .try_inverse()
         .ok_or(ImagedError::Degenerate("singular conditioning"))?;
-    let conics = &imaged.conditioned;
     let l = unit(t_inv.transpose() * axis.vanishing_line);
+    quadrangle_in(&t, &t_inv, &imaged.conditioned, axis, &l, p_r)
+}
+
+/// (5.1)–(5.2) and `q_r` in the conditioned coordinates `x' = T x` of the conics
+/// `conics` (conditioned), for the line `l` (conditioned) of `axis`.
+fn quadrangle_in(
+    t: &Matrix3<f64>,
+    t_inv: &Matrix3<f64>,
+    conics: &[Matrix3<f64>; 2],
+    axis: &AxisGeometry,
+    l: &Vector3<f64>,
+    p_r: Vector2<f64>,
+) -> Result<ImagedTarget, ImagedError> {
+    let (t, t_inv, l) = (*t, *t_inv, *l);
     let centre = |c: &Matrix3<f64>| -> Result<Vector3<f64>, ImagedError> {
         let inv = c
             .try_inverse()
@@ -282,6 +298,97 @@ pub fn imaged_target(
         reference_vanishing_point: unit(t_inv * v_r),
         synthetic: [px(p_v), px(o1), px(o2), px(q_v)],
     })
+}
+
+/// `√(λ_min/λ_max)` of the quadratic part of an ellipse: its ratio of semi-axes, 1 for
+/// a circle, 0 for a segment (the image of a circle from its own plane, a singular
+/// plane of Fig. 5.5). 0 for a conic that is not an ellipse.
+pub fn roundness(c: &Matrix3<f64>) -> f64 {
+    let (a, b, d) = (c[(0, 0)], c[(0, 1)], c[(1, 1)]);
+    let m = 0.5 * (a + d);
+    let r = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    let (l1, l2) = (m - r, m + r);
+    if l1 * l2 > 0.0 {
+        (l1 / l2).abs().min((l2 / l1).abs()).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// The imaged target with a known image of the absolute conic `omega` (on-line, `ω̂`
+/// of the off-line stage), `l_∞` taken from one ellipse instead of the pencil of both.
+///
+/// The circular points `i`, `j` of the planes orthogonal to the axis lie on `ω` (5.5)
+/// and on both imaged circles, so they are two of the four (complex) intersections of
+/// `C_k` and `ω`. Those four form two conjugate pairs; the lines through them are the
+/// pair of real lines of a degenerate member of the pencil `C_k − λω`, each meeting
+/// `C_k` in complex points: the two candidates for `l_∞` (the two-fold ambiguity of
+/// the pose of a circle seen by a calibrated camera). `C_k` is the rounder ellipse
+/// ([`roundness`]): near the plane of a rim (Fig. 5.5) that rim's ellipse is thin and
+/// its pencil with the other is nearly degenerate, while the other rim's plane is seen
+/// well. The candidate is chosen by the other ellipse: its intersections with the
+/// right `l_∞` lie on `ω` as well. Then `o_k = C_k⁻¹ l_∞` (5.1), `l_s = o₁ ∧ o₂`,
+/// `v_∞ = ω⁻¹ l_s` (5.3) and the quadrangle as in [`imaged_target`].
+pub fn imaged_target_with_iac(
+    c1: &Matrix3<f64>,
+    c2: &Matrix3<f64>,
+    omega: &Matrix3<f64>,
+    p_r: Vector2<f64>,
+) -> Result<ImagedTarget, ImagedError> {
+    let t = conditioning_of(&[*c1, *c2]);
+    let t_inv = t
+        .try_inverse()
+        .ok_or(ImagedError::Degenerate("singular conditioning"))?;
+    let cond = |c: &Matrix3<f64>| {
+        let m = t_inv.transpose() * c * t_inv;
+        let m = (m + m.transpose()) * 0.5;
+        m / m.norm()
+    };
+    let conics = [cond(c1), cond(c2)];
+    let w = cond(omega);
+    let base = if roundness(&conics[0]) > roundness(&conics[1]) {
+        0
+    } else {
+        1
+    };
+    let (cb, co) = (&conics[base], &conics[1 - base]);
+    let mut best: Option<(f64, Vector3<f64>, ComplexPoint)> = None;
+    for pair in real_line_pairs(cb, &w) {
+        for line in pair.lines {
+            let LineConicIntersection::Complex(i) = intersect_line(cb, &line) else {
+                continue;
+            };
+            let score = match intersect_line(co, &line) {
+                LineConicIntersection::Complex(k) => k.relative_residual(&w),
+                LineConicIntersection::Real(_) => f64::INFINITY,
+            };
+            if best.is_none_or(|(s, _, _)| score < s) {
+                best = Some((score, line, i));
+            }
+        }
+    }
+    let (_, l, i) = best.ok_or(ImagedError::NoPencilMember)?;
+    let centre = |c: &Matrix3<f64>| c.try_inverse().map(|inv| inv * l);
+    let (Some(o1), Some(o2)) = (centre(&conics[0]), centre(&conics[1])) else {
+        return Err(ImagedError::Degenerate("an ellipse is singular"));
+    };
+    let l_s = o1.cross(&o2);
+    let v = w
+        .try_inverse()
+        .ok_or(ImagedError::Degenerate("singular ω"))?
+        * l_s;
+    let scale = (t_inv * i.re).norm().max(f64::MIN_POSITIVE);
+    let axis = AxisGeometry {
+        vanishing_line: unit(t.transpose() * l),
+        vanishing_point: unit(t_inv * v),
+        symmetry_axis: unit(t.transpose() * l_s),
+        circular_point: ComplexPoint {
+            re: t_inv * i.re / scale,
+            im: t_inv * i.im / scale,
+        },
+        lambda: 0.0,
+    };
+    quadrangle_in(&t, &t_inv, &conics, &axis, &unit(l), p_r)
 }
 
 #[cfg(test)]

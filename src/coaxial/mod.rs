@@ -6,6 +6,7 @@
 //! - [`imaged`]: `l_∞`, `v_∞`, `l_s`, `i`, `j`, `o₁`, `o₂`, `v_r`, `q_r` (§5.1.2.1, (5.1)–(5.2));
 //! - [`calibration`]: `K` from two views (§5.1.2.2, (5.3)–(5.5));
 //! - [`reconstruction`]: scaled pose from the quadrangles (§5.1.2.3, (5.6)–(5.7));
+//! - [`refine`]: maximum-likelihood refinement of `K`, shape and poses from both views;
 //! - [`sensor`]: the projected measurement of the rims (points, noise, fit);
 //! - [`servo`]: the free-camera loop on the quadrangle vertices (§5.1.3.1, (5.8)–(5.11)).
 //!
@@ -15,6 +16,7 @@ pub mod calibration;
 pub mod conic;
 pub mod imaged;
 pub mod reconstruction;
+pub mod refine;
 pub mod sensor;
 pub mod servo;
 pub mod target;

@@ -43,7 +43,11 @@ pub struct CoaxialSensor {
     pub points_per_rim: usize,
     noise: Option<Normal<f64>>,
     rng: ChaCha8Rng,
+    buffers: RimPoints,
 }
+
+/// The measured (noisy) pixel points of `C₁` and `C₂`.
+pub type RimPoints = [Vec<Vector2<f64>>; 2];
 
 impl CoaxialSensor {
     pub fn new(
@@ -59,6 +63,7 @@ impl CoaxialSensor {
             points_per_rim,
             noise: (sigma_px > 0.0).then(|| Normal::new(0.0, sigma_px).expect("finite sigma")),
             rng: ChaCha8Rng::seed_from_u64(seed),
+            buffers: Default::default(),
         }
     }
 
@@ -75,29 +80,68 @@ impl CoaxialSensor {
         &mut self,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<CoaxialMeasurement, CoaxialLost> {
+        let mut rims = std::mem::take(&mut self.buffers);
+        let out = self.measure_into(target_from_camera, &mut rims);
+        self.buffers = rims;
+        out
+    }
+
+    /// [`Self::measure`], also returning the noisy rim points the ellipses were fitted
+    /// to (the off-line views keep them for the maximum-likelihood refinement of
+    /// [`super::refine`]).
+    pub fn measure_with_points(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost> {
+        let mut rims: RimPoints = Default::default();
+        let m = self.measure_into(target_from_camera, &mut rims)?;
+        Ok((m, rims))
+    }
+
+    /// Measure into `rims` (reused buffers: the per-frame path does not allocate).
+    fn measure_into(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+        rims: &mut RimPoints,
+    ) -> Result<CoaxialMeasurement, CoaxialLost> {
         let cft = target_from_camera.inverse();
+        let c = nalgebra::Point3::from(target_from_camera.translation.vector);
         let mut conics = [Matrix3::zeros(); 2];
         for (rim, conic) in conics.iter_mut().enumerate() {
-            let pts: Vec<Vector2<f64>> = self
-                .target
-                .visible_rim(rim, self.points_per_rim, target_from_camera)
-                .iter()
-                .filter_map(|p| self.camera.project(&(cft * p)))
-                .filter(|px| self.camera.border_margin(*px) >= 0.0)
-                .collect();
+            let pts = &mut rims[rim];
+            pts.clear();
+            let n = self.points_per_rim;
+            for j in 0..n {
+                let phi = std::f64::consts::TAU * j as f64 / n as f64;
+                if !self.target.rim_point_visible(rim, phi, &c) {
+                    continue;
+                }
+                let x = self.target.circles[rim].point(phi);
+                if let Some(px) = self
+                    .camera
+                    .project(&(cft * x))
+                    .filter(|px| self.camera.border_margin(*px) >= 0.0)
+                {
+                    pts.push(px);
+                }
+            }
             if pts.len() < MIN_RIM_POINTS {
                 return Err(CoaxialLost::Rim {
                     rim,
                     visible: pts.len(),
                 });
             }
-            let pts: Vec<Vector2<f64>> = pts.into_iter().map(|p| self.noisy(p)).collect();
-            *conic = fit_conic_direct(&pts).map_err(|e| CoaxialLost::Fit {
+            if let Some(noise) = &self.noise {
+                for p in pts.iter_mut() {
+                    p.x += noise.sample(&mut self.rng);
+                    p.y += noise.sample(&mut self.rng);
+                }
+            }
+            *conic = fit_conic_direct(pts).map_err(|e| CoaxialLost::Fit {
                 rim,
                 reason: e.to_string(),
             })?;
         }
-        let c = nalgebra::Point3::from(target_from_camera.translation.vector);
         let phi = self.target.reference_azimuth;
         if !self.target.rim_point_visible(0, phi, &c) {
             return Err(CoaxialLost::Reference);

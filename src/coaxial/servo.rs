@@ -11,8 +11,9 @@ use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
 use super::calibration::{relative_errors, RANK_TOL};
-use super::imaged::{axis_candidates, imaged_target, ImagedTarget};
+use super::imaged::{axis_candidates, imaged_target_with_iac, ImagedTarget};
 use super::reconstruction::{back_projected_plane_normal, reconstruct, CoaxialReconstruction};
+use super::refine::{refined_reconstruction, ViewData};
 use super::sensor::{CoaxialLost, CoaxialSensor};
 use super::target::CoaxialTarget;
 use crate::control::{ControlError, DepthEstimator, DepthSettings, IbvsLaw};
@@ -135,6 +136,9 @@ fn k_vec(k: &Intrinsics) -> [f64; 5] {
 struct Offline {
     rec: CoaxialReconstruction,
     plan: Option<ImagePlan<CoaxialPath>>,
+    /// `δ_i`, `δ_f`: the sensor's initial and goal quadrangles minus the plan's ends;
+    /// the reference is `x_d(t) = x_plan(t) + (1 − s) δ_i + s δ_f`.
+    offsets: [Vec<Vector2<f64>>; 2],
     initial_normalized: Vec<Vector2<f64>>,
     goal_normalized: Vec<Vector2<f64>>,
     singular: Option<SingularPlanes>,
@@ -150,11 +154,11 @@ fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
         stream_seed(task.seed, 0),
     );
     let lost = |view: &str, e: CoaxialLost| (Status::FeaturesLost, format!("{view} view: {e}"));
-    let goal = sensor
-        .measure(&task.target_from_goal)
+    let (goal, goal_pts) = sensor
+        .measure_with_points(&task.target_from_goal)
         .map_err(|e| lost("goal", e))?;
-    let initial = sensor
-        .measure(&task.target_from_initial)
+    let (initial, initial_pts) = sensor
+        .measure_with_points(&task.target_from_initial)
         .map_err(|e| lost("initial", e))?;
     let cand = |m: &super::sensor::CoaxialMeasurement, view: &str| {
         axis_candidates(&m.conics[0], &m.conics[1])
@@ -175,6 +179,33 @@ fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
         &options,
     )
     .map_err(|e| (Status::ReconstructionFailed, e.to_string()))?;
+    let data = [
+        ViewData {
+            rims: [&initial_pts[0], &initial_pts[1]],
+            reference: initial.reference_px,
+        },
+        ViewData {
+            rims: [&goal_pts[0], &goal_pts[1]],
+            reference: goal.reference_px,
+        },
+    ];
+    // Per-view starts for the refinement: l_∞ from the rounder ellipse and ω̂ of the
+    // linear calibration.
+    let per_view = [&initial, &goal].map(|m| {
+        imaged_target_with_iac(
+            &m.conics[0],
+            &m.conics[1],
+            &rec.calibration.omega,
+            m.reference_px,
+        )
+        .ok()
+    });
+    let (rec, _) = refined_reconstruction(
+        &rec,
+        [per_view[0].as_ref(), per_view[1].as_ref()],
+        &data,
+        &options,
+    );
     let k = rec.calibration.intrinsics;
     let norm = |q: &ImagedTarget| -> Vec<Vector2<f64>> {
         q.quadrangle
@@ -186,8 +217,24 @@ fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
             .collect()
     };
     let initial_normalized = norm(&rec.initial);
-    let goal_normalized = norm(&rec.goal);
+    // The goal image as the on-line sensor builds it (the same construction with the
+    // same ω̂, `imaged_target_with_iac`), and likewise the initial one: the references
+    // of the loop must be in the sensor's own terms, so that the loop, closed in the
+    // image, converges where the sensor sees the goal image whatever the errors of
+    // K̂ (thesis §6.1.2.1). The plan (from the refined model) is shifted onto them.
+    let seen = |m: &super::sensor::CoaxialMeasurement| {
+        imaged_target_with_iac(
+            &m.conics[0],
+            &m.conics[1],
+            &rec.calibration.omega,
+            m.reference_px,
+        )
+        .map(|q| norm(&q))
+    };
+    let goal_normalized = seen(&goal).unwrap_or_else(|_| norm(&rec.goal));
+    let initial_seen = seen(&initial).unwrap_or_else(|_| initial_normalized.clone());
     let (mut plan, mut singular, mut margin) = (None, None, None);
+    let mut offsets = [vec![Vector2::zeros(); 4], vec![Vector2::zeros(); 4]];
     if task.planning {
         let sol = rec.planar.solution;
         let r_f_i = sol.rotation_initial_from_goal();
@@ -227,11 +274,25 @@ fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
             }
         }
         margin = Some(worst);
+        let end = p.features(task.duration_s);
+        offsets = [
+            initial_seen
+                .iter()
+                .zip(&initial_normalized)
+                .map(|(a, b)| a - b)
+                .collect(),
+            goal_normalized
+                .iter()
+                .zip(&end)
+                .map(|(a, b)| a - b)
+                .collect(),
+        ];
         plan = Some(p);
     }
     Ok(Offline {
         rec,
         plan,
+        offsets,
         initial_normalized,
         goal_normalized,
         singular,
@@ -385,12 +446,14 @@ fn servo(
                 )
             }
         };
-        let quad = axis_candidates(&meas.conics[0], &meas.conics[1])
-            .map_err(|e| e.to_string())
-            .and_then(|c| {
-                imaged_target(&c, c.select_with_iac(&cal.omega), meas.reference_px)
-                    .map_err(|e| e.to_string())
-            });
+        // l_∞ from the rounder ellipse and ω̂ (`imaged_target_with_iac`).
+        let quad = imaged_target_with_iac(
+            &meas.conics[0],
+            &meas.conics[1],
+            &cal.omega,
+            meas.reference_px,
+        )
+        .map_err(|e| e.to_string());
         let quad = match quad {
             Ok(q) => q.quadrangle,
             Err(e) => {
@@ -413,7 +476,17 @@ fn servo(
             depth.update(&x, motion, dt);
         }
         let (x_d, x_d_dot, s) = match &off.plan {
-            Some(p) => (p.features(t), p.feature_velocities(t), p.time_law.s(t)),
+            Some(p) => {
+                let (s, s_dot) = (p.time_law.s(t), p.time_law.s_dot(t));
+                let [di, df] = &off.offsets;
+                let mut x = p.features(t);
+                let mut v = p.feature_velocities(t);
+                for j in 0..x.len() {
+                    x[j] += di[j] * (1.0 - s) + df[j] * s;
+                    v[j] += (df[j] - di[j]) * s_dot;
+                }
+                (x, v, s)
+            }
             None => (off.goal_normalized.clone(), zero.clone(), 1.0),
         };
         let depths = depth.depths();

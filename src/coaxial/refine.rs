@@ -1,0 +1,585 @@
+//! Maximum-likelihood refinement of the off-line stage (an addition to thesis
+//! §5.1.2.2–5.1.2.3, see `docs/thesis-errata.md`).
+//!
+//! The linear constructions of the thesis — the pencil of `C₁`, `C₂` for `l_∞`,
+//! `v_∞`, `l_s`, `i`, `j` ([CDBP05]); `ω` from (5.3)–(5.5); the quadrangle from (5.1)–(5.2);
+//! the homography (5.6) and its decomposition (5.7) — weight every view alike. When a
+//! view is close to the plane of a rim (a singular plane of Fig. 5.5) that rim images
+//! as a thin ellipse, the degenerate member of the pencil and the intersection
+//! `v_r = (o₁ ∧ p_r) ∧ l_∞` of two almost parallel lines amplify the pixel noise, and
+//! the whole chain inherits it (issue 6: `l_∞` 4–10° off at σ = 0.2 px, the goal
+//! reconstructed on the wrong side of `π₁`).
+//!
+//! The two views have, together, 19 unknowns: `K` (5 parameters of (2.26)), the shape
+//! of the target up to scale (`r₁/r₂` and the height `h₁/r₂` of `C₁` above `C₂`; `P_r`
+//! at azimuth 0 fixes the rotation about the axis) and the two camera poses (6 each).
+//! Starting from the linear solution, Levenberg–Marquardt minimises the sum of the
+//! squared first-order geometric (Sampson) distances of every measured rim point to the
+//! projected circle (`C = G⁻ᵀ diag(1, 1, −r²) G⁻¹`, `G = K [r₁ r₂ h r₃ + t]`) plus the
+//! reprojection error of `P_r`: the maximum-likelihood estimate under the isotropic
+//! Gaussian pixel noise of the sensor. Each measurement then weighs by what it says:
+//! a thin ellipse fixes its plane's elevation poorly and the pose follows from the
+//! well-conditioned rim and the shape seen in the other view.
+
+use nalgebra::{
+    Isometry3, Matrix3, Point3, SMatrix, SVector, Translation3, UnitQuaternion, Vector2, Vector3,
+};
+
+use super::calibration::intrinsics_from_iac;
+use super::conic::ComplexPoint;
+use super::imaged::{AxisGeometry, ImagedTarget};
+use super::reconstruction::{reconstruct_quadrangles, CoaxialReconstruction};
+use crate::geometry::Intrinsics;
+use crate::twoview::PlanarOptions;
+
+/// Number of unknowns.
+const NP: usize = 19;
+type Params = SVector<f64, NP>;
+
+/// Iteration cap of each stage of Levenberg–Marquardt.
+pub const MAX_ITERATIONS: usize = 60;
+
+/// The measurements of one view: the rim points of `C₁`, `C₂` and `p_r` (pixels).
+#[derive(Debug, Clone, Copy)]
+pub struct ViewData<'a> {
+    pub rims: [&'a [Vector2<f64>]; 2],
+    pub reference: Vector2<f64>,
+}
+
+/// The two-view model of the target: `K`, the shape in the frame `T'` (axis `z`, `O₂`
+/// at the origin, `P_r` on the `x` axis) up to scale, and the camera poses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoaxialModel {
+    pub intrinsics: Intrinsics,
+    /// `[r₁, r₂]`.
+    pub radii: [f64; 2],
+    /// Height of `O₁` above `O₂` along `z`.
+    pub height: f64,
+    /// `camera_from_target` of the initial and goal views.
+    pub camera_from_target: [Isometry3<f64>; 2],
+}
+
+/// The result of [`refine`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refinement {
+    pub model: CoaxialModel,
+    /// RMS of the residuals (px) before and after.
+    pub rms_initial_px: f64,
+    pub rms_px: f64,
+    pub iterations: usize,
+}
+
+impl CoaxialModel {
+    /// `P_r, O₁, O₂, Q_r` (and, for `azimuth = π`, the synthetic `P_v, O₁, O₂, Q_v`) in `T'`.
+    pub fn quadrangle(&self, azimuth: f64) -> [Point3<f64>; 4] {
+        let (c, s) = (azimuth.cos(), azimuth.sin());
+        let [r1, r2] = self.radii;
+        [
+            Point3::new(r1 * c, r1 * s, self.height),
+            Point3::new(0.0, 0.0, self.height),
+            Point3::origin(),
+            Point3::new(r2 * c, r2 * s, 0.0),
+        ]
+    }
+
+    fn project(&self, view: usize, x: &Point3<f64>) -> Vector3<f64> {
+        let p = self.intrinsics.matrix() * (self.camera_from_target[view] * x).coords;
+        p / p.z
+    }
+
+    /// The imaged target of view `view` as predicted by the model: the quadrangle and
+    /// the synthetic one projected; `l_∞ = K⁻ᵀ r₃`, `i = K (r₁ + i r₂)`, `l_s = o₁ ∧ o₂`,
+    /// `v_∞ = K R (z ∧ c)` (`c` the camera centre in `T'`), `v_r = K r₁`.
+    pub fn imaged(&self, view: usize) -> ImagedTarget {
+        let k = self.intrinsics.matrix();
+        let cft = self.camera_from_target[view];
+        let r = cft.rotation.to_rotation_matrix().into_inner();
+        let q = self.quadrangle(0.0).map(|x| self.project(view, &x));
+        let s = self
+            .quadrangle(std::f64::consts::PI)
+            .map(|x| self.project(view, &x));
+        let c = cft.inverse().translation.vector;
+        let unit = |v: Vector3<f64>| v / v.norm().max(f64::MIN_POSITIVE);
+        let k_inv_t = self.intrinsics.inverse().transpose();
+        let re = k * r.column(0);
+        let scale = re.norm().max(f64::MIN_POSITIVE);
+        ImagedTarget {
+            axis: AxisGeometry {
+                vanishing_line: unit(k_inv_t * r.column(2)),
+                vanishing_point: unit(k * r * Vector3::z().cross(&c)),
+                symmetry_axis: unit(q[1].cross(&q[2])),
+                circular_point: ComplexPoint {
+                    re: re / scale,
+                    im: k * r.column(1) / scale,
+                },
+                lambda: 0.0,
+            },
+            quadrangle: q,
+            reference_vanishing_point: unit(re),
+            synthetic: s,
+        }
+    }
+
+    /// `x` applied to the model: `K += x[0..5]`, `r₁ += x[5]`, `h += x[6]`, and for
+    /// each view `R ← exp([x_ω]×) R`, `t += x_t`.
+    fn apply(&self, x: &Params) -> Self {
+        let k = self.intrinsics;
+        let mut out = *self;
+        out.intrinsics = Intrinsics {
+            fx: k.fx + x[0],
+            fy: k.fy + x[1],
+            skew: k.skew + x[2],
+            cx: k.cx + x[3],
+            cy: k.cy + x[4],
+        };
+        out.radii[0] += x[5];
+        out.height += x[6];
+        for v in 0..2 {
+            let o = 7 + 6 * v;
+            let w = Vector3::new(x[o], x[o + 1], x[o + 2]);
+            let t = Vector3::new(x[o + 3], x[o + 4], x[o + 5]);
+            let p = self.camera_from_target[v];
+            out.camera_from_target[v] = Isometry3::from_parts(
+                Translation3::from(p.translation.vector + t),
+                UnitQuaternion::from_scaled_axis(w) * p.rotation,
+            );
+        }
+        out
+    }
+
+    /// The residuals (px): Sampson distances of the rim points, then the two
+    /// coordinates of the reprojection error of `p_r`, view after view. `false` when a
+    /// circle's homography is singular (a camera in a rim plane).
+    fn residuals(&self, data: &[ViewData; 2], out: &mut Vec<f64>) -> bool {
+        out.clear();
+        let k = self.intrinsics.matrix();
+        let pr = self.quadrangle(0.0)[0];
+        for (v, d) in data.iter().enumerate() {
+            let cft = self.camera_from_target[v];
+            let r = cft.rotation.to_rotation_matrix().into_inner();
+            let t = cft.translation.vector;
+            for (rim, pts) in d.rims.iter().enumerate() {
+                let h = if rim == 0 { self.height } else { 0.0 };
+                let g = k * Matrix3::from_columns(&[
+                    r.column(0).into_owned(),
+                    r.column(1).into_owned(),
+                    r.column(2) * h + t,
+                ]);
+                let Some(g_inv) = g.try_inverse() else {
+                    return false;
+                };
+                let rr = self.radii[rim];
+                let c = g_inv.transpose()
+                    * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -rr * rr))
+                    * g_inv;
+                let c = c / c.norm();
+                for p in pts.iter() {
+                    let x = Vector3::new(p.x, p.y, 1.0);
+                    let cx = c * x;
+                    let grad = 2.0 * cx.x.hypot(cx.y);
+                    out.push(x.dot(&cx) / grad.max(f64::MIN_POSITIVE));
+                }
+            }
+            let p = self.project(v, &pr);
+            out.push(p.x - d.reference.x);
+            out.push(p.y - d.reference.y);
+        }
+        out.iter().all(|x| x.is_finite())
+    }
+}
+
+fn sum_sq(r: &[f64]) -> f64 {
+    r.iter().map(|x| x * x).sum()
+}
+
+/// Finite-difference steps of the 19 unknowns (pixels for `K`, the model's length unit
+/// for shape and translations, radians for rotations).
+fn steps(m: &CoaxialModel) -> Params {
+    let mut h = Params::zeros();
+    let len = m.radii[1].abs().max(1e-9);
+    for i in 0..5 {
+        h[i] = 1e-6 * m.intrinsics.fx.abs().max(1.0);
+    }
+    for i in 5..7 {
+        h[i] = 1e-7 * len;
+    }
+    for v in 0..2 {
+        let o = 7 + 6 * v;
+        let dist = m.camera_from_target[v].translation.vector.norm().max(len);
+        for i in 0..3 {
+            h[o + i] = 1e-7;
+            h[o + 3 + i] = 1e-7 * dist;
+        }
+    }
+    h
+}
+
+/// Levenberg–Marquardt (Marquardt's diagonal scaling) from `start`, in two stages: `K`
+/// held at its start value while the shape and poses fit the rims (the linear
+/// reconstruction can be far from consistent with its own `K̂`: its goal pose comes
+/// from the noisy quadrangle), then all 19 unknowns. `None` when the residuals cannot
+/// be evaluated at `start`.
+pub fn refine(start: &CoaxialModel, data: &[ViewData; 2]) -> Option<Refinement> {
+    let first = lm(start, data, 5)?;
+    let second = lm(&first.model, data, 0)?;
+    Some(Refinement {
+        rms_initial_px: first.rms_initial_px,
+        iterations: first.iterations + second.iterations,
+        ..second
+    })
+}
+
+/// Levenberg–Marquardt on the unknowns `free..19`.
+fn lm(start: &CoaxialModel, data: &[ViewData; 2], free: usize) -> Option<Refinement> {
+    let n: usize = data
+        .iter()
+        .map(|d| d.rims[0].len() + d.rims[1].len() + 2)
+        .sum();
+    let mut r = Vec::with_capacity(n);
+    let mut r_try = Vec::with_capacity(n);
+    let mut jac: Vec<Params> = vec![Params::zeros(); n];
+    if !start.residuals(data, &mut r) {
+        return None;
+    }
+    let mut model = *start;
+    let mut cost = sum_sq(&r);
+    let rms_initial_px = (cost / n as f64).sqrt();
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    for _ in 0..MAX_ITERATIONS {
+        iterations += 1;
+        // Forward-difference Jacobian, one column per unknown.
+        let h = steps(&model);
+        for j in free..NP {
+            let mut e = Params::zeros();
+            e[j] = h[j];
+            if !model.apply(&e).residuals(data, &mut r_try) {
+                return None;
+            }
+            for (row, (a, b)) in jac.iter_mut().zip(r_try.iter().zip(&r)) {
+                row[j] = (a - b) / h[j];
+            }
+        }
+        let mut jtj = SMatrix::<f64, NP, NP>::zeros();
+        let mut jtr = Params::zeros();
+        for (row, ri) in jac.iter().zip(&r) {
+            jtj.ger(1.0, row, row, 1.0);
+            jtr.axpy(*ri, row, 1.0);
+        }
+        let mut improved = false;
+        while lambda < 1e12 {
+            let mut a = jtj;
+            for i in 0..NP {
+                a[(i, i)] += lambda * jtj[(i, i)].max(1e-12);
+                if i < free {
+                    a[(i, i)] = 1.0;
+                }
+            }
+            let Some(ch) = a.cholesky() else {
+                lambda *= 10.0;
+                continue;
+            };
+            let dx = -ch.solve(&jtr);
+            let cand = model.apply(&dx);
+            if cand.residuals(data, &mut r_try) {
+                let c = sum_sq(&r_try);
+                if c < cost {
+                    let gain = (cost - c) / cost.max(f64::MIN_POSITIVE);
+                    model = cand;
+                    std::mem::swap(&mut r, &mut r_try);
+                    cost = c;
+                    lambda = (lambda * 0.1).max(1e-12);
+                    improved = gain > 1e-10;
+                    break;
+                }
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    Some(Refinement {
+        model,
+        rms_initial_px,
+        rms_px: (cost / n as f64).sqrt(),
+        iterations,
+    })
+}
+
+/// The model behind a linear reconstruction: in `C_i`, the scaled centres `O₁`, `O₂`,
+/// and `P_r`, `Q_r` back-projected onto `π_r` (`X = m / n_iᵀm`, units of `d_i`); the
+/// frame `T'` has its origin at `O₂`, `z` along `O₂O₁`, `x` towards `P_r`; the goal
+/// pose follows from `{R_i^f, ts_i^f}` (5.7).
+pub fn model_from_linear(
+    intrinsics: &Intrinsics,
+    initial_quadrangle: &[Vector3<f64>; 4],
+    normal_initial: &Vector3<f64>,
+    goal_from_initial: &Isometry3<f64>,
+) -> Option<CoaxialModel> {
+    let k_inv = intrinsics.inverse();
+    let back = |x: &Vector3<f64>| {
+        let m = k_inv * x;
+        m / normal_initial.dot(&m)
+    };
+    let [p, o1, o2, q] = initial_quadrangle.map(|x| back(&x));
+    let axis = o1 - o2;
+    let height = axis.norm();
+    if !(height > 0.0 && height.is_finite()) {
+        return None;
+    }
+    let z = axis / height;
+    let xr = (p - o1) - z * z.dot(&(p - o1));
+    let r1 = xr.norm();
+    let r2 = ((q - o2) - z * z.dot(&(q - o2))).norm();
+    if !(r1 > 0.0 && r2 > 0.0 && r1.is_finite() && r2.is_finite()) {
+        return None;
+    }
+    let x = xr / r1;
+    let y = z.cross(&x);
+    let rot = nalgebra::Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    let cft_i = Isometry3::from_parts(
+        Translation3::from(o2),
+        UnitQuaternion::from_rotation_matrix(&rot),
+    );
+    Some(CoaxialModel {
+        intrinsics: *intrinsics,
+        radii: [r1, r2],
+        height,
+        camera_from_target: [cft_i, goal_from_initial * cft_i],
+    })
+}
+
+/// The model seen from one view with a known `K`: `n_r ∝ Kᵀl_∞ ∧ K⁻¹v_r` is the
+/// normal of `π_r` (the plane through the axis direction `ω⁻¹l_∞ = K r₃` and the
+/// direction `v_r` of `O₁P_r`, (5.2)), oriented away from the camera; the quadrangle
+/// back-projected onto it in units of the camera's distance from `π_r`
+/// ([`model_from_linear`] with the identity motion). Only the pose of this view is
+/// meaningful.
+pub fn model_from_view(intrinsics: &Intrinsics, view: &ImagedTarget) -> Option<CoaxialModel> {
+    let k = intrinsics.matrix();
+    let n = (k.transpose() * view.axis.vanishing_line)
+        .cross(&(intrinsics.inverse() * view.reference_vanishing_point));
+    let n = n / n.norm();
+    let m = intrinsics.inverse() * view.quadrangle[1];
+    let n = if n.dot(&m) < 0.0 { -n } else { n };
+    if !n.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    model_from_linear(intrinsics, &view.quadrangle, &n, &Isometry3::identity())
+}
+
+/// A start for [`refine`] built view by view ([`model_from_view`]): the shape and pose
+/// of the initial view, the pose of the goal view scaled to the same `r₂`. Needs no
+/// two-view homography, so a goal view near a singular plane spoils only its own pose.
+pub fn model_from_views(
+    intrinsics: &Intrinsics,
+    initial: &ImagedTarget,
+    goal: &ImagedTarget,
+) -> Option<CoaxialModel> {
+    let a = model_from_view(intrinsics, initial)?;
+    let b = model_from_view(intrinsics, goal)?;
+    let s = a.radii[1] / b.radii[1];
+    let mut g = b.camera_from_target[0];
+    g.translation.vector *= s;
+    Some(CoaxialModel {
+        camera_from_target: [a.camera_from_target[0], g],
+        ..a
+    })
+}
+
+/// The off-line reconstruction of [`super::reconstruct`] refined by [`refine`]: `K̂`,
+/// `ω̂ = (K̂K̂ᵀ)⁻¹` (5.4) and the quadrangles of both views from the refined model, then
+/// (5.6)–(5.7) and the synthetic-view disambiguation on those quadrangles (which the
+/// model makes exactly consistent, so the homography transfers the initial quadrangle
+/// onto the goal one and the planned path ends where the loop converges). Returns the
+/// linear reconstruction unchanged when the refinement does not lower the residual or
+/// its result cannot be decomposed.
+pub fn refined_reconstruction(
+    linear: &CoaxialReconstruction,
+    per_view: [Option<&ImagedTarget>; 2],
+    data: &[ViewData; 2],
+    options: &PlanarOptions,
+) -> (CoaxialReconstruction, Option<Refinement>) {
+    let sol = linear.planar.solution;
+    let k_lin = linear.calibration.intrinsics;
+    let starts = [
+        model_from_linear(
+            &k_lin,
+            &linear.initial.quadrangle,
+            &sol.normal_initial,
+            &sol.goal_from_initial(1.0),
+        ),
+        match per_view {
+            [Some(a), Some(b)] => model_from_views(&k_lin, a, b),
+            _ => None,
+        },
+    ];
+    // Both starts are refined; the lower maximum-likelihood cost wins.
+    let Some(r) = starts
+        .iter()
+        .flatten()
+        .filter_map(|m| refine(m, data))
+        .min_by(|a, b| a.rms_px.total_cmp(&b.rms_px))
+    else {
+        return (linear.clone(), None);
+    };
+    let k = r.model.intrinsics;
+    let Some(omega) = (k.matrix() * k.matrix().transpose()).try_inverse() else {
+        return (linear.clone(), Some(r));
+    };
+    if r.rms_px.partial_cmp(&r.rms_initial_px) != Some(std::cmp::Ordering::Less)
+        || intrinsics_from_iac(&omega).is_none()
+    {
+        return (linear.clone(), Some(r));
+    }
+    let mut calibration = linear.calibration;
+    calibration.intrinsics = k;
+    calibration.omega = omega;
+    let (initial, goal) = (r.model.imaged(0), r.model.imaged(1));
+    let Ok(planar) = reconstruct_quadrangles(&calibration, &initial, &goal, options) else {
+        return (linear.clone(), Some(r));
+    };
+    let k_inv = k.inverse();
+    let n = planar.solution.normal_initial;
+    let scaled = |x: &Vector3<f64>| {
+        let m = k_inv * x;
+        m / n.dot(&m)
+    };
+    (
+        CoaxialReconstruction {
+            centres_scaled: [
+                scaled(&initial.quadrangle[1]),
+                scaled(&initial.quadrangle[2]),
+            ],
+            calibration,
+            initial,
+            goal,
+            planar,
+        },
+        Some(r),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coaxial::imaged::tests::{k62, look_at, vase};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    /// Synthetic data of the vase from two views, the model in `T'` units of `r₂`.
+    fn truth() -> (CoaxialModel, [Isometry3<f64>; 2]) {
+        let t = vase();
+        let views = [
+            look_at(
+                Vector3::new(0.8, -0.3, 0.7),
+                Vector3::new(0.0, 0.0, 0.12),
+                0.2,
+            ),
+            // 3° above the plane of the top rim: the singular plane π₁ of Fig. 5.5.
+            look_at(
+                Vector3::new(-0.2, 0.9, 0.25 + 0.92 * 3f64.to_radians().tan()),
+                Vector3::new(0.0, 0.0, 0.12),
+                -0.4,
+            ),
+        ];
+        // T' = T turned by the reference azimuth.
+        let t_prime = Isometry3::rotation(Vector3::z() * t.reference_azimuth);
+        let m = CoaxialModel {
+            intrinsics: Intrinsics::from_matrix(&k62()),
+            radii: [t.circles[0].radius, t.circles[1].radius],
+            height: t.circles[0].height,
+            camera_from_target: views.map(|v| v.inverse() * t_prime),
+        };
+        (m, views)
+    }
+
+    type Data = (
+        [Vec<Vector2<f64>>; 2],
+        [Vec<Vector2<f64>>; 2],
+        [Vector2<f64>; 2],
+    );
+
+    fn data(m: &CoaxialModel, sigma: f64, seed: u64) -> Data {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, sigma.max(1e-300)).unwrap();
+        let pts = |v: usize, rim: usize, rng: &mut ChaCha8Rng| -> Vec<Vector2<f64>> {
+            (0..100)
+                .map(|j| {
+                    let phi = std::f64::consts::TAU * j as f64 / 100.0;
+                    let r = m.radii[rim];
+                    let h = if rim == 0 { m.height } else { 0.0 };
+                    let x = m.project(v, &Point3::new(r * phi.cos(), r * phi.sin(), h));
+                    Vector2::new(x.x + noise.sample(rng), x.y + noise.sample(rng))
+                })
+                .collect()
+        };
+        let a = [pts(0, 0, &mut rng), pts(0, 1, &mut rng)];
+        let b = [pts(1, 0, &mut rng), pts(1, 1, &mut rng)];
+        let pr = m.quadrangle(0.0)[0];
+        let refs = [0, 1].map(|v| {
+            let x = m.project(v, &pr);
+            Vector2::new(x.x + noise.sample(&mut rng), x.y + noise.sample(&mut rng))
+        });
+        (a, b, refs)
+    }
+
+    #[test]
+    fn exact_data_is_a_fixed_point_and_a_perturbed_start_returns_to_it() {
+        let (m, _) = truth();
+        let (a, b, refs) = data(&m, 0.0, 1);
+        let d = [
+            ViewData {
+                rims: [&a[0], &a[1]],
+                reference: refs[0],
+            },
+            ViewData {
+                rims: [&b[0], &b[1]],
+                reference: refs[1],
+            },
+        ];
+        let mut start = m;
+        start.intrinsics.fx *= 1.02;
+        start.intrinsics.cy -= 5.0;
+        start.radii[0] *= 0.97;
+        start.height *= 1.03;
+        start.camera_from_target[1].translation.vector.y += 0.01;
+        let r = refine(&start, &d).unwrap();
+        assert!(r.rms_initial_px > 1.0, "{}", r.rms_initial_px);
+        assert!(r.rms_px < 1e-6, "{r:?}");
+        let k = r.model.intrinsics;
+        assert!(
+            (k.fx - 468.2).abs() < 1e-4 && (k.cy - 230.0).abs() < 1e-4,
+            "{k:?}"
+        );
+        assert!((r.model.height - m.height).abs() < 1e-8);
+    }
+
+    /// At σ = 0.2 px, with the goal view 3° above `π₁`: refined from the truth, the
+    /// residual stays at the noise level and `f̂_x` within 5 %.
+    #[test]
+    fn noisy_refinement_stays_near_the_truth() {
+        let (m, _) = truth();
+        let mut worst: f64 = 0.0;
+        for seed in 0..10 {
+            let (a, b, refs) = data(&m, 0.2, seed);
+            let d = [
+                ViewData {
+                    rims: [&a[0], &a[1]],
+                    reference: refs[0],
+                },
+                ViewData {
+                    rims: [&b[0], &b[1]],
+                    reference: refs[1],
+                },
+            ];
+            let r = refine(&m, &d).unwrap();
+            assert!((r.rms_px - 0.2).abs() < 0.05, "{}", r.rms_px);
+            let k = r.model.intrinsics;
+            worst = worst.max(((k.fx - 468.2) / 468.2).abs());
+        }
+        assert!(worst < 0.05, "{worst}");
+    }
+}
