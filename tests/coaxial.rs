@@ -144,3 +144,30 @@ fn offline_noise_monte_carlo_reaches_the_goal() {
     let agg = aggregate(&rows);
     assert!(agg[0].translation_percent_mean < 3.0, "{agg:?}");
 }
+
+/// Issue 6 at σ = 0.5 px (off-line and on-line noise), 40 seeded trials. With the
+/// linear chain of §5.1.2 alone (pencil `l_∞` in every view, `K̂` from (5.3)–(5.5),
+/// quadrangles from (5.1)–(5.2)), 11 of these 40 trials lost the features or diverged
+/// and only 14 ended within 10 % of the camera displacement; most others settled in
+/// the mirror pose under the target (≈ 100 %). With the maximum-likelihood refinement
+/// of `coaxial::refine` and the on-line `l_∞` from the rounder ellipse and `ω̂`, 7 fail
+/// and 32 end within 10 %.
+#[test]
+fn half_pixel_noise_monte_carlo_mostly_reaches_the_goal() {
+    let mut sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();
+    sw.file.sigmas_px = vec![0.5];
+    sw.file.trials = 40;
+    sw.file.seed = 99;
+    sw.file.noise = NoiseTarget::Both;
+    let rows = sw.run(None, &|| {});
+    let failed = rows
+        .iter()
+        .filter(|r| r.status == "features_lost" || r.status == "diverged")
+        .count();
+    let near = rows
+        .iter()
+        .filter(|r| r.translation_error_percent < 10.0 && r.rotation_error_percent < 10.0)
+        .count();
+    assert!(failed <= 10, "{failed} of 40 failed");
+    assert!(near >= 24, "only {near} of 40 within 10 %");
+}
