@@ -523,6 +523,14 @@ pub(crate) mod tests {
             }
             let dir = t.quadrangle()[0] - t.quadrangle()[1];
             assert!(same_line(&img.reference_vanishing_point, &(k * r * dir)) < 1e-8);
+            // l_∞ from the rounder ellipse and the true ω: the same entities.
+            let w = imaged_target_with_iac(&c1, &c2, &omega, Vector2::new(p_r.x, p_r.y)).unwrap();
+            assert!(same_line(&w.axis.vanishing_line, &l_true) < 1e-8);
+            assert!(same_line(&w.axis.symmetry_axis, &a0.cross(&a1)) < 1e-7);
+            assert!(same_line(&w.axis.vanishing_point, &v_true) < 1e-7);
+            for (x, y) in w.quadrangle.iter().zip(&truth) {
+                assert!((x - y).norm() < 1e-6, "{x} vs {y}");
+            }
         }
         // Both cases of the pencil occur in this sample.
         assert!(two > 10 && two < 290, "{two}");
