@@ -1,5 +1,6 @@
 //! The thesis' robot experiments (§6.2) as regression tests on the final end-effector
-//! pose error (6.6)–(6.7): |e_p| < 1 mm and |e_a| < 0.1° per axis, projected sensing.
+//! pose error (6.6)–(6.7): |e_p| < 1 mm and |e_a| < 0.1° per axis, projected sensing (and one
+//! experiment on rendered images).
 
 use std::path::{Path, PathBuf};
 
@@ -12,7 +13,11 @@ fn scenario(name: &str) -> PathBuf {
 
 fn check(name: &str) {
     let s = Scenario::load(&scenario(name)).unwrap_or_else(|e| panic!("{e}"));
-    let out = run(&s, &RunOptions::default());
+    check_scenario(name, &s);
+}
+
+fn check_scenario(name: &str, s: &Scenario) {
+    let out = run(s, &RunOptions::default());
     let sm = &out.summary;
     let e = &sm.final_error;
     println!(
@@ -196,4 +201,15 @@ fn every_thesis_pose_is_reachable_in_w_and_the_kuka_flange_frame() {
     assert!(flange.iter().all(|&ok| ok), "{flange:?}");
     let tool0 = reachable("tool0");
     assert_eq!(tool0.iter().filter(|&&ok| !ok).count(), 3, "{tool0:?}");
+}
+
+/// Experiment II with the loop closed on rendered images (the arm's camera drawn by
+/// wgpu, measured by the vision pipeline): the same bounds.
+#[test]
+fn exp02_on_rendered_images() {
+    let path = scenario("robot_exp02");
+    let mut s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    s.file.sensing.kind = servocell::sensing::SensingKind::Rendered;
+    let s = Scenario::from_file(s.file, &path).unwrap_or_else(|e| panic!("{e}"));
+    check_scenario("robot_exp02 (rendered)", &s);
 }
