@@ -106,6 +106,38 @@ pub fn observer(
     let pose = look_at(&eye, &centre, &up).unwrap_or_else(|| {
         look_at(&eye, &centre, &Vector3::x()).expect("x and the view direction differ")
     });
+    // Tighten the framing: centre the points' extent in the image and move along the
+    // view axis until the farthest-out point sits at 90 % of the half field of view
+    // (the bounding sphere above leaves most of the image empty when the points are
+    // spread in depth). Moving the eye along its own axis by Δ adds Δ to every depth
+    // and leaves the lateral coordinates as they are.
+    let local: Vec<Vector3<f64>> = keep_in_view
+        .iter()
+        .map(|p| (pose.inverse() * p).coords)
+        .collect();
+    let (tx, ty) = (
+        0.9 * 0.5 * width as f64 / fx,
+        0.9 * 0.5 * height as f64 / fx,
+    );
+    let span = |f: fn(&Vector3<f64>) -> f64| {
+        let lo = local.iter().map(f).fold(f64::INFINITY, f64::min);
+        let hi = local.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (lo + hi)
+    };
+    let (mx, my) = (span(|v| v.x), span(|v| v.y));
+    let delta = local
+        .iter()
+        .map(|v| ((v.x - mx).abs() / tx).max((v.y - my).abs() / ty) - v.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let pose = if delta.is_finite() {
+        let shift = pose.rotation * Vector3::new(mx, my, -delta);
+        Isometry3::from_parts(
+            Translation3::from(pose.translation.vector + shift),
+            pose.rotation,
+        )
+    } else {
+        pose
+    };
     let camera = Camera {
         intrinsics: Intrinsics {
             fx,
