@@ -173,7 +173,21 @@ pub fn run_observed(
     observer: &mut dyn RunObserver,
 ) -> RunOutput {
     if let Some(task) = CoaxialTask::from_scenario(scenario, options.no_plan) {
-        return run_coaxial_scenario(scenario, &task);
+        let out = run_coaxial_scenario(scenario, &task);
+        // The coaxial loop keeps its own trace: the observers see it replayed, step by
+        // step at its simulation times (the recording is the same as a live one's).
+        observer.on_start(&RunContext {
+            scenario,
+            offline: None,
+            dt: 1.0 / scenario.control().rate_hz,
+            world_from_target: Isometry3::identity(),
+            scene: Vec::new(),
+        });
+        for step in &out.trace {
+            observer.on_step(step, &StepExtras::default());
+        }
+        observer.on_end(&out.summary);
+        return out;
     }
     let wall = Instant::now();
     let sensing = scenario.sensing();

@@ -485,3 +485,20 @@ fn robot_mcap_has_joints_the_link_frames_and_the_arm_in_the_scene() {
     assert!(robot.len() >= 7, "{} robot entities", robot.len());
     assert!(robot.iter().any(|e| e["frame_id"] == "link_2"));
 }
+
+/// A coaxial-target run (thesis chapter 5) is recorded like the others: one camera
+/// image and one image-error message per step, at increasing simulation times.
+#[test]
+fn coaxial_runs_are_recorded() {
+    let s = Scenario::load(&scenario_path("coaxial_axis_target.toml")).unwrap();
+    let (output, files, _dir) = record(&s, "coaxial", false);
+    assert_eq!(output.summary.status, Status::Converged);
+    let steps = output.trace.len();
+    assert!(steps > 100);
+    let log = read_mcap(&files.mcap.unwrap().0);
+    for topic in [topics::IMAGE, topics::IMAGE_ERROR, topics::TWIST] {
+        let l = log.get(topic).unwrap_or_else(|| panic!("no {topic}"));
+        assert_eq!(l.messages.len(), steps, "{topic}");
+        assert!(l.log_times.windows(2).all(|w| w[0] < w[1]), "{topic}");
+    }
+}
