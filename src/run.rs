@@ -205,17 +205,12 @@ pub fn run_observed(
                 rendered = Some(r);
             }
             Err(e) => {
-                run.end(Status::SensingFailed, format!("rendered sensing: {e}"));
-                observer.on_start(&run.context(None));
-                let summary = run.summary(None, wall.elapsed().as_secs_f64());
-                observer.on_end(&summary);
-                run.timing.wall_s = wall.elapsed().as_secs_f64();
-                return RunOutput {
-                    summary,
-                    trace: run.trace,
-                    offline: None,
-                    timing: run.timing,
-                };
+                return run.stop_before_the_loop(
+                    Status::SensingFailed,
+                    format!("rendered sensing: {e}"),
+                    observer,
+                    wall,
+                );
             }
         }
     }
@@ -241,17 +236,12 @@ pub fn run_observed(
             let mut robot = match RobotPlatform::new(r.config.clone(), &r.q_goal) {
                 Ok(p) => p,
                 Err(e) => {
-                    run.end(Status::RobotSetupFailed, e.to_string());
-                    observer.on_start(&run.context(None));
-                    let summary = run.summary(None, wall.elapsed().as_secs_f64());
-                    observer.on_end(&summary);
-                    run.timing.wall_s = wall.elapsed().as_secs_f64();
-                    return RunOutput {
-                        summary,
-                        trace: run.trace,
-                        offline: None,
-                        timing: run.timing,
-                    };
+                    return run.stop_before_the_loop(
+                        Status::RobotSetupFailed,
+                        e.to_string(),
+                        observer,
+                        wall,
+                    );
                 }
             };
             let views = acquire_with_robot(scenario, &mut robot, acquisition);
@@ -277,17 +267,7 @@ pub fn run_observed(
                 OfflineError::Robot(PlatformFault::Singularity(_)) => Status::KinematicSingularity,
                 OfflineError::Robot(PlatformFault::TorqueLimit(_)) => Status::TorqueLimit,
             };
-            run.end(status, e.to_string());
-            observer.on_start(&run.context(None));
-            let summary = run.summary(None, wall.elapsed().as_secs_f64());
-            observer.on_end(&summary);
-            run.timing.wall_s = wall.elapsed().as_secs_f64();
-            return RunOutput {
-                summary,
-                trace: run.trace,
-                offline: None,
-                timing: run.timing,
-            };
+            return run.stop_before_the_loop(status, e.to_string(), observer, wall);
         }
     };
     let sensor: &mut dyn Sensor = match &mut rendered {
@@ -459,6 +439,28 @@ impl<'a> Runner<'a> {
             depth_estimates: Vec::new(),
             render: None,
             timing: RunTiming::default(),
+        }
+    }
+
+    /// End a run that failed before its loop: the observers still get their context
+    /// and the summary (recorders finalize their files).
+    fn stop_before_the_loop(
+        mut self,
+        status: Status,
+        detail: String,
+        observer: &mut dyn RunObserver,
+        wall: Instant,
+    ) -> RunOutput {
+        self.end(status, detail);
+        observer.on_start(&self.context(None));
+        let summary = self.summary(None, wall.elapsed().as_secs_f64());
+        observer.on_end(&summary);
+        self.timing.wall_s = wall.elapsed().as_secs_f64();
+        RunOutput {
+            summary,
+            trace: self.trace,
+            offline: None,
+            timing: self.timing,
         }
     }
 

@@ -8,6 +8,9 @@
 
 use std::path::Path;
 
+mod common;
+
+use common::{apply, edit};
 use proptest::prelude::*;
 use servocell::scenario::Scenario;
 
@@ -60,46 +63,6 @@ const TOKENS: &[&str] = &[
     "[0.0, 0.0]",
 ];
 
-#[derive(Debug, Clone)]
-enum Edit {
-    Delete { at: usize, len: usize },
-    Insert { at: usize, token: usize },
-    Flip { at: usize, byte: u8 },
-}
-
-fn edit() -> impl Strategy<Value = Edit> {
-    prop_oneof![
-        (any::<usize>(), 1usize..40).prop_map(|(at, len)| Edit::Delete { at, len }),
-        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Edit::Insert { at, token }),
-        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Edit::Flip { at, byte }),
-    ]
-}
-
-fn apply(text: &str, edits: &[Edit]) -> String {
-    let mut bytes = text.as_bytes().to_vec();
-    for e in edits {
-        let n = bytes.len().max(1);
-        match *e {
-            Edit::Delete { at, len } => {
-                let a = at % n;
-                let b = (a + len).min(bytes.len());
-                bytes.drain(a.min(bytes.len())..b);
-            }
-            Edit::Insert { at, token } => {
-                let a = (at % n).min(bytes.len());
-                bytes.splice(a..a, TOKENS[token].bytes());
-            }
-            Edit::Flip { at, byte } => {
-                if !bytes.is_empty() {
-                    let a = at % bytes.len();
-                    bytes[a] = byte;
-                }
-            }
-        }
-    }
-    String::from_utf8_lossy(&bytes).into_owned()
-}
-
 const VALUES: &[&str] = &[
     "nan",
     "inf",
@@ -141,9 +104,9 @@ fn replace_value(text: &str, k: usize, v: &str) -> String {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(80_000), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
-    fn mutated_files_never_panic(which in any::<usize>(), edits in prop::collection::vec(edit(), 1..6)) {
+    fn mutated_files_never_panic(which in any::<usize>(), edits in prop::collection::vec(edit(TOKENS.len(), 40), 1..6)) {
         let texts = shipped();
-        let text = apply(&texts[which % texts.len()], &edits);
+        let text = apply(&texts[which % texts.len()], &edits, TOKENS);
         let _ = Scenario::from_toml(&text, Path::new("fuzz.toml"));
     }
 }

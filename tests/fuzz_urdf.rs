@@ -8,6 +8,9 @@
 
 use std::path::Path;
 
+mod common;
+
+use common::{apply, edit};
 use proptest::prelude::*;
 use servocell::robot::kinematics::Kinematics;
 use servocell::robot::model::RobotModel;
@@ -49,46 +52,6 @@ const TOKENS: &[&str] = &[
     "&amp;",
     "&bogus;",
 ];
-
-#[derive(Debug, Clone)]
-enum Edit {
-    Delete { at: usize, len: usize },
-    Insert { at: usize, token: usize },
-    Flip { at: usize, byte: u8 },
-}
-
-fn edit() -> impl Strategy<Value = Edit> {
-    prop_oneof![
-        (any::<usize>(), 1usize..60).prop_map(|(at, len)| Edit::Delete { at, len }),
-        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Edit::Insert { at, token }),
-        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Edit::Flip { at, byte }),
-    ]
-}
-
-fn apply(text: &str, edits: &[Edit]) -> String {
-    let mut bytes = text.as_bytes().to_vec();
-    for e in edits {
-        let n = bytes.len().max(1);
-        match *e {
-            Edit::Delete { at, len } => {
-                let a = (at % n).min(bytes.len());
-                let b = (a + len).min(bytes.len());
-                bytes.drain(a..b);
-            }
-            Edit::Insert { at, token } => {
-                let a = (at % n).min(bytes.len());
-                bytes.splice(a..a, TOKENS[token].bytes());
-            }
-            Edit::Flip { at, byte } => {
-                if !bytes.is_empty() {
-                    let a = at % bytes.len();
-                    bytes[a] = byte;
-                }
-            }
-        }
-    }
-    String::from_utf8_lossy(&bytes).into_owned()
-}
 
 /// Load, and when the model loads, build its multibody and evaluate its kinematics.
 fn load_all_the_way(text: &str) -> Result<(), String> {
@@ -143,8 +106,8 @@ fn replace_number(text: &str, k: usize, v: &str) -> String {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(70_000), failure_persistence: None, ..ProptestConfig::default() })]
     #[test]
-    fn mutated_urdfs_never_panic(edits in prop::collection::vec(edit(), 1..5)) {
-        let text = apply(&urdf(), &edits);
+    fn mutated_urdfs_never_panic(edits in prop::collection::vec(edit(TOKENS.len(), 60), 1..5)) {
+        let text = apply(&urdf(), &edits, TOKENS);
         if let Err(msg) = load_all_the_way(&text) {
             prop_assert!(msg.contains("fuzz.urdf"), "message does not name the file: {msg}");
         }
