@@ -4,7 +4,7 @@
 // OpenCV optical frame (x right, y down, z forward) and `frame.clip_from_view` is the
 // exact pinhole clip matrix of src/render/projection.rs.
 //
-// Materials (draw.params.x):
+// Materials (draw.params.x; each has its fragment entry point below):
 //   0  plain Lambertian surface
 //   1  planar board in z = 0 of the model frame, carrying analytic anti-aliased dots:
 //      each pixel's ray is intersected with the board plane exactly, and each dot's
@@ -136,42 +136,61 @@ fn dot_coverage(frag: vec2<f32>) -> vec2<f32> {
     return cov;
 }
 
-@fragment
-fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    let material = u32(draw.params.x + 0.5);
-    if (material == 3u) {
-        return vec4<f32>(draw.base_colour.rgb, 1.0);
-    }
+fn lit(colour: vec3<f32>, in: VsOut) -> vec4<f32> {
     let shade = lambert(in.view_normal, in.view_pos);
-    var colour = draw.base_colour.rgb;
-    if (material == 1u) {
-        let c = dot_coverage(in.clip.xy);
-        colour = mix(colour, draw.paint_colour.rgb, c.x);
-        colour = mix(colour, draw.mark_colour.rgb, c.y);
-    } else if (material == 2u) {
-        // Screen-space derivatives (the material comes from a uniform: this branch is
-        // uniform control flow, and only the lathe pays for them).
-        let dzx = dpdxFine(in.model_pos.z);
-        let dzy = dpdyFine(in.model_pos.z);
-        let dpx = dpdxFine(in.model_pos);
-        let dpy = dpdyFine(in.model_pos);
-        let zgrad = max(length(vec2<f32>(dzx, dzy)), 1e-20);
-        var c = 0.0;
-        let nb = min(u32(draw.params.z), 8u);
-        for (var k = 0u; k < nb; k = k + 1u) {
-            let b = draw.bands[k];
-            let sd = (b.y - abs(in.model_pos.z - b.x)) / zgrad;
-            c = max(c, clamp(0.5 + sd, 0.0, 1.0));
-        }
-        colour = mix(colour, draw.paint_colour.rgb, c);
-        if (draw.mark.w > 0.0) {
-            let d = in.model_pos - draw.mark.xyz;
-            let g = length(d);
-            let dir = d / max(g, 1e-20);
-            let grad = max(length(vec2<f32>(dot(dir, dpx), dot(dir, dpy))), 1e-20);
-            let cm = clamp(0.5 + (draw.mark.w - g) / grad, 0.0, 1.0);
-            colour = mix(colour, draw.mark_colour.rgb, cm);
-        }
-    }
     return vec4<f32>(clamp(colour * shade, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+}
+
+// One entry point per material (each draw uses the pipeline of its own): a software
+// rasterizer runs every branch of a shader under a mask, so a single shader with a
+// branch per material would make every board pixel pay for the lathe's bands.
+
+// Material 0: plain Lambertian surface.
+@fragment
+fn fs_plain(in: VsOut) -> @location(0) vec4<f32> {
+    return lit(draw.base_colour.rgb, in);
+}
+
+// Material 1: the planar board with its dots.
+@fragment
+fn fs_board(in: VsOut) -> @location(0) vec4<f32> {
+    var colour = draw.base_colour.rgb;
+    let c = dot_coverage(in.clip.xy);
+    colour = mix(colour, draw.paint_colour.rgb, c.x);
+    colour = mix(colour, draw.mark_colour.rgb, c.y);
+    return lit(colour, in);
+}
+
+// Material 2: the solid of revolution with its bands and reference mark.
+@fragment
+fn fs_lathe(in: VsOut) -> @location(0) vec4<f32> {
+    let dzx = dpdxFine(in.model_pos.z);
+    let dzy = dpdyFine(in.model_pos.z);
+    let dpx = dpdxFine(in.model_pos);
+    let dpy = dpdyFine(in.model_pos);
+    var colour = draw.base_colour.rgb;
+    let zgrad = max(length(vec2<f32>(dzx, dzy)), 1e-20);
+    var c = 0.0;
+    let nb = min(u32(draw.params.z), 8u);
+    for (var k = 0u; k < nb; k = k + 1u) {
+        let b = draw.bands[k];
+        let sd = (b.y - abs(in.model_pos.z - b.x)) / zgrad;
+        c = max(c, clamp(0.5 + sd, 0.0, 1.0));
+    }
+    colour = mix(colour, draw.paint_colour.rgb, c);
+    if (draw.mark.w > 0.0) {
+        let d = in.model_pos - draw.mark.xyz;
+        let g = length(d);
+        let dir = d / max(g, 1e-20);
+        let grad = max(length(vec2<f32>(dot(dir, dpx), dot(dir, dpy))), 1e-20);
+        let cm = clamp(0.5 + (draw.mark.w - g) / grad, 0.0, 1.0);
+        colour = mix(colour, draw.mark_colour.rgb, cm);
+    }
+    return lit(colour, in);
+}
+
+// Material 3: unlit colour (lines of the world view).
+@fragment
+fn fs_unlit(in: VsOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(draw.base_colour.rgb, 1.0);
 }

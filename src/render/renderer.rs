@@ -58,6 +58,14 @@ const MATERIAL_BOARD: f32 = 1.0;
 const MATERIAL_LATHE: f32 = 2.0;
 const MATERIAL_UNLIT: f32 = 3.0;
 
+/// The pipeline of a draw: its material's fragment entry point (lines are unlit).
+fn pipeline_index(topology: Topology, material: f32) -> usize {
+    match topology {
+        Topology::Lines => 4,
+        Topology::Triangles => (material.round() as usize).min(3),
+    }
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct FrameUniform {
@@ -134,8 +142,8 @@ pub struct Renderer {
     raster: Camera,
     settings: RenderSettings,
     target: OffscreenTarget,
-    triangles: wgpu::RenderPipeline,
-    lines: wgpu::RenderPipeline,
+    /// Triangles with the plain, board, lathe and unlit materials; unlit lines.
+    pipelines: Vec<wgpu::RenderPipeline>,
     draw_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
@@ -213,7 +221,7 @@ impl Renderer {
             immediate_size: 0,
         });
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-        let make_pipeline = |topology| {
+        let make_pipeline = |topology, fragment: &str| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("surface"),
                 layout: Some(&layout),
@@ -242,7 +250,7 @@ impl Renderer {
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(fragment),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: COLOUR_FORMAT,
@@ -254,8 +262,16 @@ impl Renderer {
                 cache: None,
             })
         };
-        let triangles = make_pipeline(wgpu::PrimitiveTopology::TriangleList);
-        let lines = make_pipeline(wgpu::PrimitiveTopology::LineList);
+        // One pipeline per material (see shaders/surface.wgsl), in the order of
+        // `pipeline_index`.
+        let tri = wgpu::PrimitiveTopology::TriangleList;
+        let pipelines = vec![
+            make_pipeline(tri, "fs_plain"),
+            make_pipeline(tri, "fs_board"),
+            make_pipeline(tri, "fs_lathe"),
+            make_pipeline(tri, "fs_unlit"),
+            make_pipeline(wgpu::PrimitiveTopology::LineList, "fs_unlit"),
+        ];
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -294,8 +310,7 @@ impl Renderer {
             raster,
             settings: *settings,
             target,
-            triangles,
-            lines,
+            pipelines,
             draw_layout,
             frame_buffer,
             frame_group,
@@ -569,10 +584,7 @@ impl Renderer {
             });
             pass.set_bind_group(0, &self.frame_group, &[]);
             for d in &scene.draws {
-                pass.set_pipeline(match d.topology {
-                    Topology::Triangles => &self.triangles,
-                    Topology::Lines => &self.lines,
-                });
+                pass.set_pipeline(&self.pipelines[pipeline_index(d.topology, d.draw.params[0])]);
                 pass.set_bind_group(1, &d.group, &[]);
                 pass.set_vertex_buffer(0, d.vertices.slice(..));
                 pass.set_index_buffer(d.indices.slice(..), wgpu::IndexFormat::Uint32);
