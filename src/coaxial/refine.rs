@@ -147,6 +147,25 @@ impl CoaxialModel {
         out
     }
 
+    /// The image of rim `rim` in view `view`, `C = G⁻ᵀ diag(1, 1, −r²) G⁻¹` scaled to
+    /// unit Frobenius norm; `None` when `G` is singular (a camera in the rim's plane).
+    fn rim_conic(&self, k: &Matrix3<f64>, view: usize, rim: usize) -> Option<Matrix3<f64>> {
+        let cft = self.camera_from_target[view];
+        let r = cft.rotation.to_rotation_matrix().into_inner();
+        let t = cft.translation.vector;
+        let h = if rim == 0 { self.height } else { 0.0 };
+        let g = k * Matrix3::from_columns(&[
+            r.column(0).into_owned(),
+            r.column(1).into_owned(),
+            r.column(2) * h + t,
+        ]);
+        let g_inv = g.try_inverse()?;
+        let rr = self.radii[rim];
+        let c =
+            g_inv.transpose() * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -rr * rr)) * g_inv;
+        Some(c / c.norm())
+    }
+
     /// The residuals (px): Sampson distances of the rim points, then the two
     /// coordinates of the reprojection error of `p_r`, view after view. `false` when a
     /// circle's homography is singular (a camera in a rim plane).
@@ -155,30 +174,11 @@ impl CoaxialModel {
         let k = self.intrinsics.matrix();
         let pr = self.quadrangle(0.0)[0];
         for (v, d) in data.iter().enumerate() {
-            let cft = self.camera_from_target[v];
-            let r = cft.rotation.to_rotation_matrix().into_inner();
-            let t = cft.translation.vector;
             for (rim, pts) in d.rims.iter().enumerate() {
-                let h = if rim == 0 { self.height } else { 0.0 };
-                let g = k * Matrix3::from_columns(&[
-                    r.column(0).into_owned(),
-                    r.column(1).into_owned(),
-                    r.column(2) * h + t,
-                ]);
-                let Some(g_inv) = g.try_inverse() else {
+                let Some(c) = self.rim_conic(&k, v, rim) else {
                     return false;
                 };
-                let rr = self.radii[rim];
-                let c = g_inv.transpose()
-                    * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -rr * rr))
-                    * g_inv;
-                let c = c / c.norm();
-                for p in pts.iter() {
-                    let x = Vector3::new(p.x, p.y, 1.0);
-                    let cx = c * x;
-                    let grad = 2.0 * cx.x.hypot(cx.y);
-                    out.push(x.dot(&cx) / grad.max(f64::MIN_POSITIVE));
-                }
+                out.extend(pts.iter().map(|p| sampson(&c, p)));
             }
             let p = self.project(v, &pr);
             out.push(p.x - d.reference.x);
@@ -186,6 +186,139 @@ impl CoaxialModel {
         }
         out.iter().all(|x| x.is_finite())
     }
+
+    /// The derivatives of the residuals with respect to the unknowns `free..19` (the
+    /// others are zero). A Sampson distance depends on the unknowns only through its
+    /// rim's conic, so the unknowns are differenced (forward, steps `h`) on the four
+    /// conics and on `p_r` alone — one model update and four 3×3 inversions per unknown
+    /// instead of a full residual evaluation — and a rim point's Jacobian row is
+    /// `D w` ([`sampson_gradient`]). `None` when a conic cannot be evaluated or a
+    /// derivative is not finite.
+    fn derivatives(&self, h: &Params, free: usize) -> Option<Derivatives> {
+        let k = self.intrinsics.matrix();
+        let mut base = [[Matrix3::zeros(); 2]; 2];
+        for (v, b) in base.iter_mut().enumerate() {
+            for (rim, c) in b.iter_mut().enumerate() {
+                *c = self.rim_conic(&k, v, rim)?;
+            }
+        }
+        let pr = self.quadrangle(0.0)[0];
+        let p0 = [0, 1].map(|v| self.project(v, &pr));
+        let mut conic = [[SMatrix::<f64, NP, 6>::zeros(); 2]; 2];
+        let mut reference = [[Params::zeros(); 2]; 2];
+        for j in free..NP {
+            let mut e = Params::zeros();
+            e[j] = h[j];
+            let m = self.apply(&e);
+            let kj = m.intrinsics.matrix();
+            let prj = m.quadrangle(0.0)[0];
+            for v in 0..2 {
+                for rim in 0..2 {
+                    let d = (m.rim_conic(&kj, v, rim)? - base[v][rim]) / h[j];
+                    let sym = [
+                        d[(0, 0)],
+                        d[(1, 1)],
+                        d[(2, 2)],
+                        0.5 * (d[(0, 1)] + d[(1, 0)]),
+                        0.5 * (d[(0, 2)] + d[(2, 0)]),
+                        0.5 * (d[(1, 2)] + d[(2, 1)]),
+                    ];
+                    for (col, x) in sym.into_iter().enumerate() {
+                        conic[v][rim][(j, col)] = x;
+                    }
+                }
+                let p = (m.project(v, &prj) - p0[v]) / h[j];
+                reference[v][0][j] = p.x;
+                reference[v][1][j] = p.y;
+            }
+        }
+        let finite = conic
+            .iter()
+            .flatten()
+            .all(|d| d.iter().all(|x| x.is_finite()))
+            && reference
+                .iter()
+                .flatten()
+                .all(|d| d.iter().all(|x| x.is_finite()));
+        finite.then_some(Derivatives {
+            base,
+            conic,
+            reference,
+        })
+    }
+
+    /// `JᵀJ` and `Jᵀr` of the residuals `r` (as [`Self::residuals`] returns them at
+    /// this model) over the unknowns `free..19`, without forming `J`: a rim contributes
+    /// `D (Σ w wᵀ) Dᵀ` and `D Σ rᵢ w` (`D` its conic's 19 × 6 derivatives).
+    fn normal_equations(
+        &self,
+        data: &[ViewData; 2],
+        r: &[f64],
+        h: &Params,
+        free: usize,
+    ) -> Option<(SMatrix<f64, NP, NP>, Params)> {
+        let d = self.derivatives(h, free)?;
+        let mut jtj = SMatrix::<f64, NP, NP>::zeros();
+        let mut jtr = Params::zeros();
+        let mut ri = r.iter();
+        for (v, view) in data.iter().enumerate() {
+            for (rim, pts) in view.rims.iter().enumerate() {
+                let mut s = SMatrix::<f64, 6, 6>::zeros();
+                let mut b = SVector::<f64, 6>::zeros();
+                for p in pts.iter() {
+                    let w = sampson_gradient(&d.base[v][rim], p);
+                    s.ger(1.0, &w, &w, 1.0);
+                    b.axpy(*ri.next()?, &w, 1.0);
+                }
+                let dc = &d.conic[v][rim];
+                jtj += dc * s * dc.transpose();
+                jtr += dc * b;
+            }
+            for g in &d.reference[v] {
+                jtj.ger(1.0, g, g, 1.0);
+                jtr.axpy(*ri.next()?, g, 1.0);
+            }
+        }
+        let ok = jtj.iter().chain(jtr.iter()).all(|x| x.is_finite());
+        ok.then_some((jtj, jtr))
+    }
+}
+
+/// The derivatives of [`CoaxialModel::derivatives`]: the conics at the model
+/// (`[view][rim]`), their symmetric entries `[c₀₀, c₁₁, c₂₂, c₀₁, c₀₂, c₁₂]` differenced
+/// by the unknowns (19 × 6), and the gradients of the two coordinates of `p_r`.
+struct Derivatives {
+    base: [[Matrix3<f64>; 2]; 2],
+    conic: [[SMatrix<f64, NP, 6>; 2]; 2],
+    reference: [[Params; 2]; 2],
+}
+
+/// The gradient of the Sampson distance `r = xᵀCx / (2 ‖(Cx)₁,₂‖)` of `p` with respect to
+/// the symmetric entries `[c₀₀, c₁₁, c₂₂, c₀₁, c₀₂, c₁₂]` of `c`: with `u = Cx`,
+/// `s = xᵀu`, `g = 2 ‖(u₀, u₁)‖`, `dr = aᵀ dC x` for `a = x / g − 4 s / g³ [u₀, u₁, 0]`.
+fn sampson_gradient(c: &Matrix3<f64>, p: &Vector2<f64>) -> SVector<f64, 6> {
+    let x = Vector3::new(p.x, p.y, 1.0);
+    let u = c * x;
+    let s = x.dot(&u);
+    let g = (2.0 * u.x.hypot(u.y)).max(f64::MIN_POSITIVE);
+    let f = 4.0 * s / (g * g * g);
+    let a = Vector3::new(x.x / g - f * u.x, x.y / g - f * u.y, x.z / g);
+    SVector::<f64, 6>::new(
+        a.x * x.x,
+        a.y * x.y,
+        a.z * x.z,
+        a.x * x.y + a.y * x.x,
+        a.x * x.z + a.z * x.x,
+        a.y * x.z + a.z * x.y,
+    )
+}
+
+/// The Sampson distance (px) of `p` to the conic `c`.
+fn sampson(c: &Matrix3<f64>, p: &Vector2<f64>) -> f64 {
+    let x = Vector3::new(p.x, p.y, 1.0);
+    let cx = c * x;
+    let grad = 2.0 * cx.x.hypot(cx.y);
+    x.dot(&cx) / grad.max(f64::MIN_POSITIVE)
 }
 
 fn sum_sq(r: &[f64]) -> f64 {
@@ -237,7 +370,6 @@ fn lm(start: &CoaxialModel, data: &[ViewData; 2], free: usize) -> Option<Refinem
         .sum();
     let mut r = Vec::with_capacity(n);
     let mut r_try = Vec::with_capacity(n);
-    let mut jac: Vec<Params> = vec![Params::zeros(); n];
     if !start.residuals(data, &mut r) {
         return None;
     }
@@ -248,24 +380,7 @@ fn lm(start: &CoaxialModel, data: &[ViewData; 2], free: usize) -> Option<Refinem
     let mut iterations = 0;
     for _ in 0..MAX_ITERATIONS {
         iterations += 1;
-        // Forward-difference Jacobian, one column per unknown.
-        let h = steps(&model);
-        for j in free..NP {
-            let mut e = Params::zeros();
-            e[j] = h[j];
-            if !model.apply(&e).residuals(data, &mut r_try) {
-                return None;
-            }
-            for (row, (a, b)) in jac.iter_mut().zip(r_try.iter().zip(&r)) {
-                row[j] = (a - b) / h[j];
-            }
-        }
-        let mut jtj = SMatrix::<f64, NP, NP>::zeros();
-        let mut jtr = Params::zeros();
-        for (row, ri) in jac.iter().zip(&r) {
-            jtj.ger(1.0, row, row, 1.0);
-            jtr.axpy(*ri, row, 1.0);
-        }
+        let (jtj, jtr) = model.normal_equations(data, &r, &steps(&model), free)?;
         let mut improved = false;
         while lambda < 1e12 {
             let mut a = jtj;
@@ -524,6 +639,75 @@ mod tests {
             Vector2::new(x.x + noise.sample(&mut rng), x.y + noise.sample(&mut rng))
         });
         (a, b, refs)
+    }
+
+    /// The semi-analytic Jacobian agrees with central differences (steps 10 h) of the
+    /// full residual vector, column by column relative to the column's largest entry,
+    /// at least as well as forward differences of the residuals (the first version).
+    #[test]
+    fn jacobian_matches_differences_of_the_residuals() {
+        let (m, _) = truth();
+        let (a, b, refs) = data(&m, 0.5, 3);
+        let d = [
+            ViewData {
+                rims: [&a[0], &a[1]],
+                reference: refs[0],
+            },
+            ViewData {
+                rims: [&b[0], &b[1]],
+                reference: refs[1],
+            },
+        ];
+        let mut start = m;
+        start.intrinsics.fx *= 1.02;
+        start.radii[0] *= 0.97;
+        let h = steps(&start);
+        let mut r = Vec::new();
+        assert!(start.residuals(&d, &mut r));
+        let der = start.derivatives(&h, 0).unwrap();
+        let mut jac = Vec::new();
+        for (v, view) in d.iter().enumerate() {
+            for (rim, pts) in view.rims.iter().enumerate() {
+                for p in pts.iter() {
+                    jac.push(der.conic[v][rim] * sampson_gradient(&der.base[v][rim], p));
+                }
+            }
+            jac.extend(der.reference[v]);
+        }
+        assert_eq!(jac.len(), r.len());
+        // The normal equations without J agree with those of the explicit rows.
+        let (jtj, jtr) = start.normal_equations(&d, &r, &h, 0).unwrap();
+        let mut jtj_rows = SMatrix::<f64, NP, NP>::zeros();
+        let mut jtr_rows = Params::zeros();
+        for (row, ri) in jac.iter().zip(&r) {
+            jtj_rows.ger(1.0, row, row, 1.0);
+            jtr_rows.axpy(*ri, row, 1.0);
+        }
+        assert!((jtj - jtj_rows).norm() <= 1e-9 * jtj_rows.norm());
+        assert!((jtr - jtr_rows).norm() <= 1e-9 * jtr_rows.norm());
+        let (mut rf, mut rp, mut rm) = (Vec::new(), Vec::new(), Vec::new());
+        for j in 0..NP {
+            let mut e = Params::zeros();
+            e[j] = h[j];
+            assert!(start.apply(&e).residuals(&d, &mut rf));
+            assert!(start.apply(&(e * 10.0)).residuals(&d, &mut rp));
+            assert!(start.apply(&(e * -10.0)).residuals(&d, &mut rm));
+            let central: Vec<f64> = rp
+                .iter()
+                .zip(&rm)
+                .map(|(a, b)| (a - b) / (20.0 * h[j]))
+                .collect();
+            let scale = central.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            let (mut new, mut old) = (0.0f64, 0.0f64);
+            for (i, row) in jac.iter().enumerate() {
+                new = new.max((row[j] - central[i]).abs() / scale);
+                old = old.max(((rf[i] - r[i]) / h[j] - central[i]).abs() / scale);
+            }
+            assert!(
+                new < 5e-3 && new <= old * 1.2 + 1e-6,
+                "column {j}: {new:e} (forward differences: {old:e})"
+            );
+        }
     }
 
     #[test]

@@ -44,6 +44,9 @@ pub struct CoaxialSensor {
     noise: Option<Normal<f64>>,
     rng: ChaCha8Rng,
     buffers: RimPoints,
+    /// `(cos φ_j, sin φ_j)` of the `points_per_rim` sample azimuths (rebuilt when
+    /// `points_per_rim` changes): the per-frame path evaluates no trigonometry.
+    azimuths: Vec<(f64, f64)>,
 }
 
 /// The measured (noisy) pixel points of `C₁` and `C₂`.
@@ -64,6 +67,7 @@ impl CoaxialSensor {
             noise: (sigma_px > 0.0).then(|| Normal::new(0.0, sigma_px).expect("finite sigma")),
             rng: ChaCha8Rng::seed_from_u64(seed),
             buffers: Default::default(),
+            azimuths: Vec::new(),
         }
     }
 
@@ -107,16 +111,23 @@ impl CoaxialSensor {
         let cft = target_from_camera.inverse();
         let c = nalgebra::Point3::from(target_from_camera.translation.vector);
         let mut conics = [Matrix3::zeros(); 2];
+        let n = self.points_per_rim;
+        if self.azimuths.len() != n {
+            self.azimuths = (0..n)
+                .map(|j| {
+                    let phi = std::f64::consts::TAU * j as f64 / n as f64;
+                    (phi.cos(), phi.sin())
+                })
+                .collect();
+        }
         for (rim, conic) in conics.iter_mut().enumerate() {
             let pts = &mut rims[rim];
             pts.clear();
-            let n = self.points_per_rim;
-            for j in 0..n {
-                let phi = std::f64::consts::TAU * j as f64 / n as f64;
-                if !self.target.rim_point_visible(rim, phi, &c) {
+            for &(cos, sin) in &self.azimuths {
+                if !self.target.rim_point_visible_cs(rim, cos, sin, &c) {
                     continue;
                 }
-                let x = self.target.circles[rim].point(phi);
+                let x = self.target.circles[rim].point_cs(cos, sin);
                 if let Some(px) = self
                     .camera
                     .project(&(cft * x))

@@ -25,11 +25,12 @@ pub struct Circle {
 impl Circle {
     /// The point of the circle at azimuth `phi` (rad) from the `x` axis of `T`.
     pub fn point(&self, phi: f64) -> Point3<f64> {
-        Point3::new(
-            self.radius * phi.cos(),
-            self.radius * phi.sin(),
-            self.height,
-        )
+        self.point_cs(phi.cos(), phi.sin())
+    }
+
+    /// [`Self::point`] from `cos φ`, `sin φ` (the sensor keeps a table of them).
+    pub fn point_cs(&self, cos: f64, sin: f64) -> Point3<f64> {
+        Point3::new(self.radius * cos, self.radius * sin, self.height)
     }
 
     /// The centre `O` on the axis.
@@ -84,18 +85,28 @@ impl CoaxialTarget {
         self.face_margin(which, phi, c) > 0.0
     }
 
+    /// [`Self::rim_point_visible`] from `cos φ`, `sin φ`.
+    pub fn rim_point_visible_cs(&self, which: usize, cos: f64, sin: f64, c: &Point3<f64>) -> bool {
+        self.face_margin_cs(which, cos, sin, c) > 0.0
+    }
+
     /// `max((C − X)·n_disc, (C − X)·n_lateral)`: positive when the rim point is seen.
     pub fn face_margin(&self, which: usize, phi: f64, c: &Point3<f64>) -> f64 {
+        self.face_margin_cs(which, phi.cos(), phi.sin(), c)
+    }
+
+    /// [`Self::face_margin`] from `cos φ`, `sin φ`.
+    pub fn face_margin_cs(&self, which: usize, cos: f64, sin: f64, c: &Point3<f64>) -> f64 {
         let this = self.circles[which];
         let other = self.circles[1 - which];
-        let x = this.point(phi);
+        let x = this.point_cs(cos, sin);
         let d = c - x;
         let dz = other.height - this.height;
         // Disc normal: away from the other circle.
         let cap = if dz > 0.0 { -d.z } else { d.z };
         // Lateral normal: outward radial, tilted by the slope of the profile.
         let slope = (other.radius - this.radius) / dz;
-        let lateral = Vector3::new(phi.cos(), phi.sin(), -slope).dot(&d);
+        let lateral = Vector3::new(cos, sin, -slope).dot(&d);
         cap.max(lateral)
     }
 
