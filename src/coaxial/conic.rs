@@ -213,7 +213,7 @@ pub fn fit_conic_direct(points: &[Vector2<f64>]) -> Result<Matrix3<f64>, ConicFi
     );
     let mut best: Option<(f64, Vector3<f64>)> = None;
     for lambda in real_eigenvalues(&m) {
-        let Some(a1) = null_vector(&(m - Matrix3::identity() * lambda)) else {
+        let Some(a1) = rank2_null_vector(&(m - Matrix3::identity() * lambda)) else {
             continue;
         };
         let cond = 4.0 * a1.x * a1.z - a1.y * a1.y;
@@ -241,6 +241,26 @@ pub fn fit_conic_direct(points: &[Vector2<f64>]) -> Result<Matrix3<f64>, ConicFi
     let c = s.transpose() * conditioned * s;
     let c = (c + c.transpose()) * 0.5;
     Ok(c / c.norm())
+}
+
+/// The null vector of a rank-2 matrix: the longest cross product of two of its rows
+/// (unit norm), or [`null_vector`] (SVD) when all three are short (rank ≤ 1 up to
+/// rounding). The per-frame ellipse fit calls it twice per rim.
+fn rank2_null_vector(a: &Matrix3<f64>) -> Option<Vector3<f64>> {
+    let (r0, r1, r2) = (
+        a.row(0).transpose(),
+        a.row(1).transpose(),
+        a.row(2).transpose(),
+    );
+    let best = [r0.cross(&r1), r1.cross(&r2), r2.cross(&r0)]
+        .into_iter()
+        .max_by(|x, y| x.norm_squared().total_cmp(&y.norm_squared()))?;
+    let n = best.norm();
+    if n.is_finite() && n > 1e-6 * a.norm_squared() {
+        Some(best / n)
+    } else {
+        null_vector(a)
+    }
 }
 
 /// The unit vector `x` minimizing `‖A x‖` (right singular vector of the smallest
