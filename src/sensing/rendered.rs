@@ -305,6 +305,7 @@ mod tests {
                 let err: Vec<f64> = m.iter().zip(&truth).map(|(a, b)| (a - b).norm()).collect();
                 let mean = err.iter().sum::<f64>() / err.len() as f64;
                 let max = err.iter().copied().fold(0.0, f64::max);
+                eprintln!("{path} {name}: mean {mean:.4} px, max {max:.4} px");
                 let grazing = path.contains("sim2") && name == "goal";
                 let (mean_bound, max_bound) = if grazing { (0.3, 0.3) } else { (0.05, 0.15) };
                 assert!(
