@@ -608,11 +608,12 @@ impl<'a> Runner<'a> {
             if let Some(step) = self.trace.last() {
                 let joints = self.platform.joint_states();
                 let links = self.platform.frame_chain();
+                let ellipses = sensor.ellipses();
                 let extras = StepExtras {
                     image: sensor.image(),
                     joints: joints.as_ref(),
                     links: &links,
-                    ..StepExtras::default()
+                    ellipses: &ellipses,
                 };
                 observer.on_step(step, &extras);
             }

@@ -469,12 +469,16 @@ fn robot_mcap_has_joints_the_link_frames_and_the_arm_in_the_scene() {
             "no transform to {frame}: {children:?}"
         );
     }
-    let cam = tf
-        .messages
-        .iter()
-        .find(|m| m["child_frame_id"] == "camera_optical")
-        .unwrap();
-    assert_eq!(cam["parent_frame_id"], "flange");
+    let parent_of = |child: &str| {
+        tf.messages
+            .iter()
+            .find(|m| m["child_frame_id"] == child)
+            .unwrap()["parent_frame_id"]
+            .clone()
+    };
+    assert_eq!(parent_of("camera_optical"), "flange");
+    assert_eq!(parent_of("link_2"), "link_1");
+    assert_eq!(parent_of("base_link"), "world");
     // The scene: the target and one entity per link with visuals, locked to the link.
     let scene = &log[topics::SCENE].messages[0];
     let entities = scene["entities"].as_array().unwrap();
@@ -500,5 +504,28 @@ fn coaxial_runs_are_recorded() {
         let l = log.get(topic).unwrap_or_else(|| panic!("no {topic}"));
         assert_eq!(l.messages.len(), steps, "{topic}");
         assert!(l.log_times.windows(2).all(|w| w[0] < w[1]), "{topic}");
+    }
+}
+
+/// With rendered sensing the recording carries the rendered camera image and the dots'
+/// fitted ellipses (36-point loops) in the annotations.
+#[test]
+fn rendered_runs_record_the_image_and_the_dots_ellipses() {
+    let mut s = Scenario::load(&scenario_path("sim1_planar.toml")).unwrap();
+    s.file.sensing.kind = servocell::sensing::SensingKind::Rendered;
+    let s = Scenario::from_file(s.file, &scenario_path("sim1_planar.toml")).unwrap();
+    let (output, files, _dir) = record(&s, "rendered", false);
+    assert_eq!(output.summary.status, Status::Converged);
+    let log = read_mcap(&files.mcap.unwrap().0);
+    let ann = &log[topics::ANNOTATIONS].messages;
+    assert_eq!(ann.len(), output.trace.len());
+    for a in ann.iter().step_by(100) {
+        let loops = a["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["points"].as_array().is_some_and(|v| v.len() == 36))
+            .count();
+        assert_eq!(loops, 4, "one ellipse per dot");
     }
 }

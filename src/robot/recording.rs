@@ -22,9 +22,11 @@ fn parent_of_base(model: &RobotModel) -> Option<FrameLink> {
     })
 }
 
-/// The frame chain of one step: every link's pose in W (the base frame), then the
-/// camera's optical frame on the tip by the hand-eye transform (4.3). Links are in
-/// the order of `links` (sorted names: a stable order for the recording).
+/// The frame tree of one step, as the URDF nests it: world → base → each link in its
+/// parent link's frame (`parent⁻¹ · link`, both poses in W) → … → flange, then the
+/// camera's optical frame on the tip by the hand-eye transform (4.3). A link whose
+/// parent is not among `links` hangs from the base frame. Links are in the order of
+/// `links` (sorted names: a stable order for the recording).
 pub fn frame_chain(
     model: &RobotModel,
     links: &[(String, Isometry3<f64>)],
@@ -35,15 +37,30 @@ pub fn frame_chain(
     } else {
         model.base_link.clone()
     };
+    let pose_of = |name: &str| links.iter().find(|(n, _)| n == name).map(|(_, p)| *p);
     let mut out: Vec<FrameLink> = parent_of_base(model).into_iter().collect();
     for (name, pose) in links {
         if name == &model.base_link {
             continue;
         }
+        let parent = model
+            .urdf
+            .joints
+            .iter()
+            .find(|j| &j.child.link == name)
+            .map(|j| j.parent.link.as_str())
+            .filter(|p| *p == model.base_link || pose_of(p).is_some());
+        let (parent_frame, parent_from_child) = match parent {
+            Some(p) if p != model.base_link => (
+                p.to_owned(),
+                pose_of(p).expect("filtered above").inverse() * pose,
+            ),
+            _ => (base_frame.clone(), *pose),
+        };
         out.push(FrameLink {
-            parent: base_frame.clone(),
+            parent: parent_frame,
             child: name.clone(),
-            parent_from_child: *pose,
+            parent_from_child,
         });
     }
     out.push(FrameLink {
@@ -157,18 +174,32 @@ mod tests {
     }
 
     #[test]
-    fn the_chain_ends_at_the_camera_on_the_tip() {
+    fn the_frames_nest_as_the_urdf_and_end_at_the_camera_on_the_tip() {
         let m = kr16();
+        let base = Isometry3::translation(0.0, 0.0, 0.0);
+        let l1 = Isometry3::translation(0.0, 0.0, 0.675);
+        let l2 = Isometry3::translation(0.26, 0.0, 0.675);
         let links = vec![
-            ("link_1".to_owned(), Isometry3::translation(0.0, 0.0, 0.675)),
-            ("flange".to_owned(), Isometry3::translation(1.0, 0.0, 1.0)),
+            ("base_link".to_owned(), base),
+            ("link_1".to_owned(), l1),
+            ("link_2".to_owned(), l2),
         ];
         let cam = Isometry3::translation(0.0, -0.07, 0.04);
         let chain = frame_chain(&m, &links, &cam);
-        assert_eq!(chain.len(), 3);
-        assert!(chain[..2].iter().all(|l| l.parent == WORLD_FRAME));
-        assert_eq!(chain[2].parent, "flange");
-        assert_eq!(chain[2].child, CAMERA_FRAME);
-        assert_eq!(chain[2].parent_from_child, cam);
+        let find = |c: &str| chain.iter().find(|l| l.child == c).unwrap();
+        assert_eq!(find("base_link").parent, WORLD_FRAME);
+        assert_eq!(find("link_1").parent, "base_link");
+        assert_eq!(find("link_2").parent, "link_1");
+        // Composing the tree gives back the poses in W.
+        let w_l2 = find("base_link").parent_from_child
+            * find("link_1").parent_from_child
+            * find("link_2").parent_from_child;
+        assert!((w_l2.translation.vector - l2.translation.vector).norm() < 1e-12);
+        let last = chain.last().unwrap();
+        assert_eq!(
+            (last.parent.as_str(), last.child.as_str()),
+            ("flange", CAMERA_FRAME)
+        );
+        assert_eq!(last.parent_from_child, cam);
     }
 }

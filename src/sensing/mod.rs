@@ -111,6 +111,12 @@ pub trait Sensor {
         None
     }
 
+    /// The ellipses fitted in the last image (the dots' image ellipses), for the
+    /// recordings' annotations.
+    fn ellipses(&self) -> Vec<crate::observe::ImageEllipse> {
+        Vec::new()
+    }
+
     /// Wall time spent so far drawing images and measuring them.
     fn busy(&self) -> SensorBusy {
         SensorBusy::default()

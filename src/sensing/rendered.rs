@@ -265,6 +265,20 @@ impl Sensor for RenderedSensor {
     fn busy(&self) -> SensorBusy {
         self.busy
     }
+
+    fn ellipses(&self) -> Vec<crate::observe::ImageEllipse> {
+        self.dots()
+            .iter()
+            .map(|d| {
+                let e = d.moment_ellipse();
+                crate::observe::ImageEllipse {
+                    center: [e.centre.x, e.centre.y],
+                    semi_axes: [e.semi_major, e.semi_minor],
+                    angle_rad: e.angle,
+                }
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]
