@@ -10,7 +10,7 @@ use std::path::Path;
 
 mod common;
 
-use common::{apply, edit};
+use common::{apply, cases, edit};
 use proptest::prelude::*;
 use servocell::scenario::Scenario;
 
@@ -25,13 +25,6 @@ fn shipped() -> Vec<String> {
         .collect();
     texts.sort();
     texts
-}
-
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
 }
 
 const TOKENS: &[&str] = &[

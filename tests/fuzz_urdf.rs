@@ -10,7 +10,7 @@ use std::path::Path;
 
 mod common;
 
-use common::{apply, edit};
+use common::{apply, cases, edit};
 use proptest::prelude::*;
 use servocell::robot::kinematics::Kinematics;
 use servocell::robot::model::RobotModel;
@@ -19,13 +19,6 @@ use servocell::robot::world::RobotWorld;
 fn urdf() -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf"))
         .unwrap()
-}
-
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
 }
 
 const TOKENS: &[&str] = &[

@@ -3,6 +3,14 @@
 
 use proptest::prelude::*;
 
+/// The number of cases: `PROPTEST_CASES` when set, else `default`.
+pub fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 #[derive(Debug, Clone)]
 pub enum Edit {
     Delete { at: usize, len: usize },
