@@ -125,12 +125,21 @@ pub trait RunObserver {
     fn on_start(&mut self, _context: &RunContext<'_>) {}
     /// After every control step, once its record is complete.
     fn on_step(&mut self, _step: &StepRecord, _extras: &StepExtras<'_>) {}
+    /// Whether `on_step` uses the [`StepExtras`] (the loop skips gathering the frame
+    /// chain, joint states and ellipses every step when no observer does).
+    fn wants_extras(&self) -> bool {
+        true
+    }
     /// Once, with the summary.
     fn on_end(&mut self, _summary: &Summary) {}
 }
 
 /// No observer.
-impl RunObserver for () {}
+impl RunObserver for () {
+    fn wants_extras(&self) -> bool {
+        false
+    }
+}
 
 /// Several observers, called in order.
 impl RunObserver for Vec<&mut dyn RunObserver> {
@@ -148,6 +157,9 @@ impl RunObserver for Vec<&mut dyn RunObserver> {
         for o in self.iter_mut() {
             o.on_end(summary);
         }
+    }
+    fn wants_extras(&self) -> bool {
+        self.iter().any(|o| o.wants_extras())
     }
 }
 

@@ -47,6 +47,10 @@ impl RunObserver for RunProgress {
             .set_length((ctx.scenario.stop().max_time_s * MS).round() as u64);
         self.bar.set_message(ctx.scenario.name.clone());
     }
+    fn wants_extras(&self) -> bool {
+        false
+    }
+
     fn on_step(&mut self, step: &StepRecord, _extras: &StepExtras<'_>) {
         self.bar.set_position((step.time_s * MS).round() as u64);
     }

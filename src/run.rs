@@ -606,16 +606,20 @@ impl<'a> Runner<'a> {
                 joints: self.platform.joint_sample(),
             });
             if let Some(step) = self.trace.last() {
-                let joints = self.platform.joint_states();
-                let links = self.platform.frame_chain();
-                let ellipses = sensor.ellipses();
-                let extras = StepExtras {
-                    image: sensor.image(),
-                    joints: joints.as_ref(),
-                    links: &links,
-                    ellipses: &ellipses,
-                };
-                observer.on_step(step, &extras);
+                if observer.wants_extras() {
+                    let joints = self.platform.joint_states();
+                    let links = self.platform.frame_chain();
+                    let ellipses = sensor.ellipses();
+                    let extras = StepExtras {
+                        image: sensor.image(),
+                        joints: joints.as_ref(),
+                        links: &links,
+                        ellipses: &ellipses,
+                    };
+                    observer.on_step(step, &extras);
+                } else {
+                    observer.on_step(step, &StepExtras::default());
+                }
             }
             let out = match out {
                 Ok(o) => o,

@@ -617,6 +617,24 @@ mod tests {
         [Vector2<f64>; 2],
     );
 
+    /// The two views of [`data`]'s rims and reference points.
+    fn views<'a>(
+        a: &'a [Vec<Vector2<f64>>; 2],
+        b: &'a [Vec<Vector2<f64>>; 2],
+        refs: &[Vector2<f64>; 2],
+    ) -> [ViewData<'a>; 2] {
+        [
+            ViewData {
+                rims: [&a[0], &a[1]],
+                reference: refs[0],
+            },
+            ViewData {
+                rims: [&b[0], &b[1]],
+                reference: refs[1],
+            },
+        ]
+    }
+
     fn data(m: &CoaxialModel, sigma: f64, seed: u64) -> Data {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let noise = Normal::new(0.0, sigma.max(1e-300)).unwrap();
@@ -648,16 +666,7 @@ mod tests {
     fn jacobian_matches_differences_of_the_residuals() {
         let (m, _) = truth();
         let (a, b, refs) = data(&m, 0.5, 3);
-        let d = [
-            ViewData {
-                rims: [&a[0], &a[1]],
-                reference: refs[0],
-            },
-            ViewData {
-                rims: [&b[0], &b[1]],
-                reference: refs[1],
-            },
-        ];
+        let d = views(&a, &b, &refs);
         let mut start = m;
         start.intrinsics.fx *= 1.02;
         start.radii[0] *= 0.97;
@@ -714,16 +723,7 @@ mod tests {
     fn exact_data_is_a_fixed_point_and_a_perturbed_start_returns_to_it() {
         let (m, _) = truth();
         let (a, b, refs) = data(&m, 0.0, 1);
-        let d = [
-            ViewData {
-                rims: [&a[0], &a[1]],
-                reference: refs[0],
-            },
-            ViewData {
-                rims: [&b[0], &b[1]],
-                reference: refs[1],
-            },
-        ];
+        let d = views(&a, &b, &refs);
         let mut start = m;
         start.intrinsics.fx *= 1.02;
         start.intrinsics.cy -= 5.0;
@@ -749,16 +749,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for seed in 0..10 {
             let (a, b, refs) = data(&m, 0.2, seed);
-            let d = [
-                ViewData {
-                    rims: [&a[0], &a[1]],
-                    reference: refs[0],
-                },
-                ViewData {
-                    rims: [&b[0], &b[1]],
-                    reference: refs[1],
-                },
-            ];
+            let d = views(&a, &b, &refs);
             let r = refine(&m, &d).unwrap();
             assert!((r.rms_px - 0.2).abs() < 0.05, "{}", r.rms_px);
             let k = r.model.intrinsics;
