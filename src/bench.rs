@@ -74,6 +74,12 @@ impl RunBench {
             per(t.control_s),
             per(t.platform_s)
         );
+        if t.sensing.region_frames > 0 {
+            out += &format!(
+                "\n  {} of {} frames read out as the tracked dots' regions only",
+                t.sensing.region_frames, t.sensing.frames
+            );
+        }
         out
     }
 }

@@ -275,6 +275,7 @@ pub fn run_observed(
         None => &mut projected_loop,
     };
     sensor.new_view();
+    sensor.set_whole_frames(observer.wants_extras());
     observer.on_start(&run.context(Some(&offline)));
     let before = sensor.busy();
     run.servo(&offline, sensor, observer);
@@ -283,6 +284,7 @@ pub fn run_observed(
         render_s: after.render_s - before.render_s,
         measure_s: after.measure_s - before.measure_s,
         frames: after.frames - before.frames,
+        region_frames: after.region_frames - before.region_frames,
     };
     run.timing.steps = run.steps;
     let summary = run.summary(Some(&offline), wall.elapsed().as_secs_f64());

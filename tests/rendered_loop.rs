@@ -97,3 +97,56 @@ fn a_point_driven_out_of_view_is_reported_by_name_and_frame() {
     let margin = u.min(v).min(639.0 - u).min(479.0 - v);
     assert!(margin < 40.0, "last seen {margin:.1} px from the border");
 }
+
+/// Counts the whole camera images the loop hands out.
+#[derive(Default)]
+struct ImageWatcher {
+    images: usize,
+    steps: usize,
+}
+
+impl servocell::observe::RunObserver for ImageWatcher {
+    fn on_step(
+        &mut self,
+        _step: &servocell::record::StepRecord,
+        extras: &servocell::observe::StepExtras<'_>,
+    ) {
+        self.steps += 1;
+        self.images += usize::from(extras.image.is_some());
+    }
+}
+
+/// Without an observer that looks at the images, tracked frames are drawn and read
+/// back only in the tracker's regions; with one, whole. The measurements of every step,
+/// and so the whole run, are identical.
+#[test]
+fn region_readout_measures_as_whole_frames() {
+    let _turn = turn();
+    let (text, path) = scenario_text("sim1_planar.toml");
+    let s = rendered(&text, &path);
+    let regions = run(&s, &RunOptions::default());
+    let mut watcher = ImageWatcher::default();
+    let whole = servocell::run::run_observed(&s, &RunOptions::default(), &mut watcher);
+    assert_eq!(
+        watcher.images, watcher.steps,
+        "every step has its whole image"
+    );
+    let (r, w) = (&regions.timing.sensing, &whole.timing.sensing);
+    assert_eq!(w.region_frames, 0);
+    // All tracked frames but the first (a new view) and rare whole-frame fallbacks.
+    assert!(
+        r.region_frames + 5 > r.frames,
+        "{} of {} frames as regions",
+        r.region_frames,
+        r.frames
+    );
+    assert_eq!(regions.trace.len(), whole.trace.len());
+    for (a, b) in regions.trace.iter().zip(&whole.trace) {
+        assert_eq!(a.measured_px, b.measured_px, "t = {:.3} s", a.time_s);
+    }
+    assert_eq!(regions.summary.status, Status::Converged);
+    assert_eq!(
+        regions.summary.final_error.translation_norm_mm,
+        whole.summary.final_error.translation_norm_mm
+    );
+}

@@ -23,6 +23,7 @@ use super::projection::clip_from_camera;
 use super::scene::{Rgb, Scene, MAX_BANDS, MAX_DOTS};
 use super::target::{OffscreenTarget, COLOUR_FORMAT, DEPTH_FORMAT};
 use crate::geometry::Camera;
+use crate::vision::Window;
 
 /// How frames are made.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -510,8 +511,15 @@ impl Renderer {
         ]
     }
 
-    /// Encode and submit the frame and the copy of its colour target.
-    fn submit(&mut self, scene: &GpuScene, target_from_camera: &Isometry3<f64>) {
+    /// Encode and submit the frame and the copy of its colour target: the whole frame,
+    /// or with `regions` only those rectangles (scissored draws, copies of the
+    /// rectangles; `false` when they do not fit the readback buffer, nothing submitted).
+    fn submit(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+        regions: Option<&[Window]>,
+    ) -> bool {
         let camera_from_target = target_from_camera.inverse();
         let light = camera_from_target.rotation * scene.light.direction;
         let frame = FrameUniform {
@@ -583,16 +591,35 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &self.frame_group, &[]);
-            for d in &scene.draws {
-                pass.set_pipeline(&self.pipelines[pipeline_index(d.topology, d.draw.params[0])]);
-                pass.set_bind_group(1, &d.group, &[]);
-                pass.set_vertex_buffer(0, d.vertices.slice(..));
-                pass.set_index_buffer(d.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..d.count, 0, 0..1);
+            let whole = [Window {
+                x0: 0,
+                y0: 0,
+                x1: self.target.width,
+                y1: self.target.height,
+            }];
+            for r in regions.unwrap_or(&whole) {
+                pass.set_scissor_rect(r.x0, r.y0, r.width(), r.height());
+                for d in &scene.draws {
+                    pass.set_pipeline(
+                        &self.pipelines[pipeline_index(d.topology, d.draw.params[0])],
+                    );
+                    pass.set_bind_group(1, &d.group, &[]);
+                    pass.set_vertex_buffer(0, d.vertices.slice(..));
+                    pass.set_index_buffer(d.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..d.count, 0, 0..1);
+                }
             }
         }
-        self.target.encode_copy(&mut encoder);
+        match regions {
+            None => self.target.encode_copy(&mut encoder),
+            Some(rects) => {
+                if !self.target.encode_copy_rects(&mut encoder, rects) {
+                    return false;
+                }
+            }
+        }
         queue.submit(std::iter::once(encoder.finish()));
+        true
     }
 
     /// Draw, read back and (with a lens) distort the colour frame into `self.rgb`.
@@ -601,7 +628,7 @@ impl Renderer {
         scene: &GpuScene,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<(), RenderError> {
-        self.submit(scene, target_from_camera);
+        self.submit(scene, target_from_camera, None);
         match &self.remap {
             None => self.target.read_into(&self.gpu.device, &mut self.rgb),
             Some(remap) => {
@@ -638,7 +665,7 @@ impl Renderer {
             luminance(&self.rgb, &mut self.grey);
         } else {
             // Straight from the mapped RGBA rows: no RGB intermediate.
-            self.submit(scene, target_from_camera);
+            self.submit(scene, target_from_camera, None);
             self.target
                 .read_grey_into(&self.gpu.device, &mut self.grey)?;
         }
@@ -646,6 +673,40 @@ impl Renderer {
             n.apply_grey(&mut self.grey);
         }
         Ok(&self.grey)
+    }
+
+    /// Whether [`Self::render_regions`] can draw parts of a frame: not with a lens (a
+    /// region of the image comes from a curved region of the pinhole raster) nor with
+    /// pixel noise (drawn in sequence over the whole frame).
+    pub fn draws_regions(&self) -> bool {
+        self.remap.is_none() && self.noise.is_none()
+    }
+
+    /// Only the rectangles `regions` of the grey frame [`Self::render`] would make
+    /// (a camera's region-of-interest readout): their pixels equal the whole frame's,
+    /// the others keep what an earlier frame left. Llvmpipe shades only the scissored
+    /// rectangles, so tracking a few dots costs a fraction of a frame. `None` when
+    /// [`Self::draws_regions`] is false or the rectangles do not fit the readback
+    /// buffer of a frame: render the whole frame then.
+    pub fn render_regions(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+        regions: &[Window],
+    ) -> Result<Option<&GrayImage>, RenderError> {
+        let (w, h) = (self.target.width, self.target.height);
+        let inside = regions
+            .iter()
+            .all(|r| r.x0 < r.x1 && r.y0 < r.y1 && r.x1 <= w && r.y1 <= h);
+        if !self.draws_regions() || !inside {
+            return Ok(None);
+        }
+        if !self.submit(scene, target_from_camera, Some(regions)) {
+            return Ok(None);
+        }
+        self.target
+            .read_grey_rects_into(&self.gpu.device, regions, &mut self.grey)?;
+        Ok(Some(&self.grey))
     }
 }
 

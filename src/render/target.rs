@@ -8,6 +8,7 @@ use std::sync::Arc;
 use image::{GrayImage, RgbImage};
 
 use super::device::RenderError;
+use crate::vision::Window;
 
 /// Colour format of the frames: linear 8-bit RGBA.
 pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
@@ -98,6 +99,88 @@ impl OffscreenTarget {
         );
     }
 
+    /// Record the copies of the rectangles `rects` of the colour texture, one after the
+    /// other in the readback buffer (each with its rows padded to 256 bytes).
+    /// `false` (nothing recorded) when they do not fit in the buffer of one whole frame.
+    pub fn encode_copy_rects(&self, encoder: &mut wgpu::CommandEncoder, rects: &[Window]) -> bool {
+        if self.rects_size(rects) > self.readback.size() {
+            return false;
+        }
+        let mut offset = 0;
+        for r in rects {
+            let row = Self::padded(r.width());
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &self.colour,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d {
+                        x: r.x0,
+                        y: r.y0,
+                        z: 0,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &self.readback,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset,
+                        bytes_per_row: Some(row),
+                        rows_per_image: Some(r.height()),
+                    },
+                },
+                wgpu::Extent3d {
+                    width: r.width(),
+                    height: r.height(),
+                    depth_or_array_layers: 1,
+                },
+            );
+            offset += row as u64 * r.height() as u64;
+        }
+        true
+    }
+
+    /// Bytes of the readback buffer that the copies of `rects` take.
+    fn rects_size(&self, rects: &[Window]) -> u64 {
+        rects
+            .iter()
+            .map(|r| Self::padded(r.width()) as u64 * r.height() as u64)
+            .sum()
+    }
+
+    /// The bytes of a row of `width` RGBA pixels, padded for a buffer copy.
+    fn padded(width: u32) -> u32 {
+        let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        (4 * width).div_ceil(align) * align
+    }
+
+    /// Wait for the copies of [`Self::encode_copy_rects`], then write the luminance of
+    /// those rectangles into `out` (its other pixels are left as they were).
+    pub fn read_grey_rects_into(
+        &self,
+        device: &wgpu::Device,
+        rects: &[Window],
+        out: &mut GrayImage,
+    ) -> Result<(), RenderError> {
+        debug_assert_eq!(out.dimensions(), (self.width, self.height));
+        let w = self.width as usize;
+        let dst: &mut [u8] = out;
+        self.with_mapped(device, self.rects_size(rects), |data| {
+            let mut offset = 0;
+            for r in rects {
+                let row = Self::padded(r.width()) as usize;
+                let n = r.width() as usize;
+                for (i, y) in (r.y0..r.y1).enumerate() {
+                    let src = &data[offset + i * row..][..4 * n];
+                    let start = y as usize * w + r.x0 as usize;
+                    for (g, p) in dst[start..][..n].iter_mut().zip(src.chunks_exact(4)) {
+                        *g = super::effects::luma(p[0], p[1], p[2]);
+                    }
+                }
+                offset += row * r.height() as usize;
+            }
+        })
+    }
+
     /// Wait for the copy, then unpack the padded RGBA rows into `out` (same size; its
     /// buffer is reused).
     pub fn read_into(&self, device: &wgpu::Device, out: &mut RgbImage) -> Result<(), RenderError> {
@@ -140,7 +223,26 @@ impl OffscreenTarget {
         device: &wgpu::Device,
         mut f: impl FnMut(usize, &[u8]),
     ) -> Result<(), RenderError> {
-        let slice = self.readback.slice(..);
+        let (w, row) = (self.width as usize, self.padded_row as usize);
+        self.with_mapped(device, self.readback.size(), |data| {
+            for r in 0..self.height as usize {
+                f(r, &data[r * row..][..4 * w]);
+            }
+        })
+    }
+
+    /// Map the first `size` bytes of the readback buffer (after the submitted copies)
+    /// and hand them to `f`.
+    fn with_mapped(
+        &self,
+        device: &wgpu::Device,
+        size: u64,
+        f: impl FnOnce(&[u8]),
+    ) -> Result<(), RenderError> {
+        if size == 0 {
+            return Ok(());
+        }
+        let slice = self.readback.slice(..size);
         // 0: pending, 1: mapped, 2: failed (an Arc clone, no allocation per frame).
         self.mapped.store(0, Ordering::SeqCst);
         let flag = self.mapped.clone();
@@ -162,10 +264,7 @@ impl OffscreenTarget {
             let data = slice
                 .get_mapped_range()
                 .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
-            let w = self.width as usize;
-            for row in 0..self.height as usize {
-                f(row, &data[row * self.padded_row as usize..][..4 * w]);
-            }
+            f(&data);
         }
         self.readback.unmap();
         Ok(())

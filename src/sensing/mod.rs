@@ -106,7 +106,13 @@ pub trait Sensor {
     /// last measurement and the next one: the planned motion `x_d(t_{k+1}) − x_d(t_k)`.
     fn expect_motion(&mut self, _motion_px: &[Vector2<f64>]) {}
 
-    /// The camera image of the last measurement, when the sensor has one.
+    /// Whether [`Self::image`] must give whole frames. When nobody looks at the images
+    /// (`false`), a camera may read out only the regions its tracking measures; the
+    /// measurements are the same either way.
+    fn set_whole_frames(&mut self, _whole: bool) {}
+
+    /// The camera image of the last measurement, when the sensor has one (and it is a
+    /// whole frame).
     fn image(&self) -> Option<CameraImage<'_>> {
         None
     }
@@ -133,4 +139,7 @@ pub struct SensorBusy {
     pub measure_s: f64,
     /// Measurements made.
     pub frames: u64,
+    /// Of those, frames read out as the tracker's regions only (see
+    /// [`Sensor::set_whole_frames`]).
+    pub region_frames: u64,
 }

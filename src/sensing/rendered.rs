@@ -9,7 +9,12 @@
 //! - The **following frames** are rendered in grey and tracked
 //!   ([`crate::vision::tracking`]): each dot is searched in a window around its
 //!   prediction (its last position moved by the planned image motion given by
-//!   [`Sensor::expect_motion`], else by its last motion).
+//!   [`Sensor::expect_motion`], else by its last motion). When no one looks at the
+//!   images ([`Sensor::set_whole_frames`]), only the tracker's windows are drawn and
+//!   read back, as a camera's region-of-interest readout; the pixels there are those of
+//!   the whole frame, so the measurements are identical (test
+//!   `region_readout_measures_as_whole_frames`). A search that must leave its region
+//!   (a dot cut by its window) takes the whole frame.
 //!
 //! The pixels returned are the measured (distorted, when the lens is) centroids; the
 //! loop undistorts and normalizes them with the camera model (§2.4.4.1), exactly as it
@@ -74,6 +79,10 @@ pub struct RenderedSensor {
     rgb: RgbImage,
     grey: GrayImage,
     busy: SensorBusy,
+    /// Whole frames wanted (else the tracker's regions only, when the renderer can).
+    whole_frames: bool,
+    /// The last frame holds only the tracker's regions.
+    partial: bool,
     /// The scenario's occluder (the scene's first extra mesh) and the time it is at.
     occluder: Option<super::Occluder>,
 }
@@ -100,6 +109,8 @@ impl RenderedSensor {
             rgb: RgbImage::new(w, h),
             grey: GrayImage::new(w, h),
             busy: SensorBusy::default(),
+            whole_frames: true,
+            partial: false,
             occluder: None,
         }
     }
@@ -216,30 +227,69 @@ impl Sensor for RenderedSensor {
         target_from_camera: &Isometry3<f64>,
     ) -> Result<Vec<Vector2<f64>>, SensingError> {
         self.busy.frames += 1;
-        if self.tracker.is_none() {
+        self.partial = false;
+        let Some(tracker) = self.tracker.as_mut() else {
             return self.detect_view(target_from_camera);
-        }
-        let start = Instant::now();
-        let grey = self
-            .renderer
-            .render(&self.scene, target_from_camera)
-            .map_err(Self::render_error)?;
-        self.grey.copy_from_slice(grey);
-        let rendered = Instant::now();
-        self.busy.render_s += (rendered - start).as_secs_f64();
-        let tracker = self.tracker.as_mut().expect("checked above");
+        };
         let prior = Prior {
             planned_motion: self.planned_motion.as_deref(),
             vanishing_line: None,
         };
-        let tracked = tracker
-            .track(&self.grey, &prior)
-            .map(|_| ())
-            .map_err(|e| e.lost);
+        let (w, h) = (self.grey.width(), self.grey.height());
+        let regions = if self.whole_frames || !self.renderer.draws_regions() {
+            None
+        } else {
+            tracker.regions(&prior, w, h)
+        };
+        let mut tracked = None;
+        if let Some(regions) = &regions {
+            let start = Instant::now();
+            let grey = self
+                .renderer
+                .render_regions(&self.scene, target_from_camera, regions)
+                .map_err(Self::render_error)?;
+            if let Some(grey) = grey {
+                // Tracked in the renderer's buffer: a partial frame is nobody's image.
+                let rendered = Instant::now();
+                self.busy.render_s += (rendered - start).as_secs_f64();
+                tracked = tracker
+                    .track_within(grey, &prior, Some(regions))
+                    .map(|t| t.map(|_| ()))
+                    .map_err(|e| e.lost)
+                    .transpose();
+                self.partial = tracked.is_some();
+                self.busy.region_frames += u64::from(self.partial);
+                self.busy.measure_s += rendered.elapsed().as_secs_f64();
+            }
+        }
+        let tracked = match tracked {
+            Some(t) => t,
+            None => {
+                let start = Instant::now();
+                let grey = self
+                    .renderer
+                    .render(&self.scene, target_from_camera)
+                    .map_err(Self::render_error)?;
+                self.grey.copy_from_slice(grey);
+                let rendered = Instant::now();
+                self.busy.render_s += (rendered - start).as_secs_f64();
+                let t = tracker
+                    .track(&self.grey, &prior)
+                    .map(|_| ())
+                    .map_err(|e| e.lost);
+                self.busy.measure_s += rendered.elapsed().as_secs_f64();
+                t
+            }
+        };
         self.planned_motion = None;
+        let start = Instant::now();
         let out = tracked.map(|()| self.centres());
-        self.busy.measure_s += rendered.elapsed().as_secs_f64();
+        self.busy.measure_s += start.elapsed().as_secs_f64();
         Ok(out?)
+    }
+
+    fn set_whole_frames(&mut self, whole: bool) {
+        self.whole_frames = whole;
     }
 
     fn set_time(&mut self, t_s: f64) {
@@ -259,7 +309,7 @@ impl Sensor for RenderedSensor {
     }
 
     fn image(&self) -> Option<CameraImage<'_>> {
-        Some(CameraImage::Gray(&self.grey))
+        (!self.partial).then_some(CameraImage::Gray(&self.grey))
     }
 
     fn busy(&self) -> SensorBusy {

@@ -49,6 +49,11 @@ impl Window {
         self.y1 - self.y0
     }
 
+    /// Whether `other` lies inside this window.
+    pub fn contains(&self, other: &Window) -> bool {
+        other.x0 >= self.x0 && other.y0 >= self.y0 && other.x1 <= self.x1 && other.y1 <= self.y1
+    }
+
     /// This window grown by `pad` pixels on every side, clipped to `outer`.
     pub fn padded(&self, pad: u32, outer: &Window) -> Self {
         Self {

@@ -137,20 +137,12 @@ impl Tracker {
     fn refine(
         detector: &mut DotDetector,
         candidates: &mut Vec<Dot>,
-        m: u32,
+        win: &Window,
         image: &GrayImage,
         d: Dot,
     ) -> Dot {
-        let (x0, y0, x1, y1) = d.bbox;
-        let full = Window::full(image);
-        let win = Window {
-            x0: x0.saturating_sub(m).max(full.x0),
-            y0: y0.saturating_sub(m).max(full.y0),
-            x1: (x1 + m).min(full.x1),
-            y1: (y1 + m).min(full.y1),
-        };
         candidates.clear();
-        detector.detect(image, &win, candidates);
+        detector.detect(image, win, candidates);
         candidates
             .iter()
             .filter(|c| !c.clipped || c.at_image_border)
@@ -164,14 +156,85 @@ impl Tracker {
             .unwrap_or(d)
     }
 
+    /// Where every feature is expected in the next frame.
+    fn predictions(&self, prior: &Prior<'_>) -> Vec<Vector2<f64>> {
+        self.tracks
+            .iter()
+            .enumerate()
+            .map(|(j, t)| match prior.planned_motion {
+                Some(m) => t.last + m[j],
+                None => t.last + (t.last - t.prev),
+            })
+            .collect()
+    }
+
+    /// Half-size of the first search window of track `t` predicted at `pred`.
+    fn half_window(&self, t: &Track, pred: Vector2<f64>) -> f64 {
+        let motion = (pred - t.last).norm();
+        (self.settings.window_radii * t.radius + motion).max(self.settings.min_half_window_px)
+    }
+
+    /// The pixels the next [`Self::track`] with `prior` reads, one rectangle per
+    /// feature in target order: the first search window around its prediction grown by
+    /// `refine_margin_px` (the dot found there is re-measured within that margin of its
+    /// box). A camera that reads out only these regions of interest
+    /// ([`crate::render::Renderer::render_regions`]) serves [`Self::track_within`];
+    /// `None` when a prediction leaves the image (the frame must be whole to report
+    /// it).
+    pub fn regions(&self, prior: &Prior<'_>, width: u32, height: u32) -> Option<Vec<Window>> {
+        let m = self.settings.refine_margin_px as f64;
+        self.predictions(prior)
+            .iter()
+            .zip(&self.tracks)
+            .map(|(&p, t)| {
+                let inside = p.x >= 0.0
+                    && p.y >= 0.0
+                    && p.x <= (width - 1) as f64
+                    && p.y <= (height - 1) as f64;
+                if !inside {
+                    return None;
+                }
+                Window::around(p.x, p.y, self.half_window(t, p) + m, width, height)
+            })
+            .collect()
+    }
+
     /// Track the next frame: the measured pixel of every feature, in target order.
     pub fn track(
         &mut self,
         image: &GrayImage,
         prior: &Prior<'_>,
     ) -> Result<&[Vector2<f64>], TrackingLost> {
-        self.frame += 1;
-        let frame = self.frame;
+        let tracked = self.track_within(image, prior, None)?;
+        Ok(tracked.expect("a whole frame holds every window"))
+    }
+
+    /// [`Self::track`] on a frame of which only the rectangles `rendered` (from
+    /// [`Self::regions`] with the same prior) are valid. `Ok(None)`, with the tracker
+    /// unchanged, when a search must leave them (a dot cut by its window is searched in
+    /// a larger one): track the whole frame then.
+    pub fn track_within(
+        &mut self,
+        image: &GrayImage,
+        prior: &Prior<'_>,
+        rendered: Option<&[Window]>,
+    ) -> Result<Option<&[Vector2<f64>]>, TrackingLost> {
+        let tracked = self.track_frame(image, prior, rendered);
+        if matches!(tracked, Ok(false)) {
+            return Ok(None);
+        }
+        tracked.map(|_| Some(self.measured.as_slice()))
+    }
+
+    /// One frame of tracking: `Ok(false)` (nothing changed) when a window leaves
+    /// `rendered`.
+    fn track_frame(
+        &mut self,
+        image: &GrayImage,
+        prior: &Prior<'_>,
+        rendered: Option<&[Window]>,
+    ) -> Result<bool, TrackingLost> {
+        let frame = self.frame + 1;
         let lost = |feature: usize, reason: LossReason| TrackingLost {
             frame,
             lost: FeatureLost { feature, reason },
@@ -180,29 +243,22 @@ impl Tracker {
         let inside = |p: Vector2<f64>| {
             p.x >= 0.0 && p.y >= 0.0 && p.x <= (w - 1) as f64 && p.y <= (h - 1) as f64
         };
-        let predictions: Vec<Vector2<f64>> = self
-            .tracks
-            .iter()
-            .enumerate()
-            .map(|(j, t)| match prior.planned_motion {
-                Some(m) => t.last + m[j],
-                None => t.last + (t.last - t.prev),
-            })
-            .collect();
+        let predictions = self.predictions(prior);
         self.chosen.clear();
         for (j, t) in self.tracks.iter().enumerate() {
             let pred = predictions[j];
             if !inside(pred) {
                 return Err(lost(j, LossReason::OutOfView));
             }
-            let motion = (pred - t.last).norm();
-            let mut half = (self.settings.window_radii * t.radius + motion)
-                .max(self.settings.min_half_window_px);
+            let mut half = self.half_window(t, pred);
             let mut found = None;
             for _attempt in 0..2 {
                 let Some(win) = Window::around(pred.x, pred.y, half, w, h) else {
                     return Err(lost(j, LossReason::OutOfView));
                 };
+                if rendered.is_some_and(|r| !r[j].contains(&win)) {
+                    return Ok(false);
+                }
                 self.candidates.clear();
                 self.detector.detect(image, &win, &mut self.candidates);
                 let best = self
@@ -265,10 +321,16 @@ impl Tracker {
             {
                 return Err(lost(j, LossReason::Merged));
             }
+            let (x0, y0, x1, y1) = d.bbox;
+            let m = self.settings.refine_margin_px;
+            let refine_window = Window { x0, y0, x1, y1 }.padded(m, &Window::full(image));
+            if rendered.is_some_and(|r| !r[j].contains(&refine_window)) {
+                return Ok(false);
+            }
             let d = Self::refine(
                 &mut self.detector,
                 &mut self.candidates,
-                self.settings.refine_margin_px,
+                &refine_window,
                 image,
                 d,
             );
@@ -286,6 +348,7 @@ impl Tracker {
                 None => d.centre,
             };
         }
-        Ok(&self.measured)
+        self.frame = frame;
+        Ok(true)
     }
 }
