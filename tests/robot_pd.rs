@@ -18,6 +18,7 @@ fn config() -> RobotConfig {
         damping_ratio: 1.0,
         pd_rate_hz: 100.0,
         physics_rate_hz: 1200.0,
+        solver_substeps: 1,
         dls: DlsSettings::default(),
         min_singular_value: 1e-3,
         limit_tolerance: 0.5f64.to_radians(),

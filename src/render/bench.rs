@@ -1,5 +1,7 @@
 //! `servocell bench render`: milliseconds per 640×480 frame including readback, for
-//! the planar board and the solid of revolution, with the adapter named.
+//! the planar board and the solid of revolution, and for the board read out only in the
+//! tracker's regions ([`Renderer::render_regions`]: four 81×81 windows, and one 9×9
+//! window for the fixed cost of a frame), with the adapter named.
 
 use std::time::Instant;
 
@@ -11,6 +13,7 @@ use super::renderer::{RenderSettings, Renderer};
 use super::scene::{Lathe, Scene};
 use super::world::look_at;
 use crate::geometry::{Camera, Intrinsics};
+use crate::vision::Window;
 
 /// Timing of one scene.
 #[derive(Debug, Clone, Serialize)]
@@ -65,7 +68,24 @@ pub fn bench_render(backend: BackendChoice, frames: u32) -> Result<RenderBench, 
         ),
     ];
     let mut out = Vec::new();
-    for (name, scene, at, up, dist) in scenes {
+    let whole = [None, None];
+    let planar = scenes[0].clone();
+    let region_runs = [
+        (
+            "planar board, 4 regions of 81×81 px around the dots",
+            40.0,
+            4,
+        ),
+        ("planar board, 1 region of 9×9 px (the fixed cost)", 4.0, 1),
+    ];
+    let runs = scenes
+        .into_iter()
+        .zip(whole)
+        .chain(region_runs.iter().map(|&(name, half, n)| {
+            let (_, scene, at, up, dist) = planar.clone();
+            ((name, scene, at, up, dist), Some((half, n)))
+        }));
+    for ((name, scene, at, up, dist), regions) in runs {
         let gpu = r.upload(&scene)?;
         let mut times = Vec::with_capacity(frames as usize);
         for i in 0..frames + 5 {
@@ -77,8 +97,23 @@ pub fn bench_render(backend: BackendChoice, frames: u32) -> Result<RenderBench, 
             ) + at.coords;
             let pose = look_at(&eye, &at, &up).expect("not parallel");
             let t = Instant::now();
-            let img = r.render(&gpu, &pose)?;
-            std::hint::black_box(img.as_raw()[0]);
+            match regions {
+                None => {
+                    let img = r.render(&gpu, &pose)?;
+                    std::hint::black_box(img.as_raw()[0]);
+                }
+                Some((half, n)) => {
+                    let windows: Vec<Window> = square[..n]
+                        .iter()
+                        .filter_map(|p| {
+                            let px = camera.project(&(pose.inverse() * p))?;
+                            Window::around(px.x, px.y, half, camera.width, camera.height)
+                        })
+                        .collect();
+                    let img = r.render_regions(&gpu, &pose, &windows)?;
+                    std::hint::black_box(img.map(|i| i.as_raw()[0]));
+                }
+            }
             if i >= 5 {
                 times.push(t.elapsed().as_secs_f64() * 1e3);
             }

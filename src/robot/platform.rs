@@ -33,6 +33,8 @@ pub struct RobotConfig {
     pub damping_ratio: f64,
     pub pd_rate_hz: f64,
     pub physics_rate_hz: f64,
+    /// Substeps of rapier's solver per physics step ([`RobotWorld::set_solver_substeps`]).
+    pub solver_substeps: usize,
     pub dls: DlsSettings,
     /// Below this smallest singular value of J the run ends as `kinematic_singularity`.
     pub min_singular_value: f64,
@@ -111,6 +113,7 @@ impl RobotPlatform {
         let kin = Kinematics::new(&cfg.model);
         let dynamics = DynamicsModel::new(&cfg.model);
         let mut world = RobotWorld::new(&cfg.model, &cfg.armature, cfg.physics_rate_hz)?;
+        world.set_solver_substeps(cfg.solver_substeps);
         let j = &cfg.model.joints;
         let lower = JointVector::from_iterator(j.iter().map(|j| j.lower));
         let upper = JointVector::from_iterator(j.iter().map(|j| j.upper));

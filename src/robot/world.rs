@@ -252,6 +252,16 @@ impl RobotWorld {
         self.torques
     }
 
+    /// Substeps per physics step: rapier's `num_solver_iterations` (default 4) are the
+    /// substeps of its TGS-soft solver, each integrating velocities and positions. The
+    /// arm has no contacts (self-contacts are off) and its joints are reduced
+    /// coordinates, so the only constraints are the joint limits; one substep at the
+    /// 1.2 kHz step integrates the 4 Hz joint loop with ample margin, at a third of the
+    /// time of four (`servocell bench run`).
+    pub fn set_solver_substeps(&mut self, n: usize) {
+        self.world.integration_parameters.num_solver_iterations = n.max(1);
+    }
+
     /// One physics step.
     pub fn step(&mut self) {
         self.world.step();

@@ -141,6 +141,9 @@ pub struct RobotSpec {
     pub pd_rate_hz: f64,
     #[serde(default = "default_physics_rate")]
     pub physics_rate_hz: f64,
+    /// Substeps of rapier's solver per physics step (its `num_solver_iterations`).
+    #[serde(default = "default_solver_substeps")]
+    pub solver_substeps: u32,
     #[serde(default = "default_min_sigma")]
     pub min_singular_value: f64,
     #[serde(default = "default_limit_tol")]
@@ -165,6 +168,9 @@ fn default_pd_rate() -> f64 {
 }
 fn default_physics_rate() -> f64 {
     1200.0
+}
+fn default_solver_substeps() -> u32 {
+    1
 }
 fn default_min_sigma() -> f64 {
     1e-3

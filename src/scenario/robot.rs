@@ -65,6 +65,13 @@ pub fn check_robot(
         & positive(errs, "robot.damping_ratio", spec.damping_ratio)
         & positive(errs, "robot.min_singular_value", spec.min_singular_value)
         & positive(errs, "robot.torque_saturation_s", spec.torque_saturation_s);
+    if !(1..=64).contains(&spec.solver_substeps) {
+        errs.push(fe(
+            "robot.solver_substeps",
+            format!("must be between 1 and 64, got {}", spec.solver_substeps),
+        ));
+        ok = false;
+    }
     if !(spec.limit_tolerance_deg.is_finite() && spec.limit_tolerance_deg >= 0.0) {
         errs.push(fe("robot.limit_tolerance_deg", "must be ≥ 0".into()));
         ok = false;
@@ -192,6 +199,7 @@ pub fn check_robot(
         damping_ratio: spec.damping_ratio,
         pd_rate_hz: spec.pd_rate_hz,
         physics_rate_hz: spec.physics_rate_hz,
+        solver_substeps: spec.solver_substeps as usize,
         dls: DlsSettings::default(),
         min_singular_value: spec.min_singular_value,
         limit_tolerance: spec.limit_tolerance_deg.to_radians(),
