@@ -1,7 +1,10 @@
-//! Connected-component labelling of a thresholded image window (two passes with a
-//! union–find table): the foreground (dots) with 8-connectivity, the background with
-//! 4-connectivity — the dual pair, so that every background component that does not
-//! reach the window's border is a *hole* of exactly one foreground component.
+//! Connected-component labelling of a thresholded image window (two passes over the
+//! rows' runs with a union–find table): the foreground (dots) with 8-connectivity, the
+//! background with 4-connectivity — the dual pair, so that every background component
+//! that does not reach the window's border is a *hole* of exactly one foreground
+//! component. Working on runs (maximal horizontal spans of one polarity) rather than
+//! pixels, the union–find and the statistics cost per run, not per pixel: a run's
+//! moments have closed forms.
 //!
 //! [`Labeller`] keeps its label and region buffers between calls: labelling a frame
 //! allocates nothing once the buffers have grown to the largest window seen.
@@ -108,20 +111,29 @@ impl Polarity {
 
 const NONE: u32 = u32::MAX;
 
+/// A maximal horizontal span `[a, b)` of one polarity in row `y` of the window.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    y: u32,
+    a: u32,
+    b: u32,
+    fg: bool,
+}
+
 /// Reusable labelling buffers.
 #[derive(Debug, Default, Clone)]
 pub struct Labeller {
     /// Region index of every pixel of the last window (row-major in the window).
     labels: Vec<u32>,
+    runs: Vec<Run>,
+    /// Union–find over the runs (a run's provisional label is its index).
     parent: Vec<u32>,
-    /// For each provisional background label: the provisional label of the foreground
-    /// pixel left of its first pixel (`NONE` at the window's left border).
+    /// For each background run: the foreground run left of it (`NONE` at the window's
+    /// left border).
     left_of: Vec<u32>,
     remap: Vec<u32>,
     regions: Vec<Region>,
     window: Option<Window>,
-    row_fg: Vec<bool>,
-    prev_fg: Vec<bool>,
 }
 
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
@@ -133,12 +145,20 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
-fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
+fn union(parent: &mut [u32], a: u32, b: u32) {
     let (ra, rb) = (find(parent, a), find(parent, b));
-    // The smaller label (the first pixel in raster order) stays the root.
+    // The smaller label (the first run in raster order) stays the root.
     let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
     parent[hi as usize] = lo;
-    lo
+}
+
+/// `Σ_{x=0}^{m} x²` (0 for `m < 0`).
+fn sum_squares(m: i64) -> i64 {
+    if m < 0 {
+        0
+    } else {
+        m * (m + 1) * (2 * m + 1) / 6
+    }
 }
 
 impl Labeller {
@@ -147,7 +167,8 @@ impl Labeller {
     }
 
     /// Label `window` of `image`, foreground by `polarity` and `threshold`. Returns the
-    /// regions (foreground and background); [`Self::region_at`] gives each pixel's.
+    /// regions (foreground and background) in the raster order of their first pixels;
+    /// [`Self::region_at`] gives each pixel's.
     pub fn label(
         &mut self,
         image: &GrayImage,
@@ -158,120 +179,115 @@ impl Labeller {
         let (w, h) = (window.width() as usize, window.height() as usize);
         let iw = image.width() as usize;
         let raw = image.as_raw();
-        self.labels.clear();
-        self.labels.resize(w * h, NONE);
+        self.runs.clear();
         self.parent.clear();
         self.left_of.clear();
-        let fg = |x: usize, y: usize| {
-            polarity.is_foreground(
-                raw[(y + window.y0 as usize) * iw + x + window.x0 as usize],
-                threshold,
-            )
-        };
-        // Pass 1: provisional labels; foreground 8-connected, background 4-connected.
-        let mut row_fg = std::mem::take(&mut self.row_fg);
-        let mut prev_fg = std::mem::take(&mut self.prev_fg);
-        row_fg.clear();
-        row_fg.resize(w, false);
-        prev_fg.clear();
-        prev_fg.resize(w, false);
-        for y in 0..h {
-            for (x, f) in row_fg.iter_mut().enumerate() {
-                *f = fg(x, y);
-            }
-            for x in 0..w {
-                let f = row_fg[x];
-                let mut label = NONE;
-                let mut join = |l: u32, parent: &mut Vec<u32>| {
-                    label = if label == NONE {
-                        find(parent, l)
-                    } else {
-                        union(parent, label, l)
-                    };
-                };
-                if x > 0 && row_fg[x - 1] == f {
-                    join(self.labels[y * w + x - 1], &mut self.parent);
-                }
-                if y > 0 {
-                    if prev_fg[x] == f {
-                        join(self.labels[(y - 1) * w + x], &mut self.parent);
-                    }
-                    if f {
-                        if x > 0 && prev_fg[x - 1] {
-                            join(self.labels[(y - 1) * w + x - 1], &mut self.parent);
-                        }
-                        if x + 1 < w && prev_fg[x + 1] {
-                            join(self.labels[(y - 1) * w + x + 1], &mut self.parent);
-                        }
-                    }
-                }
-                if label == NONE {
-                    label = self.parent.len() as u32;
-                    self.parent.push(label);
-                    self.left_of.push(if !f && x > 0 {
-                        self.labels[y * w + x - 1]
-                    } else {
-                        NONE
-                    });
-                }
-                self.labels[y * w + x] = label;
-            }
-            std::mem::swap(&mut row_fg, &mut prev_fg);
-        }
-        self.row_fg = row_fg;
-        self.prev_fg = prev_fg;
-        // Pass 2: compact region indices and statistics.
-        self.remap.clear();
-        self.remap.resize(self.parent.len(), NONE);
         self.regions.clear();
-        for y in 0..h {
-            for x in 0..w {
-                let i = y * w + x;
-                let root = find(&mut self.parent, self.labels[i]);
-                let mut r = self.remap[root as usize];
-                if r == NONE {
-                    r = self.regions.len() as u32;
-                    self.remap[root as usize] = r;
-                    let (px, py) = (x as u32 + window.x0, y as u32 + window.y0);
-                    self.regions.push(Region {
-                        foreground: fg(x, y),
-                        area: 0,
-                        bbox: Window {
-                            x0: px,
-                            y0: py,
-                            x1: px + 1,
-                            y1: py + 1,
-                        },
-                        touches_window: false,
-                        enclosing: None,
-                        holes: 0,
-                        hole_area: 0,
-                        moments: [0.0; 5],
-                    });
-                }
-                self.labels[i] = r;
-                let reg = &mut self.regions[r as usize];
-                let (px, py) = (x as u32 + window.x0, y as u32 + window.y0);
-                reg.area += 1;
-                reg.bbox.x0 = reg.bbox.x0.min(px);
-                reg.bbox.x1 = reg.bbox.x1.max(px + 1);
-                reg.bbox.y0 = reg.bbox.y0.min(py);
-                reg.bbox.y1 = reg.bbox.y1.max(py + 1);
-                if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
-                    reg.touches_window = true;
-                }
-                let (fx, fy) = (px as f64, py as f64);
-                let m = &mut reg.moments;
-                m[0] += fx;
-                m[1] += fy;
-                m[2] += fx * fx;
-                m[3] += fx * fy;
-                m[4] += fy * fy;
-            }
+        self.labels.clear();
+        self.window = Some(*window);
+        if w == 0 || h == 0 {
+            return &self.regions;
         }
-        // Holes: the root of a background component is its first pixel in raster
-        // order, whose left neighbour belongs to the enclosing foreground component.
-        for root in 0..self.parent.len() {
+        // Pass 1: the runs of every row, joined to the overlapping runs of the row above
+        // (foreground: 8-connected, also diagonally; background: 4-connected).
+        let mut prev = 0..0;
+        for y in 0..h {
+            let row = &raw[(y + window.y0 as usize) * iw + window.x0 as usize..][..w];
+            let first = self.runs.len();
+            let mut a = 0;
+            let mut fg = polarity.is_foreground(row[0], threshold);
+            for x in 1..=w {
+                let f = x < w && polarity.is_foreground(row[x], threshold);
+                if x < w && f == fg {
+                    continue;
+                }
+                let i = self.runs.len() as u32;
+                self.runs.push(Run {
+                    y: y as u32,
+                    a: a as u32,
+                    b: x as u32,
+                    fg,
+                });
+                self.parent.push(i);
+                self.left_of.push(if !fg && a > 0 { i - 1 } else { NONE });
+                a = x;
+                fg = f;
+            }
+            let current = first..self.runs.len();
+            // Two pointers over the row above.
+            let mut k = prev.start;
+            for i in current.clone() {
+                let r = self.runs[i];
+                let reach = u32::from(r.fg);
+                // Skip the runs above that end before this one can touch them.
+                while k < prev.end && self.runs[k].b + reach <= r.a {
+                    k += 1;
+                }
+                let mut j = k;
+                while j < prev.end && self.runs[j].a < r.b + reach {
+                    if self.runs[j].fg == r.fg {
+                        union(&mut self.parent, i as u32, j as u32);
+                    }
+                    j += 1;
+                }
+            }
+            prev = current;
+        }
+        // Pass 2: compact region indices (first run in raster order first), statistics
+        // from each run's closed-form sums, and every pixel's region.
+        self.labels.resize(w * h, NONE);
+        self.remap.clear();
+        self.remap.resize(self.runs.len(), NONE);
+        for i in 0..self.runs.len() {
+            let run = self.runs[i];
+            let root = find(&mut self.parent, i as u32);
+            let mut r = self.remap[root as usize];
+            let (x0, x1, py) = (run.a + window.x0, run.b + window.x0, run.y + window.y0);
+            if r == NONE {
+                r = self.regions.len() as u32;
+                self.remap[root as usize] = r;
+                self.regions.push(Region {
+                    foreground: run.fg,
+                    area: 0,
+                    bbox: Window {
+                        x0,
+                        y0: py,
+                        x1,
+                        y1: py + 1,
+                    },
+                    touches_window: false,
+                    enclosing: None,
+                    holes: 0,
+                    hole_area: 0,
+                    moments: [0.0; 5],
+                });
+            }
+            let start = run.y as usize * w;
+            self.labels[start + run.a as usize..start + run.b as usize].fill(r);
+            let reg = &mut self.regions[r as usize];
+            let n = run.b - run.a;
+            reg.area += n;
+            reg.bbox.x0 = reg.bbox.x0.min(x0);
+            reg.bbox.x1 = reg.bbox.x1.max(x1);
+            reg.bbox.y0 = reg.bbox.y0.min(py);
+            reg.bbox.y1 = reg.bbox.y1.max(py + 1);
+            if run.a == 0 || run.b as usize == w || run.y == 0 || run.y as usize + 1 == h {
+                reg.touches_window = true;
+            }
+            // Exact integer sums over the run's pixels x ∈ [x0, x1) of row py.
+            let (n, x0, x1, py) = (n as i64, x0 as i64, x1 as i64, py as i64);
+            let sx = n * (x0 + x1 - 1) / 2;
+            let sxx = sum_squares(x1 - 1) - sum_squares(x0 - 1);
+            let m = &mut reg.moments;
+            m[0] += sx as f64;
+            m[1] += (n * py) as f64;
+            m[2] += sxx as f64;
+            m[3] += (sx * py) as f64;
+            m[4] += (n * py * py) as f64;
+        }
+        // Holes: the root of a background component is its first run in raster order,
+        // whose left neighbour belongs to the enclosing foreground component.
+        for root in 0..self.runs.len() {
             let r = self.remap[root];
             if r == NONE || self.parent[root] != root as u32 {
                 continue;
@@ -355,5 +371,129 @@ mod tests {
         assert_eq!(regs.iter().filter(|r| !r.foreground).count(), 2);
         let hole = l.region_at(2, 2).unwrap();
         assert_eq!(regs[hole as usize].enclosing, l.region_at(1, 1));
+    }
+
+    /// Pixel-by-pixel flood fill, the definition the run labeller must reproduce:
+    /// regions in the raster order of their first pixel, foreground 8-connected,
+    /// background 4-connected, a hole enclosed by the region left of its first pixel.
+    fn flood_fill(im: &GrayImage, win: &Window, threshold: u8) -> (Vec<Region>, Vec<u32>) {
+        let (w, h) = (win.width() as i64, win.height() as i64);
+        let fg = |x: i64, y: i64| {
+            im.get_pixel((x + win.x0 as i64) as u32, (y + win.y0 as i64) as u32)[0] <= threshold
+        };
+        let mut labels = vec![NONE; (w * h) as usize];
+        let mut regions: Vec<Region> = Vec::new();
+        let mut firsts = Vec::new();
+        for y0 in 0..h {
+            for x0 in 0..w {
+                if labels[(y0 * w + x0) as usize] != NONE {
+                    continue;
+                }
+                let r = regions.len() as u32;
+                let f = fg(x0, y0);
+                let mut reg = Region {
+                    foreground: f,
+                    area: 0,
+                    bbox: Window {
+                        x0: u32::MAX,
+                        y0: u32::MAX,
+                        x1: 0,
+                        y1: 0,
+                    },
+                    touches_window: false,
+                    enclosing: None,
+                    holes: 0,
+                    hole_area: 0,
+                    moments: [0.0; 5],
+                };
+                let mut stack = vec![(x0, y0)];
+                labels[(y0 * w + x0) as usize] = r;
+                while let Some((x, y)) = stack.pop() {
+                    let (px, py) = ((x + win.x0 as i64) as u32, (y + win.y0 as i64) as u32);
+                    reg.area += 1;
+                    reg.bbox.x0 = reg.bbox.x0.min(px);
+                    reg.bbox.y0 = reg.bbox.y0.min(py);
+                    reg.bbox.x1 = reg.bbox.x1.max(px + 1);
+                    reg.bbox.y1 = reg.bbox.y1.max(py + 1);
+                    reg.touches_window |= x == 0 || y == 0 || x + 1 == w || y + 1 == h;
+                    let (fx, fy) = (px as f64, py as f64);
+                    for (m, v) in reg
+                        .moments
+                        .iter_mut()
+                        .zip([fx, fy, fx * fx, fx * fy, fy * fy])
+                    {
+                        *m += v;
+                    }
+                    for (dx, dy) in [
+                        (-1, 0),
+                        (1, 0),
+                        (0, -1),
+                        (0, 1),
+                        (-1, -1),
+                        (1, -1),
+                        (-1, 1),
+                        (1, 1),
+                    ] {
+                        if !f && dx != 0 && dy != 0 {
+                            continue;
+                        }
+                        let (nx, ny) = (x + dx, y + dy);
+                        if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                            continue;
+                        }
+                        let k = (ny * w + nx) as usize;
+                        if labels[k] == NONE && fg(nx, ny) == f {
+                            labels[k] = r;
+                            stack.push((nx, ny));
+                        }
+                    }
+                }
+                regions.push(reg);
+                firsts.push((x0, y0));
+            }
+        }
+        for r in 0..regions.len() {
+            let (x, y) = firsts[r];
+            if regions[r].foreground || regions[r].touches_window || x == 0 {
+                continue;
+            }
+            let outer = labels[(y * w + x - 1) as usize];
+            regions[r].enclosing = Some(outer);
+            let area = regions[r].area;
+            regions[outer as usize].holes += 1;
+            regions[outer as usize].hole_area += area;
+        }
+        (regions, labels)
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn runs_label_as_the_pixel_flood_fill(
+            w in 1u32..24,
+            h in 1u32..24,
+            density in 0.05f64..0.95,
+            seed in 0u64..u64::MAX,
+            win in (0u32..6, 0u32..6, 0u32..6, 0u32..6),
+        ) {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let im = GrayImage::from_fn(w, h, |_, _| image::Luma([if rng.random_bool(density) { 0 } else { 255 }]));
+            let window = Window {
+                x0: win.0.min(w - 1),
+                y0: win.1.min(h - 1),
+                x1: w - win.2.min(w - 1 - win.0.min(w - 1)),
+                y1: h - win.3.min(h - 1 - win.1.min(h - 1)),
+            };
+            let mut l = Labeller::new();
+            let regions = l.label(&im, &window, 128, Polarity::DarkOnLight).to_vec();
+            let (expected, labels) = flood_fill(&im, &window, 128);
+            proptest::prop_assert_eq!(&regions, &expected);
+            for y in window.y0..window.y1 {
+                for x in window.x0..window.x1 {
+                    let k = ((y - window.y0) * window.width() + x - window.x0) as usize;
+                    proptest::prop_assert_eq!(l.region_at(x, y), Some(labels[k]));
+                }
+            }
+        }
     }
 }
