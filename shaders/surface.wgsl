@@ -7,10 +7,11 @@
 // Materials (draw.params.x; each has its fragment entry point below):
 //   0  plain Lambertian surface
 //   1  planar board in z = 0 of the model frame, carrying analytic anti-aliased dots:
-//      each pixel's ray is intersected with the board plane exactly, and each dot's
-//      coverage is a box filter of width one pixel across its edge, using the exact
-//      Jacobian of the pixel → plane map (no MSAA, no screen-space derivatives); the
-//      dot flagged as marker (w = 1) is painted in draw.mark_colour
+//      each dot is its exact image ellipse (src/render/dot_image.rs, written every
+//      frame), its coverage a box filter one pixel wide across the edge from the
+//      first-order signed distance −f/|∇f| (no MSAA, no screen-space derivatives), or
+//      for a sliver thinner than a pixel the pixel's area inside the ellipse sampled
+//      n × n; the dot flagged as marker is painted in draw.mark_colour
 //   2  solid of revolution about the model z axis with painted bands (circles of
 //      constant z) and a reference mark (a disc about a 3D point)
 //   3  unlit colour (lines of the world view)
@@ -39,12 +40,15 @@ struct Draw {
 };
 
 const MAX_DOTS: u32 = 256u;
+// Lines per pixel of the sliver coverage (SLIVER_SAMPLES of src/render/dot_image.rs).
+const SLIVER_SAMPLES: u32 = 8u;
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(1) @binding(0) var<uniform> draw: Draw;
-// [0, 256): (x, y, radius, marker flag) of each dot, board plane coordinates;
-// [256, 512): each dot's screen box (u0, v0, u1, v1) in pixels, written every frame.
-@group(1) @binding(1) var<uniform> dots: array<vec4<f32>, 512>;
+// Written every frame, for dot i: [i] its screen box (u0, v0, u1, v1) in pixels;
+// [256 + i] its image ellipse's centre and A00, A01; [512 + i] A11, the weight of the
+// sliver coverage and the marker flag. Inside: (p − c)ᵀ A (p − c) < 1.
+@group(1) @binding(1) var<uniform> dots: array<vec4<f32>, 768>;
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
@@ -75,59 +79,65 @@ fn lambert(view_normal: vec3<f32>, view_pos: vec3<f32>) -> f32 {
 }
 
 // Coverage (0..1) of the union of the board's plain dots (x) and of its marker dot (y)
-// at the pixel `frag`.
-fn dot_coverage(frag: vec2<f32>) -> vec2<f32> {
+// at the pixel `frag`. `slivers` (a constant at each call, so that the compiler drops
+// the sliver coverage where it is false: a software rasterizer would otherwise run it
+// under a mask for every pixel) takes the sliver coverage of the dots weighted for it.
+fn dot_coverage(frag: vec2<f32>, slivers: bool) -> vec2<f32> {
     let count = min(u32(draw.params.y), MAX_DOTS);
     // Pixel centres at integer coordinates: framebuffer (i + 0.5) is pixel i.
     let pix = frag - vec2<f32>(0.5, 0.5);
-    // Most of the board is far from every dot: test the dots' screen boxes first.
-    var near_one = false;
-    for (var i = 0u; i < count; i = i + 1u) {
-        let b = dots[MAX_DOTS + i];
-        if (pix.x >= b.x && pix.x <= b.z && pix.y >= b.y && pix.y <= b.w) {
-            near_one = true;
-            break;
-        }
-    }
-    if (!near_one) {
-        return vec2<f32>(0.0, 0.0);
-    }
-    let kinv = mat3x3<f32>(frame.k_inv[0].xyz, frame.k_inv[1].xyz, frame.k_inv[2].xyz);
-    // Pixel centres at integer coordinates: framebuffer (i + 0.5) is pixel i.
-    let m = kinv * vec3<f32>(frag.x - 0.5, frag.y - 0.5, 1.0);
-    let mu = kinv[0];
-    let mv = kinv[1];
-    let r1 = draw.view_from_model[0].xyz;
-    let r2 = draw.view_from_model[1].xyz;
-    let n = draw.view_from_model[2].xyz;
-    let t = draw.view_from_model[3].xyz;
-    let nm = dot(n, m);
-    let lam = dot(n, t) / nm;
-    let p = lam * m - t;
-    let q = vec2<f32>(dot(r1, p), dot(r2, p));
-    // d(plane point)/du and /dv.
-    let dpu = lam * (mu - m * (dot(n, mu) / nm));
-    let dpv = lam * (mv - m * (dot(n, mv) / nm));
-    let qu = vec2<f32>(dot(r1, dpu), dot(r2, dpu));
-    let qv = vec2<f32>(dot(r1, dpv), dot(r2, dpv));
     var cov = vec2<f32>(0.0, 0.0);
     for (var i = 0u; i < count; i = i + 1u) {
-        let b = dots[MAX_DOTS + i];
+        let b = dots[i];
         if (pix.x < b.x || pix.x > b.z || pix.y < b.y || pix.y > b.w) {
             continue;
         }
-        let d = q - dots[i].xy;
-        let g = length(d);
-        let radius = dots[i].z;
-        // Far from this dot: skip the gradient.
-        if (g > 2.0 * radius + 4.0 * (length(qu) + length(qv))) {
+        let e0 = dots[MAX_DOTS + i];
+        let e1 = dots[2u * MAX_DOTS + i];
+        let d = pix - e0.xy;
+        let ad = vec2<f32>(e0.z * d.x + e0.w * d.y, e0.w * d.x + e1.x * d.y);
+        let f = dot(d, ad) - 1.0;
+        // First-order signed distance (pixels, > 0 inside); f is convex, so it never
+        // exceeds the true distance: below −√2/2 the pixel is wholly outside.
+        let sd = -f / max(2.0 * length(ad), 1e-20);
+        if (sd < -0.75) {
             continue;
         }
-        let dir = d / max(g, 1e-20);
-        let grad = length(vec2<f32>(dot(dir, qu), dot(dir, qv)));
-        let sd = (radius - g) / max(grad, 1e-20);
-        let c = clamp(0.5 + sd, 0.0, 1.0);
-        if (dots[i].w > 0.5) {
+        var c = clamp(0.5 + sd, 0.0, 1.0);
+        if (slivers && e1.y > 0.0) {
+            // A sliver: the pixel's area inside the ellipse by the midpoint rule over
+            // SLIVER_SAMPLES lines along the sliver, each line's chord exact (see
+            // src/render/dot_image.rs), blended with the first-order coverage by e1.y.
+            let along_x = e1.x >= e0.z;
+            var area = 0.0;
+            for (var k = 0u; k < SLIVER_SAMPLES; k = k + 1u) {
+                let s = (f32(k) + 0.5) / f32(SLIVER_SAMPLES) - 0.5;
+                // On the line at `along` (pixels from the centre, the sampled
+                // coordinate) the ellipse is qa t² + 2 qb t + qc < 0 in the other
+                // coordinate t; `across` is the pixel's centre in t.
+                var qa = e0.z;
+                var qs = e1.x;
+                var across = d.x;
+                var along = d.y + s;
+                if (along_x) {
+                    qa = e1.x;
+                    qs = e0.z;
+                    across = d.y;
+                    along = d.x + s;
+                }
+                let qb = e0.w * along;
+                let qc = qs * along * along - 1.0;
+                let disc = qb * qb - qa * qc;
+                if (disc > 0.0) {
+                    let r = sqrt(disc);
+                    let lo = (-qb - r) / qa - across;
+                    let hi = (-qb + r) / qa - across;
+                    area = area + max(0.0, min(hi, 0.5) - max(lo, -0.5));
+                }
+            }
+            c = mix(c, area / f32(SLIVER_SAMPLES), e1.y);
+        }
+        if (e1.z > 0.5) {
             cov.y = max(cov.y, c);
         } else {
             cov.x = max(cov.x, c);
@@ -151,14 +161,24 @@ fn fs_plain(in: VsOut) -> @location(0) vec4<f32> {
     return lit(draw.base_colour.rgb, in);
 }
 
-// Material 1: the planar board with its dots.
-@fragment
-fn fs_board(in: VsOut) -> @location(0) vec4<f32> {
+// Material 1: the planar board with its dots; `fs_board_slivers` when a dot of the
+// frame is a sliver.
+fn board(in: VsOut, slivers: bool) -> vec4<f32> {
     var colour = draw.base_colour.rgb;
-    let c = dot_coverage(in.clip.xy);
+    let c = dot_coverage(in.clip.xy, slivers);
     colour = mix(colour, draw.paint_colour.rgb, c.x);
     colour = mix(colour, draw.mark_colour.rgb, c.y);
     return lit(colour, in);
+}
+
+@fragment
+fn fs_board(in: VsOut) -> @location(0) vec4<f32> {
+    return board(in, false);
+}
+
+@fragment
+fn fs_board_slivers(in: VsOut) -> @location(0) vec4<f32> {
+    return board(in, true);
 }
 
 // Material 2: the solid of revolution with its bands and reference mark.

@@ -7,6 +7,7 @@
 
 pub mod bench;
 pub mod device;
+pub mod dot_image;
 pub mod effects;
 pub mod mesh;
 pub mod projection;

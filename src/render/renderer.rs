@@ -17,6 +17,7 @@ use image::{GrayImage, RgbImage};
 use nalgebra::{Isometry3, Matrix4};
 
 use super::device::{BackendChoice, Gpu, RenderError, RenderInfo};
+use super::dot_image::DotImage;
 use super::effects::{luminance, DistortionRemap, PixelNoise};
 use super::mesh::{Mesh, Topology};
 use super::projection::clip_from_camera;
@@ -53,16 +54,21 @@ impl Default for RenderSettings {
     }
 }
 
+/// Size of a board's dot uniforms: three `vec4` per dot (see `Renderer::dot_uniforms`).
+const DOT_UNIFORM_BYTES: u64 = (3 * 16 * MAX_DOTS) as u64;
+
 /// Materials of `shaders/surface.wgsl`.
 const MATERIAL_PLAIN: f32 = 0.0;
 const MATERIAL_BOARD: f32 = 1.0;
 const MATERIAL_LATHE: f32 = 2.0;
 const MATERIAL_UNLIT: f32 = 3.0;
 
-/// The pipeline of a draw: its material's fragment entry point (lines are unlit).
-fn pipeline_index(topology: Topology, material: f32) -> usize {
+/// The pipeline of a draw: its material's fragment entry point (lines are unlit); a
+/// board with a sliver among its dots in this frame has its own.
+fn pipeline_index(topology: Topology, material: f32, slivers: bool) -> usize {
     match topology {
         Topology::Lines => 4,
+        Topology::Triangles if slivers && material == MATERIAL_BOARD => 5,
         Topology::Triangles => (material.round() as usize).min(3),
     }
 }
@@ -105,9 +111,17 @@ struct GpuDraw {
     group: wgpu::BindGroup,
     target_from_model: Isometry3<f64>,
     draw: DrawUniform,
-    /// A board's dots (centre x, y and radius in the model plane) and their buffer,
-    /// whose second half receives each dot's screen box every frame.
-    dots: Option<(Vec<[f64; 3]>, wgpu::Buffer)>,
+    /// A board's dots (centre x, y and radius in the model plane), which is the
+    /// marker, and their buffer, which receives each dot's image every frame (see
+    /// [`Renderer::dot_uniforms`]).
+    dots: Option<BoardDots>,
+}
+
+/// The dots of a board draw.
+struct BoardDots {
+    dots: Vec<[f64; 3]>,
+    marker: Option<usize>,
+    buffer: wgpu::Buffer,
 }
 
 /// A scene uploaded to the GPU by [`Renderer::upload`]; draw it with the renderer that
@@ -155,8 +169,10 @@ pub struct Renderer {
     raw: RgbImage,
     rgb: RgbImage,
     grey: GrayImage,
-    /// The screen boxes of a board's dots (reused every frame).
-    boxes: Vec<[f32; 4]>,
+    /// The uniforms of a board's dots (reused every frame).
+    dot_slots: Vec<[f32; 4]>,
+    /// The pipeline of each draw of the frame (reused).
+    draw_pipelines: Vec<usize>,
 }
 
 impl Renderer {
@@ -272,6 +288,7 @@ impl Renderer {
             make_pipeline(tri, "fs_lathe"),
             make_pipeline(tri, "fs_unlit"),
             make_pipeline(wgpu::PrimitiveTopology::LineList, "fs_unlit"),
+            make_pipeline(tri, "fs_board_slivers"),
         ];
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
@@ -289,7 +306,7 @@ impl Renderer {
         });
         let no_dots = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("no dots"),
-            size: (2 * 16 * MAX_DOTS) as u64,
+            size: DOT_UNIFORM_BYTES,
             usage: wgpu::BufferUsages::UNIFORM,
             mapped_at_creation: false,
         });
@@ -305,7 +322,8 @@ impl Renderer {
             raw: RgbImage::new(raster.width, raster.height),
             rgb: RgbImage::new(camera.width, camera.height),
             grey: GrayImage::new(camera.width, camera.height),
-            boxes: Vec::with_capacity(MAX_DOTS),
+            dot_slots: Vec::with_capacity(3 * MAX_DOTS),
+            draw_pipelines: Vec::new(),
             noise: PixelNoise::new(settings.noise_levels, settings.seed),
             camera: camera.clone(),
             raster,
@@ -354,17 +372,17 @@ impl Renderer {
             d.paint_colour = rgba(board.dot_colour);
             d.mark_colour = rgba(board.marker_colour);
             d.params[1] = board.dots.len() as f32;
-            // Dots, then (filled each frame) their screen boxes.
-            let mut dots = vec![[0.0f32; 4]; 2 * MAX_DOTS];
-            for (j, (slot, dot)) in dots.iter_mut().zip(&board.dots).enumerate() {
-                *slot = [
-                    dot.centre.x as f32,
-                    dot.centre.y as f32,
-                    dot.radius as f32,
-                    if board.marker == Some(j) { 1.0 } else { 0.0 },
-                ];
-            }
-            draws.push(self.make_draw(&board.mesh(), Isometry3::identity(), d, Some(&dots)));
+            let dots: Vec<[f64; 3]> = board
+                .dots
+                .iter()
+                .map(|d| [d.centre.x, d.centre.y, d.radius])
+                .collect();
+            draws.push(self.make_draw(
+                &board.mesh(),
+                Isometry3::identity(),
+                d,
+                Some((dots, board.marker)),
+            ));
         }
         if let Some(lathe) = &scene.lathe {
             let mesh = lathe
@@ -405,7 +423,7 @@ impl Renderer {
         mesh: &Mesh,
         target_from_model: Isometry3<f64>,
         draw: DrawUniform,
-        dots: Option<&[[f32; 4]]>,
+        dots: Option<(Vec<[f64; 3]>, Option<usize>)>,
     ) -> GpuDraw {
         use wgpu::util::DeviceExt;
         let device = &self.gpu.device;
@@ -433,11 +451,12 @@ impl Renderer {
             contents: bytemuck::bytes_of(&draw),
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
-        let dots_buffer = dots.map(|d| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let dots_buffer = dots.as_ref().map(|_| {
+            device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("dots"),
-                contents: bytemuck::cast_slice(d),
+                size: DOT_UNIFORM_BYTES,
                 usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
             })
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -466,49 +485,54 @@ impl Renderer {
             group,
             target_from_model,
             draw,
-            dots: dots.zip(dots_buffer).map(|(d, b)| {
-                let n = draw.params[1] as usize;
-                (
-                    d[..n]
-                        .iter()
-                        .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
-                        .collect(),
-                    b,
-                )
-            }),
+            dots: dots
+                .zip(dots_buffer)
+                .map(|((dots, marker), buffer)| BoardDots {
+                    dots,
+                    marker,
+                    buffer,
+                }),
         }
     }
 
-    /// Draw the scene seen from `target_from_camera` and read it back into the RGB
-    /// buffer (before distortion and noise).
-    /// A conservative box (pixels, `[u0, v0, u1, v1]`) around the image of the dot
-    /// `(x, y, r)` of a board in z = 0 of its model frame: the projections of the
-    /// corners of the dot's bounding square (a convex quadrilateral containing the disc
-    /// projects to one containing its image) with a 2-pixel margin for the
-    /// anti-aliasing; the whole plane when a corner is not in front of the camera.
-    /// The shader evaluates the dot's coverage only inside its box.
-    fn screen_box(&self, view_from_model: &Isometry3<f64>, dot: &[f64; 3]) -> [f32; 4] {
-        let k = &self.raster.intrinsics;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            let p = view_from_model
-                * nalgebra::Point3::new(dot[0] + sx * dot[2], dot[1] + sy * dot[2], 0.0);
-            if p.z <= self.settings.near {
-                return [-1e9, -1e9, 1e9, 1e9];
+    /// The dots' uniforms for the frame ([`super::dot_image`]): for dot `i` of a board
+    /// in z = 0 of its model frame seen from `view_from_model`, slot `i` holds its
+    /// screen box `(u0, v0, u1, v1)` (empty: not drawn), slot `MAX_DOTS + i` the
+    /// ellipse's centre and `A₀₀, A₀₁`, slot `2 MAX_DOTS + i` `A₁₁`, the weight of the
+    /// sliver coverage and the marker flag. Returns whether a dot is (partly) a sliver.
+    fn dot_uniforms(
+        &self,
+        view_from_model: &Isometry3<f64>,
+        board: &BoardDots,
+        out: &mut Vec<[f32; 4]>,
+    ) -> bool {
+        let mut slivers = false;
+        out.clear();
+        out.resize(3 * MAX_DOTS, [0.0; 4]);
+        for (i, dot) in board.dots.iter().enumerate() {
+            let marker = if board.marker == Some(i) { 1.0 } else { 0.0 };
+            match DotImage::new(
+                &self.raster.intrinsics,
+                view_from_model,
+                dot,
+                self.settings.near,
+            ) {
+                Some(e) => {
+                    let sliver = e.sliver_weight();
+                    slivers |= sliver > 0.0;
+                    out[i] = e.bbox.map(|v| v as f32);
+                    out[MAX_DOTS + i] = [
+                        e.centre.x as f32,
+                        e.centre.y as f32,
+                        e.a[(0, 0)] as f32,
+                        e.a[(0, 1)] as f32,
+                    ];
+                    out[2 * MAX_DOTS + i] = [e.a[(1, 1)] as f32, sliver as f32, marker, 0.0];
+                }
+                None => out[i] = [1.0, 1.0, -1.0, -1.0],
             }
-            let (x, y) = (p.x / p.z, p.y / p.z);
-            let u = k.fx * x + k.skew * y + k.cx;
-            let v = k.fy * y + k.cy;
-            lo = [lo[0].min(u), lo[1].min(v)];
-            hi = [hi[0].max(u), hi[1].max(v)];
         }
-        let m = 2.0;
-        [
-            (lo[0] - m) as f32,
-            (lo[1] - m) as f32,
-            (hi[0] + m) as f32,
-            (hi[1] + m) as f32,
-        ]
+        slivers
     }
 
     /// Encode and submit the frame and the copy of its colour target: the whole frame,
@@ -540,19 +564,31 @@ impl Renderer {
         };
         let queue = &self.gpu.queue;
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        let mut pipelines = std::mem::take(&mut self.draw_pipelines);
+        pipelines.clear();
         for d in &scene.draws {
             let view_from_model = (camera_from_target * d.target_from_model).to_homogeneous();
             let mut u = d.draw;
             u.view_from_model = view_from_model.cast::<f32>().into();
             queue.write_buffer(&d.uniform, 0, bytemuck::bytes_of(&u));
-            if let Some((dots, buffer)) = &d.dots {
+            let mut slivers = false;
+            if let Some(board) = &d.dots {
                 let view_from_model = camera_from_target * d.target_from_model;
-                let mut boxes = std::mem::take(&mut self.boxes);
-                boxes.clear();
-                boxes.extend(dots.iter().map(|c| self.screen_box(&view_from_model, c)));
-                queue.write_buffer(buffer, (16 * MAX_DOTS) as u64, bytemuck::cast_slice(&boxes));
-                self.boxes = boxes;
+                let mut slots = std::mem::take(&mut self.dot_slots);
+                slivers = self.dot_uniforms(&view_from_model, board, &mut slots);
+                // The three slots of every dot, not the whole table.
+                let n = board.dots.len();
+                for k in 0..3 {
+                    let at = k * MAX_DOTS;
+                    queue.write_buffer(
+                        &board.buffer,
+                        (16 * at) as u64,
+                        bytemuck::cast_slice(&slots[at..at + n]),
+                    );
+                }
+                self.dot_slots = slots;
             }
+            pipelines.push(pipeline_index(d.topology, d.draw.params[0], slivers));
         }
         let mut encoder = self
             .gpu
@@ -599,10 +635,8 @@ impl Renderer {
             }];
             for r in regions.unwrap_or(&whole) {
                 pass.set_scissor_rect(r.x0, r.y0, r.width(), r.height());
-                for d in &scene.draws {
-                    pass.set_pipeline(
-                        &self.pipelines[pipeline_index(d.topology, d.draw.params[0])],
-                    );
+                for (d, &p) in scene.draws.iter().zip(&pipelines) {
+                    pass.set_pipeline(&self.pipelines[p]);
                     pass.set_bind_group(1, &d.group, &[]);
                     pass.set_vertex_buffer(0, d.vertices.slice(..));
                     pass.set_index_buffer(d.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -610,6 +644,7 @@ impl Renderer {
                 }
             }
         }
+        self.draw_pipelines = pipelines;
         match regions {
             None => self.target.encode_copy(&mut encoder),
             Some(rects) => {

@@ -54,6 +54,7 @@ impl Default for VisionSettings {
             min_area_px: 3.0,
             min_fill: 0.5,
             max_fill: 1.6,
+            weak_coverage: Some(0.25),
             ..DotSettings::default()
         };
         Self {
@@ -150,6 +151,9 @@ impl RenderedSensor {
     /// centroids when no vanishing line can be estimated.
     fn centres(&self) -> Vec<Vector2<f64>> {
         let dots = self.dots();
+        if std::env::var("DBG_NOCORR").is_ok() {
+            return dots.iter().map(|d| d.centre).collect();
+        }
         corrected_centres(self.layout.points(), dots, 2)
             .unwrap_or_else(|| dots.iter().map(|d| d.centre).collect())
     }
@@ -343,12 +347,11 @@ mod tests {
 
     /// Every view of the shipped planar scenarios: the labelled, measured dots lie
     /// where the analytic projection puts the points (issue 4: mean < 0.05 px, max <
-    /// 0.15 px). The exception is Simulation II's grazing goal view, whose dots are
-    /// imaged as slivers 0.8–0.9 px thick and 20–27 px long: there the error along the
-    /// sliver is bounded by 0.3 px (a pixel-grid effect of the sub-pixel thickness; the
-    /// perspective correction cannot apply, its four points being nearly collinear).
-    /// Without the perspective correction the initial views would be off by up to
-    /// 0.24 px.
+    /// 0.15 px), Simulation II's grazing goal view included (its dots are imaged as
+    /// slivers 0.8–0.9 px thick and 20–27 px long; the renderer samples their
+    /// coverage, [`crate::render::dot_image`]: with the first-order coverage of thicker
+    /// dots this view was off by 0.14 px on average, 0.24 px at most). Without the
+    /// perspective correction the initial views would be off by up to 0.24 px.
     #[test]
     fn views_of_the_shipped_scenarios_are_measured_at_the_projections() {
         for path in ["scenarios/sim1_planar.toml", "scenarios/sim2_planar.toml"] {
@@ -370,10 +373,8 @@ mod tests {
                 let mean = err.iter().sum::<f64>() / err.len() as f64;
                 let max = err.iter().copied().fold(0.0, f64::max);
                 eprintln!("{path} {name}: mean {mean:.4} px, max {max:.4} px");
-                let grazing = path.contains("sim2") && name == "goal";
-                let (mean_bound, max_bound) = if grazing { (0.3, 0.3) } else { (0.05, 0.15) };
                 assert!(
-                    mean < mean_bound && max < max_bound,
+                    mean < 0.05 && max < 0.15,
                     "{path} {name}: errors {err:.4?} px"
                 );
             }

@@ -79,6 +79,9 @@ pub struct Region {
     pub bbox: Window,
     /// The component reaches the border of the labelled window.
     pub touches_window: bool,
+    /// Some pixel passes the strong threshold of [`Labeller::label_hysteresis`] (for
+    /// [`Labeller::label`]: every foreground region).
+    pub strong: bool,
     /// For a hole (a background component inside the window): its foreground region.
     pub enclosing: Option<u32>,
     /// For a foreground component: number of holes and their total area.
@@ -118,6 +121,7 @@ struct Run {
     a: u32,
     b: u32,
     fg: bool,
+    strong: bool,
 }
 
 /// Reusable labelling buffers.
@@ -176,6 +180,22 @@ impl Labeller {
         threshold: u8,
         polarity: Polarity,
     ) -> &[Region] {
+        self.label_hysteresis(image, window, threshold, threshold, polarity)
+    }
+
+    /// [`Self::label`] with two thresholds: the foreground is every pixel past `weak`,
+    /// and [`Region::strong`] tells the regions holding a pixel past `strong` (a
+    /// hysteresis threshold, as in Canny's edge linking: a dot imaged as a sliver
+    /// thinner than a pixel, whose partly covered pixels fall short of the strong
+    /// threshold here and there, stays one region).
+    pub fn label_hysteresis(
+        &mut self,
+        image: &GrayImage,
+        window: &Window,
+        weak: u8,
+        strong: u8,
+        polarity: Polarity,
+    ) -> &[Region] {
         let (w, h) = (window.width() as usize, window.height() as usize);
         let iw = image.width() as usize;
         let raw = image.as_raw();
@@ -195,10 +215,12 @@ impl Labeller {
             let row = &raw[(y + window.y0 as usize) * iw + window.x0 as usize..][..w];
             let first = self.runs.len();
             let mut a = 0;
-            let mut fg = polarity.is_foreground(row[0], threshold);
+            let mut fg = polarity.is_foreground(row[0], weak);
+            let mut run_strong = polarity.is_foreground(row[0], strong);
             for x in 1..=w {
-                let f = x < w && polarity.is_foreground(row[x], threshold);
+                let f = x < w && polarity.is_foreground(row[x], weak);
                 if x < w && f == fg {
+                    run_strong |= f && polarity.is_foreground(row[x], strong);
                     continue;
                 }
                 let i = self.runs.len() as u32;
@@ -207,7 +229,9 @@ impl Labeller {
                     a: a as u32,
                     b: x as u32,
                     fg,
+                    strong: fg && run_strong,
                 });
+                run_strong = x < w && polarity.is_foreground(row[x], strong);
                 self.parent.push(i);
                 self.left_of.push(if !fg && a > 0 { i - 1 } else { NONE });
                 a = x;
@@ -256,6 +280,7 @@ impl Labeller {
                         y1: py + 1,
                     },
                     touches_window: false,
+                    strong: false,
                     enclosing: None,
                     holes: 0,
                     hole_area: 0,
@@ -267,6 +292,7 @@ impl Labeller {
             let reg = &mut self.regions[r as usize];
             let n = run.b - run.a;
             reg.area += n;
+            reg.strong |= run.strong;
             reg.bbox.x0 = reg.bbox.x0.min(x0);
             reg.bbox.x1 = reg.bbox.x1.max(x1);
             reg.bbox.y0 = reg.bbox.y0.min(py);
@@ -376,7 +402,12 @@ mod tests {
     /// Pixel-by-pixel flood fill, the definition the run labeller must reproduce:
     /// regions in the raster order of their first pixel, foreground 8-connected,
     /// background 4-connected, a hole enclosed by the region left of its first pixel.
-    fn flood_fill(im: &GrayImage, win: &Window, threshold: u8) -> (Vec<Region>, Vec<u32>) {
+    fn flood_fill(
+        im: &GrayImage,
+        win: &Window,
+        threshold: u8,
+        strong: u8,
+    ) -> (Vec<Region>, Vec<u32>) {
         let (w, h) = (win.width() as i64, win.height() as i64);
         let fg = |x: i64, y: i64| {
             im.get_pixel((x + win.x0 as i64) as u32, (y + win.y0 as i64) as u32)[0] <= threshold
@@ -401,6 +432,7 @@ mod tests {
                         y1: 0,
                     },
                     touches_window: false,
+                    strong: false,
                     enclosing: None,
                     holes: 0,
                     hole_area: 0,
@@ -411,6 +443,7 @@ mod tests {
                 while let Some((x, y)) = stack.pop() {
                     let (px, py) = ((x + win.x0 as i64) as u32, (y + win.y0 as i64) as u32);
                     reg.area += 1;
+                    reg.strong |= f && im.get_pixel(px, py)[0] <= strong;
                     reg.bbox.x0 = reg.bbox.x0.min(px);
                     reg.bbox.y0 = reg.bbox.y0.min(py);
                     reg.bbox.x1 = reg.bbox.x1.max(px + 1);
@@ -477,7 +510,14 @@ mod tests {
         ) {
             use rand::{Rng, SeedableRng};
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let im = GrayImage::from_fn(w, h, |_, _| image::Luma([if rng.random_bool(density) { 0 } else { 255 }]));
+            // Three levels: strong foreground, weak foreground, background.
+            let im = GrayImage::from_fn(w, h, |_, _| {
+                image::Luma([if rng.random_bool(density) {
+                    if rng.random_bool(0.5) { 0 } else { 100 }
+                } else {
+                    255
+                }])
+            });
             let window = Window {
                 x0: win.0.min(w - 1),
                 y0: win.1.min(h - 1),
@@ -485,8 +525,10 @@ mod tests {
                 y1: h - win.3.min(h - 1 - win.1.min(h - 1)),
             };
             let mut l = Labeller::new();
-            let regions = l.label(&im, &window, 128, Polarity::DarkOnLight).to_vec();
-            let (expected, labels) = flood_fill(&im, &window, 128);
+            let regions = l
+                .label_hysteresis(&im, &window, 128, 50, Polarity::DarkOnLight)
+                .to_vec();
+            let (expected, labels) = flood_fill(&im, &window, 128, 50);
             proptest::prop_assert_eq!(&regions, &expected);
             for y in window.y0..window.y1 {
                 for x in window.x0..window.x1 {

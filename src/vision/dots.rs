@@ -40,6 +40,12 @@ pub struct DotSettings {
     pub max_pad_px: u32,
     /// Least hole area (pixels) that makes a dot a marker.
     pub min_hole_px: u32,
+    /// Hysteresis: pixels covered at least this much (`w` below) belong to a dot when
+    /// they connect to pixels past Otsu's threshold
+    /// ([`Labeller::label_hysteresis`]), so that a sliver thinner than a pixel is not
+    /// cut into pieces where its coverage dips under one half. `None`: Otsu's
+    /// threshold alone.
+    pub weak_coverage: Option<f64>,
 }
 
 impl Default for DotSettings {
@@ -55,6 +61,7 @@ impl Default for DotSettings {
             pad_px: 2,
             max_pad_px: 5,
             min_hole_px: 2,
+            weak_coverage: None,
         }
     }
 }
@@ -140,8 +147,22 @@ impl DotDetector {
         if levels.contrast() < s.min_contrast {
             return None;
         }
+        let weak = match s.weak_coverage {
+            None => levels.threshold,
+            Some(c) => {
+                let (light, dark) = (levels.light as f64, levels.dark as f64);
+                match s.polarity {
+                    Polarity::DarkOnLight => {
+                        ((light - c * (light - dark)).floor() as u8).max(levels.threshold)
+                    }
+                    Polarity::LightOnDark => {
+                        ((dark + c * (light - dark)).ceil() as u8).min(levels.threshold)
+                    }
+                }
+            }
+        };
         self.labeller
-            .label(image, window, levels.threshold, s.polarity);
+            .label_hysteresis(image, window, weak, levels.threshold, s.polarity);
         let regions = self.labeller.regions();
         // Filled binary moments: each foreground region plus its holes.
         self.filled.clear();
@@ -163,7 +184,7 @@ impl DotDetector {
         let raw = image.as_raw();
         let iw = image.width() as usize;
         for (idx, r) in regions.iter().enumerate() {
-            if !r.foreground {
+            if !r.foreground || !r.strong {
                 continue;
             }
             let f = self.filled[idx];
@@ -199,7 +220,8 @@ impl DotDetector {
                 let own = labeller.region_at(x, y).unwrap_or(u32::MAX);
                 let oreg = regions.get(own as usize);
                 let mut w = match oreg {
-                    Some(o) if o.foreground && own as usize != idx => return None,
+                    // Another dot's pixels (a faint weak-only region weighs as background).
+                    Some(o) if o.foreground && o.strong && own as usize != idx => return None,
                     Some(o) if !o.foreground && o.enclosing == Some(idx as u32) => 1.0,
                     _ => {
                         let v = raw[y as usize * iw + x as usize] as f64;
