@@ -599,6 +599,12 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
     if let Some(v) = f.depth.measurement_noise_px {
         non_negative(errs, "depth.measurement_noise_px", v);
     }
+    positive(
+        errs,
+        "depth.model_check_memory_s",
+        f.depth.model_check_memory_s,
+    );
+    non_negative(errs, "depth.max_depth_bias", f.depth.max_depth_bias);
     positive(errs, "depth.min_depth", f.depth.min_depth);
     positive(errs, "depth.max_depth", f.depth.max_depth);
     if f.depth.min_depth.is_finite()
