@@ -350,6 +350,8 @@ fn run_coaxial_scenario(sc: &Scenario, task: &CoaxialTask) -> RunOutput {
                 })
                 .unwrap_or(f64::NAN),
             observable: true,
+            model_error: r.depth_model_error,
+            correction_withheld_s: r.depth_withheld_s,
         },
         lost_feature: None,
         steps: r.steps,
@@ -416,6 +418,9 @@ struct Runner<'a> {
     max_after_plan_px: f64,
     final_rms_px: f64,
     depth_estimates: Vec<f64>,
+    /// The depth filter's relative model error and withheld time (s).
+    depth_model_error: f64,
+    depth_withheld_s: f64,
     /// The adapter of `sensing = rendered`.
     render: Option<crate::render::RenderInfo>,
     timing: RunTiming,
@@ -437,6 +442,8 @@ impl<'a> Runner<'a> {
             max_after_plan_px: 0.0,
             final_rms_px: f64::NAN,
             depth_estimates: Vec::new(),
+            depth_model_error: f64::NAN,
+            depth_withheld_s: 0.0,
             render: None,
             timing: RunTiming::default(),
         }
@@ -561,6 +568,8 @@ impl<'a> Runner<'a> {
             if let Some(motion) = &previous {
                 depth.update(&x, motion, dt);
             }
+            self.depth_model_error = depth.relative_model_error();
+            self.depth_withheld_s = depth.withheld_updates() as f64 * dt;
             let (x_d, x_d_dot, s) = match plan {
                 Some(p) => (p.features(t), p.feature_velocities(t), p.time_law.s(t)),
                 None => (offline.goal_normalized.clone(), zero.clone(), 1.0),
@@ -755,6 +764,8 @@ impl<'a> Runner<'a> {
                 target_size_true_m,
                 final_depth_error_max_m: f64::NAN,
                 observable: false,
+                model_error: f64::NAN,
+                correction_withheld_s: 0.0,
             };
         };
         let rec = &o.reconstruction;
@@ -794,6 +805,8 @@ impl<'a> Runner<'a> {
             target_size_true_m,
             final_depth_error_max_m,
             observable,
+            model_error: self.depth_model_error,
+            correction_withheld_s: self.depth_withheld_s,
         }
     }
 }

@@ -126,6 +126,10 @@ pub struct CoaxialRun {
     pub max_tracking_px: f64,
     pub max_after_plan_px: f64,
     pub reached: Isometry3<f64>,
+    /// The depth filter's final relative model error and the time its model check
+    /// withheld the depth correction (s).
+    pub depth_model_error: f64,
+    pub depth_withheld_s: f64,
 }
 
 fn k_vec(k: &Intrinsics) -> [f64; 5] {
@@ -321,6 +325,8 @@ pub fn run_coaxial(task: &CoaxialTask, keep_trace: bool) -> CoaxialRun {
         max_tracking_px: 0.0,
         max_after_plan_px: 0.0,
         reached: task.target_from_initial,
+        depth_model_error: f64::NAN,
+        depth_withheld_s: 0.0,
     };
     let off = match offline(task) {
         Ok(o) => o,
@@ -475,6 +481,8 @@ fn servo(
         if let Some(motion) = &previous {
             depth.update(&x, motion, dt);
         }
+        out.depth_model_error = depth.relative_model_error();
+        out.depth_withheld_s = depth.withheld_updates() as f64 * dt;
         let (x_d, x_d_dot, s) = match &off.plan {
             Some(p) => {
                 let (s, s_dot) = (p.time_law.s(t), p.time_law.s_dot(t));

@@ -128,6 +128,11 @@ pub struct DepthSummary {
     pub final_depth_error_max_m: f64,
     /// Whether the camera translated enough for depth to be observable.
     pub observable: bool,
+    /// The depth filter's final estimate of the relative error `ε` of its motion model
+    /// (0: the innovations are white; e.g. 0.3 with a K 40 % off), `control/depth.rs`.
+    pub model_error: f64,
+    /// Time (s) during which the filter's model check withheld the depth correction.
+    pub correction_withheld_s: f64,
 }
 
 /// The feature that ended a run with `features_lost`.
