@@ -128,27 +128,61 @@ fn unreachable_goal_is_refused_with_the_field_and_the_reason() {
 }
 
 /// The root cause of the §6.2.4 divergence at 20–40 % (docs/results.md, "Coarse
-/// calibration"): with the table's K the measured normalized points disagree with the
-/// motion the encoders predict, the adaptive depth filter explains the disagreement by
-/// the depths, and one estimate runs to `depth.max_depth` (1000 m): the translational
-/// columns of (4.21) vanish and the commanded speed explodes. The shipped calib_20–40
-/// scenarios therefore keep the encoder-predicted depths (`[depth] adaptive = false`).
+/// calibration"): with the table's K the measured normalized points are an affine
+/// distortion of the true ones, so they disagree with the motion the encoders predict; a
+/// depth filter that trusts its motion model explains the disagreement by the depths and
+/// one estimate runs to `depth.max_depth` (1000 m): the translational columns of (4.21)
+/// vanish and the commanded speed explodes. `[depth] model_check = false` is that filter.
 #[test]
-fn calib_40_with_the_adaptive_depth_filter_diverges() {
+fn calib_40_without_the_model_check_diverges() {
     let path = scenario("robot_calib_40");
     let text = std::fs::read_to_string(&path).unwrap();
-    assert!(
-        text.contains("[depth]\nadaptive = false\n"),
-        "calib_40 layout changed"
-    );
-    let adaptive = text.replace("[depth]\nadaptive = false\n", "[depth]\nadaptive = true\n");
-    let s = Scenario::from_toml(&adaptive, &path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!text.contains("[depth]"), "calib_40 layout changed");
+    let unchecked = text.replace("[planner]", "[depth]\nmodel_check = false\n\n[planner]");
+    let s = Scenario::from_toml(&unchecked, &path).unwrap_or_else(|e| panic!("{e}"));
     let out = run(&s, &RunOptions::default());
     assert_eq!(
         out.summary.status,
         Status::Diverged,
         "{}",
         out.summary.status_detail
+    );
+}
+
+/// The shipped calib_40 runs the default adaptive filter: its model check finds the
+/// motion model off by tens of percent of the image motion and withholds the depth
+/// correction (after the first periods), while with the calibrated K (calib_00) it
+/// finds no model error and corrects the depths throughout (the scale of the
+/// reconstruction is then recovered).
+#[test]
+fn the_model_check_sees_the_calibration_error() {
+    let summary = |name: &str| {
+        let s = Scenario::load(&scenario(name)).unwrap_or_else(|e| panic!("{e}"));
+        assert!(s.depth().adaptive && s.depth().model_check, "{name}");
+        run(&s, &RunOptions::default()).summary
+    };
+    let off = summary("robot_calib_40");
+    let d = &off.depth;
+    assert!(d.model_error > 0.2, "calib_40: ε = {}", d.model_error);
+    assert!(
+        d.correction_withheld_s > 0.95 * off.sim_time_s,
+        "calib_40: withheld {} s of {} s",
+        d.correction_withheld_s,
+        off.sim_time_s
+    );
+    let good = summary("robot_calib_00");
+    let d = &good.depth;
+    assert_eq!(d.model_error, 0.0, "calib_00");
+    assert!(
+        d.correction_withheld_s < 0.05 * good.sim_time_s,
+        "calib_00: withheld {} s of {} s",
+        d.correction_withheld_s,
+        good.sim_time_s
+    );
+    assert!(
+        d.scale_error_percent.abs() < 1.0,
+        "calib_00: scale error {} %",
+        d.scale_error_percent
     );
 }
 

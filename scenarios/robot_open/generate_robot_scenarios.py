@@ -200,10 +200,9 @@ CALIB = [
     (30, (784.07, 784.13, 239.43, 139.70)),
     (40, (672.06, 672.11, 205.23, 119.74)),
 ]
-# §6.2.4 at 20–40 %: see docs/results.md ("Coarse calibration"): the adaptive depth
-# filter attributes the calibration error to the depths, so these runs keep the
-# depths predicted from the encoders.
-CALIB_DEPTH = {20: "adaptive = false", 30: "adaptive = false", 40: "adaptive = false"}
+# §6.2.4 runs with the default adaptive depth filter: its model check (control/depth.rs)
+# detects the calibration error and keeps it out of the depths; see docs/results.md
+# ("Coarse calibration").
 
 
 def fmt(v):
@@ -256,4 +255,4 @@ for pct, intr in CALIB:
           f"§6.2.4 coarse calibration, {pct} % error on K (controller and planner use the table's K; the renderer the true K).",
           True, K_INIT, K_GOAL,
           "The thesis lost the goal position of §6.2.4; its attitude is §6.2.1's goal, so this file uses §6.2.1's goal position (-0.9, -0.4, 0.8).",
-          intr, CALIB_DEPTH.get(pct))
+          intr)
