@@ -333,9 +333,9 @@ fn predict(
 /// A measured point carried over one period by the motion model.
 #[derive(Debug, Clone, Copy)]
 struct Transfer {
-    /// `h = ∂(x', y')/∂ρ = (t_xy − m' t_z)/q_z`: the translational flow of (4.21) over
-    /// the period, per unit inverse depth (its direction is the only one the depth
-    /// moves the point in).
+    /// Eq. (4.21): the translational columns `ρ [−1 0 x; 0 −1 y]` times `v`, integrated
+    /// over the period per unit inverse depth, `h = ∂(x', y')/∂ρ = (t_xy − m' t_z)/q_z`:
+    /// the only image direction in which the depth moves the point.
     depth_direction: Vector2<f64>,
     /// Predicted image displacement `Δm = m' − m`.
     displacement: Vector2<f64>,
@@ -370,6 +370,10 @@ fn transfer(
 
 /// The model check: whiteness test and size of the depth-unobservable innovations,
 /// pooled over the points, with exponential memory `λ = exp(−dt/memory)`.
+///
+/// Eq. (2.27) inverted with the controller's K̂ of (6.8) gives `m̂ = K̂⁻¹K m̃`; the
+/// prediction (4.19) is exact for `m̃` only, so with `K̂ ≠ K` its error is systematic and
+/// grows with the motion, while measurement noise is white.
 ///
 /// With `Π_k = I − ĥĥᵀ` the projector across the depth direction `h` of period `k` (all
 /// of the plane when `h = 0`, counted per image axis), `r_k = Π_k i_k` the innovation
