@@ -60,6 +60,10 @@ impl Default for VisionSettings {
         Self {
             tracker: TrackerSettings {
                 dots,
+                // The loop predicts each dot by its planned image motion, within a pixel
+                // or two: a window of 1.5 radii (plus the motion) holds it, and the
+                // regions drawn for tracking are then half the size of 2.5 radii'.
+                window_radii: 1.5,
                 ..TrackerSettings::default()
             },
             min_marker_excess: crate::vision::colour::MIN_MARKER_EXCESS,
