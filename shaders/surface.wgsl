@@ -18,8 +18,6 @@
 
 struct Frame {
     clip_from_view: mat4x4<f32>,
-    // Upper-left 3x3 (by columns) = K^-1 of the view camera.
-    k_inv: mat4x4<f32>,
     // Direction the light travels, in the view frame.
     light_dir: vec4<f32>,
     // x: ambient, y: diffuse.

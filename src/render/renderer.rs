@@ -77,7 +77,6 @@ fn pipeline_index(topology: Topology, material: f32, slivers: bool) -> usize {
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct FrameUniform {
     clip_from_view: [[f32; 4]; 4],
-    k_inv: [[f32; 4]; 4],
     light_dir: [f32; 4],
     light: [f32; 4],
 }
@@ -548,12 +547,6 @@ impl Renderer {
         let light = camera_from_target.rotation * scene.light.direction;
         let frame = FrameUniform {
             clip_from_view: self.clip.cast::<f32>().into(),
-            k_inv: {
-                let mut m = Matrix4::<f64>::zeros();
-                m.fixed_view_mut::<3, 3>(0, 0)
-                    .copy_from(&self.raster.intrinsics.inverse());
-                m.cast::<f32>().into()
-            },
             light_dir: [light.x as f32, light.y as f32, light.z as f32, 0.0],
             light: [
                 scene.light.ambient as f32,

@@ -217,10 +217,12 @@ impl Labeller {
             let mut a = 0;
             let mut fg = polarity.is_foreground(row[0], weak);
             let mut run_strong = polarity.is_foreground(row[0], strong);
+            // `x = w` (no pixel) closes the last run.
             for x in 1..=w {
-                let f = x < w && polarity.is_foreground(row[x], weak);
-                if x < w && f == fg {
-                    run_strong |= f && polarity.is_foreground(row[x], strong);
+                let v = row.get(x).copied();
+                let f = v.is_some_and(|v| polarity.is_foreground(v, weak));
+                if let Some(v) = v.filter(|_| f == fg) {
+                    run_strong |= f && polarity.is_foreground(v, strong);
                     continue;
                 }
                 let i = self.runs.len() as u32;
@@ -231,7 +233,7 @@ impl Labeller {
                     fg,
                     strong: fg && run_strong,
                 });
-                run_strong = x < w && polarity.is_foreground(row[x], strong);
+                run_strong = v.is_some_and(|v| polarity.is_foreground(v, strong));
                 self.parent.push(i);
                 self.left_of.push(if !fg && a > 0 { i - 1 } else { NONE });
                 a = x;
