@@ -91,6 +91,23 @@ pub struct Region {
     pub moments: [f64; 5],
 }
 
+impl Region {
+    /// A region of no pixels yet, with the bounding box `bbox` to grow from.
+    fn empty(foreground: bool, bbox: Window) -> Self {
+        Self {
+            foreground,
+            area: 0,
+            bbox,
+            touches_window: false,
+            strong: false,
+            enclosing: None,
+            holes: 0,
+            hole_area: 0,
+            moments: [0.0; 5],
+        }
+    }
+}
+
 /// Which pixels are foreground.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -272,22 +289,15 @@ impl Labeller {
             if r == NONE {
                 r = self.regions.len() as u32;
                 self.remap[root as usize] = r;
-                self.regions.push(Region {
-                    foreground: run.fg,
-                    area: 0,
-                    bbox: Window {
+                self.regions.push(Region::empty(
+                    run.fg,
+                    Window {
                         x0,
                         y0: py,
                         x1,
                         y1: py + 1,
                     },
-                    touches_window: false,
-                    strong: false,
-                    enclosing: None,
-                    holes: 0,
-                    hole_area: 0,
-                    moments: [0.0; 5],
-                });
+                ));
             }
             let start = run.y as usize * w;
             self.labels[start + run.a as usize..start + run.b as usize].fill(r);
@@ -424,22 +434,15 @@ mod tests {
                 }
                 let r = regions.len() as u32;
                 let f = fg(x0, y0);
-                let mut reg = Region {
-                    foreground: f,
-                    area: 0,
-                    bbox: Window {
+                let mut reg = Region::empty(
+                    f,
+                    Window {
                         x0: u32::MAX,
                         y0: u32::MAX,
                         x1: 0,
                         y1: 0,
                     },
-                    touches_window: false,
-                    strong: false,
-                    enclosing: None,
-                    holes: 0,
-                    hole_area: 0,
-                    moments: [0.0; 5],
-                };
+                );
                 let mut stack = vec![(x0, y0)];
                 labels[(y0 * w + x0) as usize] = r;
                 while let Some((x, y)) = stack.pop() {
