@@ -131,7 +131,7 @@ impl CoaxialSensor {
                 if let Some(px) = self
                     .camera
                     .project(&(cft * x))
-                    .filter(|px| self.camera.border_margin(*px) >= 0.0)
+                    .filter(|px| self.camera.contains(*px))
                 {
                     pts.push(px);
                 }
@@ -160,7 +160,7 @@ impl CoaxialSensor {
         let px = self
             .camera
             .project(&(cft * self.target.reference_point()))
-            .filter(|px| self.camera.border_margin(*px) >= 0.0)
+            .filter(|px| self.camera.contains(*px))
             .ok_or(CoaxialLost::Reference)?;
         let reference_px = self.noisy(px);
         Ok(CoaxialMeasurement {

@@ -1,6 +1,6 @@
 //! The IBVS control law with planning feed-forward, thesis §4.2.2.2.
 
-use nalgebra::{DMatrix, DVector, Vector2};
+use nalgebra::{DMatrix, DVector, Matrix6, Vector2, Vector6};
 
 use super::interaction::stacked_interaction;
 use crate::geometry::Twist;
@@ -94,7 +94,7 @@ impl IbvsLaw {
             rhs[2 * j + 1] = self.gain * e.y + x_d_dot[j].y;
         }
         let jac = stacked_interaction(x, depths);
-        let (twist, condition) = self.solve(&jac, &rhs)?;
+        let (twist, condition) = self.solve(jac, rhs)?;
         Ok(ControlOutput {
             twist,
             error,
@@ -102,12 +102,23 @@ impl IbvsLaw {
         })
     }
 
-    /// Least-squares solution `Ĵ⁺ b` through the SVD of `Ĵ`, which equals
-    /// `(ĴᵀĴ)⁻¹Ĵᵀ b` when `Ĵ` has full column rank, and is computed without forming
-    /// `ĴᵀĴ` (whose condition number is the square of `Ĵ`'s).
-    fn solve(&self, jac: &DMatrix<f64>, b: &DVector<f64>) -> Result<(Twist, f64), ControlError> {
-        let svd = jac.clone().svd(true, true);
-        let s = &svd.singular_values;
+    /// Least-squares solution `Ĵ⁺ b` through the QR factorization `Ĵ = QR`:
+    /// `x = R⁻¹ (Qᵀ b)₁…₆`, which equals `(ĴᵀĴ)⁻¹Ĵᵀ b` when `Ĵ` has full column rank and
+    /// is computed without forming `ĴᵀĴ` (whose condition number is the square of
+    /// `Ĵ`'s). `Q` is orthonormal, so `Ĵ` and the 6 × 6 `R` have the same singular values
+    /// and condition number (an SVD of `R`, fixed-size, rather than of the 2n × 6 `Ĵ`).
+    fn solve(&self, jac: DMatrix<f64>, mut b: DVector<f64>) -> Result<(Twist, f64), ControlError> {
+        if jac.ncols() != 6 || jac.nrows() < 6 || b.len() != jac.nrows() {
+            return Err(ControlError::InvalidInput(format!(
+                "a {}×{} interaction matrix for {} errors: the law needs at least 6 rows and 6 columns",
+                jac.nrows(),
+                jac.ncols(),
+                b.len()
+            )));
+        }
+        let qr = jac.qr();
+        let r: Matrix6<f64> = qr.r().fixed_view::<6, 6>(0, 0).into_owned();
+        let s = r.singular_values();
         let smax = s.max();
         let smin = s.min();
         let condition = if smin > 0.0 {
@@ -121,9 +132,11 @@ impl IbvsLaw {
                 limit: self.max_condition,
             });
         }
-        let sol = svd
-            .solve(b, 0.0)
-            .map_err(|e| ControlError::InvalidInput(format!("pseudo-inverse failed: {e}")))?;
+        qr.q_tr_mul(&mut b);
+        let qtb = Vector6::from_iterator(b.iter().take(6).copied());
+        let sol = r.solve_upper_triangular(&qtb).ok_or_else(|| {
+            ControlError::InvalidInput("the interaction matrix has a zero pivot".into())
+        })?;
         Ok((Twist::from_iterator(sol.iter().copied()), condition))
     }
 }
@@ -186,5 +199,29 @@ mod tests {
         let zero = vec![Vector2::zeros(); 4];
         let r = IbvsLaw::new(1.0).compute(&x, &x, &zero, &[1.0, 0.0, 1.0, 1.0]);
         assert!(matches!(r, Err(ControlError::InvalidInput(_))));
+    }
+
+    proptest::proptest! {
+        /// The QR solution and condition number equal the SVD pseudo-inverse's on the
+        /// interaction matrices of random points and depths.
+        #[test]
+        fn qr_least_squares_equals_the_pseudo_inverse(
+            pts in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5, 0.3f64..3.0), 4..8),
+            e in proptest::collection::vec(-0.1f64..0.1, 16),
+        ) {
+            let x: Vec<Vector2<f64>> = pts.iter().map(|p| Vector2::new(p.0, p.1)).collect();
+            let z: Vec<f64> = pts.iter().map(|p| p.2).collect();
+            let jac = stacked_interaction(&x, &z);
+            let b = DVector::from_iterator(jac.nrows(), e.iter().take(jac.nrows()).copied());
+            let svd = jac.clone().svd(true, true);
+            let cond = svd.singular_values.max() / svd.singular_values.min();
+            proptest::prop_assume!(cond < 1e6);
+            let expected = svd.solve(&b, 0.0).unwrap();
+            let (twist, condition) = IbvsLaw::new(1.0).solve(jac, b).unwrap();
+            proptest::prop_assert!((condition - cond).abs() <= 1e-8 * cond, "{condition} vs {cond}");
+            for k in 0..6 {
+                proptest::prop_assert!((twist[k] - expected[k]).abs() <= 1e-9 * (1.0 + expected.amax()) * cond);
+            }
+        }
     }
 }

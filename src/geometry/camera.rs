@@ -187,6 +187,14 @@ impl Camera {
             .min(p.y + 0.5)
             .min(h - 0.5 - p.y)
     }
+
+    /// Whether `p` is in the image (`border_margin(p) ≥ 0`; false for a NaN point), by
+    /// four comparisons: the test of every projected rim point.
+    #[inline]
+    pub fn contains(&self, p: Vector2<f64>) -> bool {
+        let (w, h) = (self.width as f64, self.height as f64);
+        p.x >= -0.5 && p.x <= w - 0.5 && p.y >= -0.5 && p.y <= h - 0.5
+    }
 }
 
 /// The homogeneous normalized point `m̃ = [x, y, 1]`.
@@ -256,6 +264,17 @@ mod tests {
         let p = cam.project(&Point3::new(0.0, 0.0, 2.0)).unwrap();
         assert_eq!(p, Vector2::new(323.0, 237.0));
         assert_eq!(cam.border_margin(Vector2::new(0.0, 100.0)), 0.5);
+    }
+
+    proptest! {
+        /// `contains` is `border_margin ≥ 0`, and rejects NaN.
+        #[test]
+        fn contains_is_a_nonnegative_margin(u in -5.0f64..650.0, v in -5.0f64..490.0) {
+            let cam = Camera { intrinsics: k61(), width: 640, height: 480, distortion: None };
+            let p = Vector2::new(u, v);
+            prop_assert_eq!(cam.contains(p), cam.border_margin(p) >= 0.0);
+            prop_assert!(!cam.contains(Vector2::new(f64::NAN, v)));
+        }
     }
 
     #[test]

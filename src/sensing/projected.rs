@@ -58,7 +58,7 @@ impl ProjectedSensor {
                     feature: j,
                     reason: LossReason::BehindCamera,
                 })?;
-                if self.camera.border_margin(px) < 0.0 {
+                if !self.camera.contains(px) {
                     return Err(FeatureLost {
                         feature: j,
                         reason: LossReason::OutOfView,

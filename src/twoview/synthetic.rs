@@ -92,7 +92,7 @@ pub fn project_all(
                 return None;
             }
             let p = cam.project(&pc)?;
-            (cam.border_margin(p) >= 0.0).then_some(p)
+            cam.contains(p).then_some(p)
         })
         .collect()
 }
