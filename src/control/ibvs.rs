@@ -37,7 +37,10 @@ pub struct ControlOutput {
     pub twist: Twist,
     /// `e = x_d − x`, normalized units, stacked as (4.23).
     pub error: DVector<f64>,
-    /// Condition number of `Ĵ` (ratio of its largest to smallest singular value).
+    /// Condition number of `Ĵ`: the Frobenius one `‖R‖_F ‖R⁻¹‖_F` of its QR factor
+    /// (between the 2-norm condition number, the ratio of the extreme singular values,
+    /// and 6 times it), or the 2-norm one itself when that bound exceeds
+    /// `max_condition`.
     pub condition: f64,
 }
 
@@ -118,13 +121,23 @@ impl IbvsLaw {
         }
         let qr = jac.qr();
         let r: Matrix6<f64> = qr.r().fixed_view::<6, 6>(0, 0).into_owned();
-        let s = r.singular_values();
-        let smax = s.max();
-        let smin = s.min();
-        let condition = if smin > 0.0 {
-            smax / smin
+        // κ_F = ‖R‖_F ‖R⁻¹‖_F bounds κ₂ from above (κ₂ ≤ κ_F ≤ 6 κ₂) for about a hundred
+        // flops (R⁻¹ by back substitution); only when it exceeds the limit does the
+        // exact κ₂ (an SVD of R, ten times the cost) decide.
+        let condition = match r.solve_upper_triangular(&Matrix6::identity()) {
+            Some(r_inv) => r.norm() * r_inv.norm(),
+            None => f64::INFINITY,
+        };
+        let condition = if condition > self.max_condition {
+            let s = r.singular_values();
+            let (smax, smin) = (s.max(), s.min());
+            if smin > 0.0 {
+                smax / smin
+            } else {
+                f64::INFINITY
+            }
         } else {
-            f64::INFINITY
+            condition
         };
         if condition.is_nan() || condition > self.max_condition {
             return Err(ControlError::Singular {
@@ -202,8 +215,9 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// The QR solution and condition number equal the SVD pseudo-inverse's on the
-        /// interaction matrices of random points and depths.
+        /// The QR solution equals the SVD pseudo-inverse's, and the reported condition
+        /// number bounds the 2-norm one within a factor 6, on the interaction matrices of
+        /// random points and depths.
         #[test]
         fn qr_least_squares_equals_the_pseudo_inverse(
             pts in proptest::collection::vec((-0.5f64..0.5, -0.5f64..0.5, 0.3f64..3.0), 4..8),
@@ -218,7 +232,10 @@ mod tests {
             proptest::prop_assume!(cond < 1e6);
             let expected = svd.solve(&b, 0.0).unwrap();
             let (twist, condition) = IbvsLaw::new(1.0).solve(jac, b).unwrap();
-            proptest::prop_assert!((condition - cond).abs() <= 1e-8 * cond, "{condition} vs {cond}");
+            proptest::prop_assert!(
+                condition >= cond * (1.0 - 1e-9) && condition <= 6.0 * cond,
+                "{condition} vs κ₂ = {cond}"
+            );
             for k in 0..6 {
                 proptest::prop_assert!((twist[k] - expected[k]).abs() <= 1e-9 * (1.0 + expected.amax()) * cond);
             }
