@@ -44,7 +44,7 @@ impl DotImage {
     /// The image of the disc `(x, y, radius)` in the plane z = 0 of a model frame seen
     /// from `view_from_model` (OpenCV optical frame), with intrinsics `k`. `None` when
     /// part of the disc is not in front of the plane `z = near` (its image is not an
-    /// ellipse then; the dot is not drawn).
+    /// ellipse then) or when it is seen edge on: the dot is not drawn.
     pub fn new(
         k: &Intrinsics,
         view_from_model: &Isometry3<f64>,
@@ -60,26 +60,29 @@ impl DotImage {
         }
         // H maps the dot's own plane coordinates (x', y', 1), centred on the dot and in
         // units of its radius, to pixels: the disc is x'² + y'² < 1, Q = diag(1, 1, −1).
+        // Its image is taken through the dual conic C* = H Q⁻¹ Hᵀ (no inverse of H, which
+        // is near singular when the view grazes the disc): normalized to C*₃₃ = 1 it is
+        // [[c cᵀ − M, c], [cᵀ, 1]] for the ellipse of centre c and (p − c)ᵀ M⁻¹ (p − c) < 1.
         let mut h = Matrix3::zeros();
         h.set_column(0, &(k.matrix() * r1 * r));
         h.set_column(1, &(k.matrix() * r2 * r));
         h.set_column(2, &(k.matrix() * centre.coords));
-        let h_inv = h.try_inverse()?;
-        let c = h_inv.transpose()
-            * Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, -1.0))
-            * h_inv;
-        let a = c.fixed_view::<2, 2>(0, 0).into_owned();
-        let b = Vector2::new(c[(0, 2)], c[(1, 2)]);
-        let a_inv = a.try_inverse()?;
-        let centre_px = -(a_inv * b);
-        let f0 = c[(2, 2)] - b.dot(&(a_inv * b));
-        // An ellipse (A positive definite) with its inside where f < 0.
-        if !(f0 < 0.0 && a[(0, 0)] > 0.0 && a.determinant() > 0.0) {
+        let dual =
+            h * Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, -1.0)) * h.transpose();
+        let w = dual[(2, 2)];
+        if !(w < 0.0) {
             return None;
         }
-        let a = a / -f0;
-        let a_inv = a_inv * -f0;
-        let (hu, hv) = (a_inv[(0, 0)].sqrt(), a_inv[(1, 1)].sqrt());
+        let dual = dual / w;
+        let centre_px = Vector2::new(dual[(0, 2)], dual[(1, 2)]);
+        let m_shape = centre_px * centre_px.transpose() - dual.fixed_view::<2, 2>(0, 0);
+        // A disc seen edge on (less than 10⁻⁴ px thick) has no area to draw.
+        let e = m_shape.symmetric_eigenvalues();
+        if !(e.min() > 1e-8) {
+            return None;
+        }
+        let a = m_shape.try_inverse()?;
+        let (hu, hv) = (m_shape[(0, 0)].sqrt(), m_shape[(1, 1)].sqrt());
         let m = BOX_MARGIN_PX;
         Some(Self {
             centre: centre_px,
@@ -129,8 +132,8 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// Every rim point of the disc projects onto the ellipse (f = 0), its centre
-        /// inside, and the box holds the rim.
+        /// Every rim point of the disc projects onto the ellipse (f = 1, within 10⁻⁷ px),
+        /// its centre inside, and the box holds the rim.
         #[test]
         fn the_ellipse_is_the_image_of_the_rim(
             tilt in -1.2f64..1.2, turn in -3.0f64..3.0, x in -0.2f64..0.2, y in -0.2f64..0.2,
@@ -149,8 +152,13 @@ mod tests {
                 let p = view * Point3::new(x + r * a.cos(), y + r * a.sin(), 0.0);
                 let px = project(&k, &p);
                 let d = px - e.centre;
-                let f = d.dot(&(e.a * d));
-                proptest::prop_assert!((f - 1.0).abs() < 1e-6, "f = {f}");
+                let ad = e.a * d;
+                // The rim point's distance (pixels, to first order) from the ellipse:
+                // |f − 1| / |∇f| (about 10⁻¹² px; through H⁻¹ instead of the dual conic,
+                // grazing views were off by up to 10⁻⁵ in f, edge-on ones by 90 px).
+                let f = d.dot(&ad);
+                let dist = (f - 1.0).abs() / (2.0 * ad.norm());
+                proptest::prop_assert!(dist < 1e-7, "f = {f}, {dist:e} px off");
                 proptest::prop_assert!(px.x > e.bbox[0] && px.x < e.bbox[2]);
                 proptest::prop_assert!(px.y > e.bbox[1] && px.y < e.bbox[3]);
             }
