@@ -70,7 +70,7 @@ impl DotImage {
         let dual =
             h * Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, -1.0)) * h.transpose();
         let w = dual[(2, 2)];
-        if !(w < 0.0) {
+        if w.is_nan() || w >= 0.0 {
             return None;
         }
         let dual = dual / w;
@@ -78,7 +78,7 @@ impl DotImage {
         let m_shape = centre_px * centre_px.transpose() - dual.fixed_view::<2, 2>(0, 0);
         // A disc seen edge on (less than 10⁻⁴ px thick) has no area to draw.
         let e = m_shape.symmetric_eigenvalues();
-        if !(e.min() > 1e-8) {
+        if e.min().is_nan() || e.min() <= 1e-8 {
             return None;
         }
         let a = m_shape.try_inverse()?;
