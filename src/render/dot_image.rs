@@ -1,7 +1,8 @@
 //! The image of a board dot as the shader draws it: the ellipse into which the pinhole
 //! camera maps the disc (thesis (2.6): a conic maps to `C' = H⁻ᵀ C H⁻¹` under the
-//! homography `H` of its plane), written about its centre and scaled so that the inside
-//! is `dᵀ A d < 1`, with its exact bounding box.
+//! homography `H` of its plane; computed as the dual `C'* = H C* Hᵀ`, which needs no
+//! inverse of `H`), written about its centre and scaled so that the inside is
+//! `dᵀ A d < 1`, with its exact bounding box.
 //!
 //! The fragment shader then needs a few multiply-adds per dot and pixel: the signed
 //! distance to the rim to first order, `−f/|∇f|` with `f = dᵀAd − 1` (a box filter one
