@@ -39,6 +39,8 @@ pub struct DotImage {
     pub a: Matrix2<f64>,
     /// `[u0, v0, u1, v1]`: the ellipse's bounding box grown by 2 pixels.
     pub bbox: [f64; 4],
+    /// The semi-minor axis (pixels): the square root of `A⁻¹`'s smaller eigenvalue.
+    semi_minor: f64,
 }
 
 impl DotImage {
@@ -88,6 +90,7 @@ impl DotImage {
         Some(Self {
             centre: centre_px,
             a,
+            semi_minor: e.min().sqrt(),
             bbox: [
                 centre_px.x - hu - m,
                 centre_px.y - hv - m,
@@ -99,8 +102,7 @@ impl DotImage {
 
     /// The semi-minor axis (pixels).
     pub fn semi_minor_px(&self) -> f64 {
-        let e = self.a.symmetric_eigenvalues();
-        1.0 / e.max().sqrt()
+        self.semi_minor
     }
 
     /// Weight of the sliver coverage against the first-order one: 0 above

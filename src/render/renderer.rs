@@ -506,7 +506,7 @@ impl Renderer {
         out: &mut Vec<[f32; 4]>,
     ) -> bool {
         let mut slivers = false;
-        out.clear();
+        // Sized once; the shader reads only the slots of the board's dots.
         out.resize(3 * MAX_DOTS, [0.0; 4]);
         for (i, dot) in board.dots.iter().enumerate() {
             let marker = if board.marker == Some(i) { 1.0 } else { 0.0 };
