@@ -6,7 +6,7 @@
 //! A conic is a symmetric 3×3 matrix `C` with `x̃ᵀ C x̃ = 0` for its points `x̃ = [u, v, 1]`
 //! (pixels); lines are homogeneous 3-vectors `l` with `lᵀ x̃ = 0`.
 
-use nalgebra::{Isometry3, Matrix3, SymmetricEigen, Vector2, Vector3, SVD};
+use nalgebra::{Isometry3, Matrix3, Vector2, Vector3, SVD};
 
 /// Iteration cap of the eigen and singular value routines.
 const MAX_ITER: usize = 10_000;
@@ -346,6 +346,60 @@ pub struct LinePair {
     pub vertex: Vector3<f64>,
 }
 
+/// The two real lines of a symmetric rank-2 conic `D` and their common point, in closed
+/// form. The nonzero eigenvalues `μ₁`, `μ₂` are nearly the roots of
+/// `μ² − tr(D) μ + c₂(D)` (`c₂` the sum of the principal 2×2 minors; the third
+/// eigenvalue is zero up to the rounding of the pencil's λ). The eigenvector `e₁` of the
+/// larger `|μ|` is the null vector of `D − μ₁I`, well separated from the others; in the
+/// plane orthogonal to it `D` is a 2×2 symmetric block, diagonalized by one Jacobi
+/// rotation, whose eigenvectors are the vertex `v` (the smaller `|μ|`) and `e₂`. Real
+/// lines need `μ₁μ₂ < 0`; they are `√μ₊ e₊ ± √−μ₋ e₋`. `None` for complex-conjugate
+/// lines or a rank ≤ 1 `D`.
+fn split_rank2(d: &Matrix3<f64>) -> Option<([Vector3<f64>; 2], Vector3<f64>)> {
+    let tr = d.trace();
+    let c2 = d[(0, 0)] * d[(1, 1)] - d[(0, 1)] * d[(1, 0)] + d[(0, 0)] * d[(2, 2)]
+        - d[(0, 2)] * d[(2, 0)]
+        + d[(1, 1)] * d[(2, 2)]
+        - d[(1, 2)] * d[(2, 1)];
+    if c2.is_nan() || c2 >= 0.0 {
+        return None;
+    }
+    let guess = 0.5 * (tr + tr.signum() * (tr * tr - 4.0 * c2).sqrt());
+    let e1 = rank2_null_vector(&(d - Matrix3::identity() * guess))?;
+    let mu1 = e1.dot(&(d * e1));
+    let seed = if e1.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u1 = e1.cross(&seed).normalize();
+    let u2 = e1.cross(&u1);
+    let (b00, b01, b11) = (u1.dot(&(d * u1)), u1.dot(&(d * u2)), u2.dot(&(d * u2)));
+    let theta = 0.5 * (2.0 * b01).atan2(b00 - b11);
+    let (s, c) = theta.sin_cos();
+    let (p, q) = (u1 * c + u2 * s, u2 * c - u1 * s);
+    let (mu_p, mu_q) = (
+        b00 * c * c + 2.0 * b01 * s * c + b11 * s * s,
+        b00 * s * s - 2.0 * b01 * s * c + b11 * c * c,
+    );
+    let ((mu2, e2), vertex) = if mu_p.abs() >= mu_q.abs() {
+        ((mu_p, p), q)
+    } else {
+        ((mu_q, q), p)
+    };
+    if mu2.is_nan() || mu1 * mu2 >= 0.0 {
+        return None;
+    }
+    let ((mu_pos, e_pos), (mu_neg, e_neg)) = if mu1 > 0.0 {
+        ((mu1, e1), (mu2, e2))
+    } else {
+        ((mu2, e2), (mu1, e1))
+    };
+    let a = e_pos * mu_pos.sqrt();
+    let b = e_neg * (-mu_neg).sqrt();
+    Some(([(a + b).normalize(), (a - b).normalize()], vertex))
+}
+
 /// The degenerate members of the pencil `C₁ − λ C₂` that are pairs of real lines.
 ///
 /// `det(C₁ − λ C₂) = det C₁ − λ tr(adj(C₁) C₂) + λ² tr(C₁ adj(C₂)) − λ³ det C₂`; for each
@@ -364,32 +418,13 @@ pub fn real_line_pairs(c1: &Matrix3<f64>, c2: &Matrix3<f64>) -> Vec<LinePair> {
     for lambda in cubic_real_roots(k3, k2, k1, k0) {
         let d = c1 - c2 * lambda;
         let d = (d + d.transpose()) * 0.5;
-        let Some(eig) = SymmetricEigen::try_new(d, f64::EPSILON, MAX_ITER) else {
-            continue;
-        };
-        let mut order = [0usize, 1, 2];
-        order.sort_by(|&a, &b| {
-            eig.eigenvalues[a]
-                .abs()
-                .total_cmp(&eig.eigenvalues[b].abs())
-        });
-        let vertex = eig.eigenvectors.column(order[0]).into_owned();
-        let (s_a, s_b) = (eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]);
-        if s_a * s_b >= 0.0 {
-            continue;
+        if let Some(pair) = split_rank2(&d) {
+            out.push(LinePair {
+                lambda,
+                lines: pair.0,
+                vertex: pair.1,
+            });
         }
-        let (pos, neg) = if s_a > 0.0 {
-            (order[1], order[2])
-        } else {
-            (order[2], order[1])
-        };
-        let e1 = eig.eigenvectors.column(pos) * eig.eigenvalues[pos].sqrt();
-        let e2 = eig.eigenvectors.column(neg) * (-eig.eigenvalues[neg]).sqrt();
-        out.push(LinePair {
-            lambda,
-            lines: [(e1 + e2).normalize(), (e1 - e2).normalize()],
-            vertex,
-        });
     }
     out
 }
@@ -397,6 +432,7 @@ pub fn real_line_pairs(c1: &Matrix3<f64>, c2: &Matrix3<f64>) -> Vec<LinePair> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
     use nalgebra::{Point3, Translation3, UnitQuaternion};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -542,6 +578,87 @@ mod tests {
                 );
             }
             other => panic!("{other:?}"),
+        }
+    }
+
+    /// Oracle for `split_rank2`: nalgebra's iterative symmetric eigen-solver.
+    fn split_by_eigen(d: &Matrix3<f64>) -> Option<([Vector3<f64>; 2], Vector3<f64>)> {
+        let eig = nalgebra::SymmetricEigen::new(*d);
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&a, &b| {
+            eig.eigenvalues[a]
+                .abs()
+                .total_cmp(&eig.eigenvalues[b].abs())
+        });
+        let (a, b) = (order[1], order[2]);
+        if eig.eigenvalues[a] * eig.eigenvalues[b] >= 0.0 {
+            return None;
+        }
+        let (pos, neg) = if eig.eigenvalues[a] > 0.0 {
+            (a, b)
+        } else {
+            (b, a)
+        };
+        let e1 = eig.eigenvectors.column(pos) * eig.eigenvalues[pos].sqrt();
+        let e2 = eig.eigenvectors.column(neg) * (-eig.eigenvalues[neg]).sqrt();
+        Some((
+            [(e1 + e2).normalize(), (e1 - e2).normalize()],
+            eig.eigenvectors.column(order[0]).into_owned(),
+        ))
+    }
+
+    proptest::proptest! {
+        /// Random rank-2 symmetric `D = μ₁ e₁e₁ᵀ + μ₂ e₂e₂ᵀ` (plus a rounding-sized third
+        /// eigenvalue), with `|μ₂/μ₁|` down to 1e-9 (a near-double line): the closed form
+        /// gives the eigen-solver's vertex and lines to the conditioning of the problem.
+        #[test]
+        fn split_rank2_matches_the_eigen_solver(
+            angles in proptest::array::uniform3(-3.2..3.2f64),
+            mu1 in 1e-3..1e4f64,
+            log_ratio in -9.0..0.0f64,
+            sign in proptest::bool::ANY,
+            eps in -1e-15..1e-15f64,
+        ) {
+            let r = nalgebra::Rotation3::from_euler_angles(angles[0], angles[1], angles[2]);
+            let mu2 = -mu1 * 10f64.powf(log_ratio);
+            let (mu1, mu2) = if sign { (mu1, mu2) } else { (-mu1, -mu2) };
+            let e = |i: usize| r.matrix().column(i).into_owned();
+            let d = e(0) * e(0).transpose() * mu1
+                + e(1) * e(1).transpose() * mu2
+                + e(2) * e(2).transpose() * (eps * mu1.abs());
+            let d = (d + d.transpose()) * 0.5;
+            let (lines, vertex) = split_rank2(&d).expect("a real pair");
+            let (want_lines, want_vertex) = split_by_eigen(&d).expect("a real pair");
+            // Eigenvector sensitivity: rounding of D over the gap |μ₂|.
+            let tol = 1e-13 * mu1.abs() / mu2.abs() + 1e-13;
+            proptest::prop_assert!(vertex.cross(&want_vertex).norm() < tol);
+            proptest::prop_assert!(vertex.cross(&e(2)).norm() < tol);
+            for l in lines {
+                let best = want_lines
+                    .iter()
+                    .map(|m| l.cross(m).norm())
+                    .fold(f64::INFINITY, f64::min);
+                proptest::prop_assert!(best < tol, "{l} vs {want_lines:?}");
+                // Each line passes through the vertex and is a factor of D.
+                proptest::prop_assert!(l.dot(&vertex).abs() < tol);
+            }
+            // D ∝ l₁l₂ᵀ + l₂l₁ᵀ.
+            let m = lines[0] * lines[1].transpose() + lines[1] * lines[0].transpose();
+            let k = (m.transpose() * d).trace() / m.norm_squared();
+            proptest::prop_assert!((m * k - d).norm() < 1e-12 * d.norm());
+        }
+
+        /// A definite block (two eigenvalues of one sign) is a complex-conjugate pair.
+        #[test]
+        fn split_rank2_rejects_complex_pairs(
+            angles in proptest::array::uniform3(-3.2..3.2f64),
+            mu1 in 1e-3..1e4f64,
+            ratio in 1e-6..1.0f64,
+        ) {
+            let r = nalgebra::Rotation3::from_euler_angles(angles[0], angles[1], angles[2]);
+            let e = |i: usize| r.matrix().column(i).into_owned();
+            let d = e(0) * e(0).transpose() * mu1 + e(1) * e(1).transpose() * (mu1 * ratio);
+            proptest::prop_assert!(split_rank2(&((d + d.transpose()) * 0.5)).is_none());
         }
     }
 }
