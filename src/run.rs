@@ -7,7 +7,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
-use crate::coaxial::servo::{run_coaxial, CoaxialTask};
+use crate::coaxial::servo::{run_coaxial_on, CoaxialRun, CoaxialTask};
 use crate::control::{ControlError, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
 use crate::observe::{RunContext, RunObserver, StepExtras};
@@ -173,21 +173,7 @@ pub fn run_observed(
     observer: &mut dyn RunObserver,
 ) -> RunOutput {
     if let Some(task) = CoaxialTask::from_scenario(scenario, options.no_plan) {
-        let out = run_coaxial_scenario(scenario, &task);
-        // The coaxial loop keeps its own trace: the observers see it replayed, step by
-        // step at its simulation times (the recording is the same as a live one's).
-        observer.on_start(&RunContext {
-            scenario,
-            offline: None,
-            dt: 1.0 / scenario.control().rate_hz,
-            world_from_target: Isometry3::identity(),
-            scene: Vec::new(),
-        });
-        for step in &out.trace {
-            observer.on_step(step, &StepExtras::default());
-        }
-        observer.on_end(&out.summary);
-        return out;
+        return run_coaxial_scenario(scenario, &task, observer);
     }
     let wall = Instant::now();
     let sensing = scenario.sensing();
@@ -298,10 +284,93 @@ pub fn run_observed(
     }
 }
 
-/// A coaxial-target scenario (thesis chapter 5) through [`run_coaxial`], reported in
-/// the same summary (with its `coaxial` section).
-fn run_coaxial_scenario(sc: &Scenario, task: &CoaxialTask) -> RunOutput {
-    let r = run_coaxial(task, true);
+/// The robot of a coaxial task, having taken the off-line views as in §4.1.1: the arm
+/// moves to the goal pose (the goal view), then to the initial pose, where the loop
+/// starts; the task's camera poses become the ones rapier reports.
+fn coaxial_robot(
+    r: &crate::scenario::RobotScenario,
+    task: &mut CoaxialTask,
+) -> Result<RobotPlatform, (Status, String)> {
+    let mut robot = RobotPlatform::new(r.config.clone(), &r.q_goal)
+        .map_err(|e| (Status::RobotSetupFailed, e.to_string()))?;
+    let fault = |f: PlatformFault| {
+        let status = match f {
+            PlatformFault::JointLimit(_) => Status::JointLimit,
+            PlatformFault::Singularity(_) => Status::KinematicSingularity,
+            PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
+        };
+        (status, format!("moving to the off-line views: {f}"))
+    };
+    robot.move_to(&r.q_goal).map_err(fault)?;
+    task.target_from_goal = robot.target_from_camera();
+    robot.move_to(&r.q_initial).map_err(fault)?;
+    task.target_from_initial = robot.target_from_camera();
+    Ok(robot)
+}
+
+/// A coaxial-target scenario (thesis chapter 5) through [`run_coaxial_on`], on the free
+/// camera or (`platform = "robot"`) on the arm, reported in the same summary (with its
+/// `coaxial` section); the observers see every step as it is taken.
+fn run_coaxial_scenario(
+    sc: &Scenario,
+    task: &CoaxialTask,
+    observer: &mut dyn RunObserver,
+) -> RunOutput {
+    let wall = Instant::now();
+    let mut task = task.clone();
+    let robot = sc.robot.as_ref().map(|r| coaxial_robot(r, &mut task));
+    observer.on_start(&RunContext {
+        scenario: sc,
+        offline: None,
+        dt: 1.0 / sc.control().rate_hz,
+        world_from_target: match &robot {
+            Some(Ok(p)) => p.world_from_target(),
+            _ => Isometry3::identity(),
+        },
+        scene: match &robot {
+            Some(Ok(p)) => p.scene(),
+            _ => Vec::new(),
+        },
+    });
+    let wants_extras = observer.wants_extras();
+    let mut on_step = |step: &StepRecord, p: &dyn Platform| {
+        if wants_extras {
+            let joints = p.joint_states();
+            let links = p.frame_chain();
+            let extras = StepExtras {
+                joints: joints.as_ref(),
+                links: &links,
+                ..StepExtras::default()
+            };
+            observer.on_step(step, &extras);
+        } else {
+            observer.on_step(step, &StepExtras::default());
+        }
+    };
+    let (r, robot) = match robot {
+        None => {
+            let mut camera = FreeCamera::new(task.target_from_initial);
+            (run_coaxial_on(&task, &mut camera, true, &mut on_step), None)
+        }
+        Some(Ok(mut p)) => {
+            let mut run = run_coaxial_on(&task, &mut p, true, &mut on_step);
+            let goal = &sc
+                .robot
+                .as_ref()
+                .expect("robot scenario")
+                .world_from_goal_tip;
+            // Thesis (6.6)–(6.7): the end effector in W, RPY.
+            run.final_error = final_error(goal, &p.world_from_tip(), EulerConvention::Rpy);
+            (run, Some(p))
+        }
+        Some(Err((status, detail))) => {
+            let mut run = CoaxialRun::before_start(&task);
+            run.status = status;
+            run.detail = detail;
+            run.wall_time_s = wall.elapsed().as_secs_f64();
+            (run, None)
+        }
+    };
     let c = r.coaxial.as_ref();
     let summary = Summary {
         scenario: sc.name.clone(),
@@ -360,9 +429,10 @@ fn run_coaxial_scenario(sc: &Scenario, task: &CoaxialTask) -> RunOutput {
         sim_time_s: r.sim_time_s,
         wall_time_s: r.wall_time_s,
         coaxial: r.coaxial.clone(),
-        robot: None,
+        robot: robot.as_ref().map(RobotPlatform::tracking),
         render: None,
     };
+    observer.on_end(&summary);
     RunOutput {
         summary,
         trace: r.trace,

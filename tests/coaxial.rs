@@ -78,6 +78,70 @@ fn online_noise_scenario_meets_its_bounds() {
     );
 }
 
+/// The robot variants (§6.1.2 on the KR 16-2 arm, `scenarios/robot_coaxial_*.toml`):
+/// the arm takes the goal and initial views itself, self-calibrates from them and
+/// servos; the final end-effector error (6.6)–(6.7) is within the bounds per
+/// axis when noise-free, and within the thesis' σ = 0.2 px errors with noise.
+fn check_robot_variant(name: &str, noise_free: bool) {
+    let out = run_checked(name);
+    let sm = &out.summary;
+    let c = sm.coaxial.as_ref().unwrap();
+    let e = &sm.final_error;
+    println!("{}", sm.one_line());
+    assert_eq!(sm.platform, "robot");
+    assert_eq!(e.euler, "rpy");
+    let tracking = sm.robot.as_ref().expect("joint tracking of the arm");
+    assert!(tracking.pd_samples > 1000, "{tracking:?}");
+    assert!(
+        out.trace.iter().skip(1).all(|s| s.joints.is_some()),
+        "every step after the first carries its joint sample"
+    );
+    if noise_free {
+        assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+        for k in c.k_relative_error {
+            assert!(k.abs() < 1e-6, "K̂ error {:?}", c.k_relative_error);
+        }
+        for k in 0..3 {
+            assert!(
+                e.translation_mm[k].abs() < 1.0,
+                "e_p = {:?}",
+                e.translation_mm
+            );
+            assert!(e.rotation_deg[k].abs() < 0.05, "e_a = {:?}", e.rotation_deg);
+        }
+    } else {
+        assert!(
+            c.k_relative_error.iter().any(|k| k.abs() > 1e-4),
+            "{:?}",
+            c.k_relative_error
+        );
+        assert!(
+            c.translation_error_percent < 3.6 && c.rotation_error_percent < 1.8,
+            "{c:?}"
+        );
+    }
+}
+
+#[test]
+fn robot_noise_free_target_axis() {
+    check_robot_variant("robot_coaxial_axis_target.toml", true);
+}
+
+#[test]
+fn robot_noise_free_instantaneous_axis() {
+    check_robot_variant("robot_coaxial_axis_instantaneous.toml", true);
+}
+
+#[test]
+fn robot_offline_noise() {
+    check_robot_variant("robot_coaxial_offline_noise.toml", false);
+}
+
+#[test]
+fn robot_online_noise() {
+    check_robot_variant("robot_coaxial_online_noise.toml", false);
+}
+
 #[test]
 fn small_sweep_is_independent_of_sharding() {
     let sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();

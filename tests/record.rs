@@ -444,8 +444,18 @@ fn monte_carlo_plot_is_written() {
 /// world → links → flange → camera every step, and the links' geometry in the scene.
 #[test]
 fn robot_mcap_has_joints_the_link_frames_and_the_arm_in_the_scene() {
-    let s = Scenario::load(&scenario_path("robot_exp02.toml")).unwrap();
-    let (output, files, _dir) = record(&s, "robot", false);
+    check_robot_mcap("robot_exp02.toml", "robot");
+}
+
+/// The coaxial loop on the arm records the same (its steps reach the observers live).
+#[test]
+fn robot_coaxial_mcap_has_joints_the_link_frames_and_the_arm_in_the_scene() {
+    check_robot_mcap("robot_coaxial_axis_target.toml", "robot-coaxial");
+}
+
+fn check_robot_mcap(name: &str, tag: &str) {
+    let s = Scenario::load(&scenario_path(name)).unwrap();
+    let (output, files, _dir) = record(&s, tag, false);
     assert_eq!(output.summary.status, Status::Converged);
     let steps = output.trace.len();
     let (path, _) = files.mcap.clone().unwrap();

@@ -248,11 +248,16 @@ def write(name, title, planning, init, goal, note, intr=None, depth=None):
     print(f"{name}: target at {g['dist']:.2f} m, re-aim {g['ang']:.1f}°")
 
 
-for e in EXPERIMENTS:
-    write(*e)
-for pct, intr in CALIB:
-    write(f"robot_calib_{pct:02d}",
-          f"§6.2.4 coarse calibration, {pct} % error on K (controller and planner use the table's K; the renderer the true K).",
-          True, K_INIT, K_GOAL,
-          "The thesis lost the goal position of §6.2.4; its attitude is §6.2.1's goal, so this file uses §6.2.1's goal position (-0.9, -0.4, 0.8).",
-          intr)
+def main():
+    for e in EXPERIMENTS:
+        write(*e)
+    for pct, intr in CALIB:
+        write(f"robot_calib_{pct:02d}",
+              f"§6.2.4 coarse calibration, {pct} % error on K (controller and planner use the table's K; the renderer the true K).",
+              True, K_INIT, K_GOAL,
+              "The thesis lost the goal position of §6.2.4; its attitude is §6.2.1's goal, so this file uses §6.2.1's goal position (-0.9, -0.4, 0.8).",
+              intr)
+
+
+if __name__ == "__main__":
+    main()

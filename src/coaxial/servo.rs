@@ -1,5 +1,5 @@
-//! A positioning task on a coaxial target with the free-flying camera (thesis §5.1.3,
-//! §6.1.2): off-line, the goal and initial views are measured, `K` is self-calibrated,
+//! A positioning task on a coaxial target with the free-flying camera or the robot
+//! (thesis §5.1.3, §6.1.2): off-line, the goal and initial views are measured, `K` is self-calibrated,
 //! the quadrangle plane reconstructed and the coaxial helix planned; on-line, each
 //! frame the rims and the reference point are measured, the quadrangle is rebuilt with
 //! `ω̂` and normalized with `K̂` (5.8), and the IBVS law (5.11) drives the camera along
@@ -130,6 +130,33 @@ pub struct CoaxialRun {
     /// withheld the depth correction (s).
     pub depth_model_error: f64,
     pub depth_withheld_s: f64,
+}
+
+impl CoaxialRun {
+    /// A run that has not started: status `timeout`, the camera still at the initial
+    /// pose (its final error the whole displacement).
+    pub fn before_start(task: &CoaxialTask) -> Self {
+        CoaxialRun {
+            status: Status::Timeout,
+            detail: String::new(),
+            final_error: final_error(
+                &task.target_from_goal,
+                &task.target_from_initial,
+                task.goal_euler,
+            ),
+            coaxial: None,
+            trace: Vec::new(),
+            steps: 0,
+            sim_time_s: 0.0,
+            wall_time_s: 0.0,
+            final_rms_px: f64::NAN,
+            max_tracking_px: 0.0,
+            max_after_plan_px: 0.0,
+            reached: task.target_from_initial,
+            depth_model_error: f64::NAN,
+            depth_withheld_s: 0.0,
+        }
+    }
 }
 
 fn k_vec(k: &Intrinsics) -> [f64; 5] {
@@ -304,30 +331,28 @@ fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
     })
 }
 
-/// Run the task end to end. Never panics on a valid task.
+/// What the loop tells about each step it recorded: the record and the platform
+/// after the step's measurement (recorders read the joint states and frames from it).
+pub type StepCallback<'a> = dyn FnMut(&StepRecord, &dyn Platform) + 'a;
+
+/// Run the task end to end with the free-flying camera. Never panics on a valid task.
 pub fn run_coaxial(task: &CoaxialTask, keep_trace: bool) -> CoaxialRun {
-    let wall = Instant::now();
     let mut platform = FreeCamera::new(task.target_from_initial);
-    let mut out = CoaxialRun {
-        status: Status::Timeout,
-        detail: String::new(),
-        final_error: final_error(
-            &task.target_from_goal,
-            &task.target_from_initial,
-            task.goal_euler,
-        ),
-        coaxial: None,
-        trace: Vec::new(),
-        steps: 0,
-        sim_time_s: 0.0,
-        wall_time_s: 0.0,
-        final_rms_px: f64::NAN,
-        max_tracking_px: 0.0,
-        max_after_plan_px: 0.0,
-        reached: task.target_from_initial,
-        depth_model_error: f64::NAN,
-        depth_withheld_s: 0.0,
-    };
+    run_coaxial_on(task, &mut platform, keep_trace, &mut |_, _| {})
+}
+
+/// Run the task end to end on `platform`, which must hold the camera at
+/// `task.target_from_initial` (a robot that took the off-line views there: the task's
+/// initial and goal poses are then the camera poses the robot reached). Never panics on
+/// a valid task.
+pub fn run_coaxial_on(
+    task: &CoaxialTask,
+    platform: &mut dyn Platform,
+    keep_trace: bool,
+    on_step: &mut StepCallback<'_>,
+) -> CoaxialRun {
+    let wall = Instant::now();
+    let mut out = CoaxialRun::before_start(task);
     let off = match offline(task) {
         Ok(o) => o,
         Err((status, detail)) => {
@@ -337,7 +362,8 @@ pub fn run_coaxial(task: &CoaxialTask, keep_trace: bool) -> CoaxialRun {
             return out;
         }
     };
-    servo(task, &off, &mut platform, &mut out, keep_trace);
+    servo(task, &off, platform, &mut out, keep_trace, on_step);
+    platform.stop();
     let reached = platform.target_from_camera();
     out.reached = reached;
     out.final_error = final_error(&task.target_from_goal, &reached, task.goal_euler);
@@ -398,9 +424,10 @@ fn summary(task: &CoaxialTask, off: &Offline, reached: &Isometry3<f64>) -> Coaxi
 fn servo(
     task: &CoaxialTask,
     off: &Offline,
-    platform: &mut FreeCamera,
+    platform: &mut dyn Platform,
     out: &mut CoaxialRun,
     keep_trace: bool,
+    on_step: &mut StepCallback<'_>,
 ) {
     let control = &task.control;
     let stop = &task.stop;
@@ -530,8 +557,11 @@ fn servo(
                 depth_estimates: depths.clone(),
                 depth_true: quad3.iter().map(|p| (cft * p).z).collect(),
                 target_from_camera: pose,
-                joints: None,
+                joints: platform.joint_sample(),
             });
+            if let Some(step) = out.trace.last() {
+                on_step(step, &*platform);
+            }
         }
         let result = match result {
             Ok(o) => o,

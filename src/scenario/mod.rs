@@ -207,6 +207,8 @@ impl Scenario {
                 }
             }
         }
+        // A robot pose that failed its check has no camera pose to test.
+        let robot_failed = file.platform == PlatformKind::Robot && robot.is_none();
         if let (Some(camera), Some(target)) = (&camera, &coaxial) {
             if camera.distortion.is_some() {
                 errs.push(fe(
@@ -215,7 +217,7 @@ impl Scenario {
                 ));
             }
             for (field, pose) in [("poses.initial", initial), ("poses.goal", goal)] {
-                if let Some(pose) = pose {
+                if let (Some(pose), false) = (pose, robot_failed) {
                     let mut s = crate::coaxial::sensor::CoaxialSensor::new(
                         camera.clone(),
                         *target,
@@ -233,7 +235,6 @@ impl Scenario {
             }
         }
         // Visibility of the target in the three views.
-        let robot_failed = file.platform == PlatformKind::Robot && robot.is_none();
         if let (Some(camera), Some(points), false) = (&camera, &points, robot_failed) {
             let views = [
                 ("poses.initial", initial),
