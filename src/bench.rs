@@ -63,8 +63,11 @@ impl RunBench {
             self.repeats
         );
         out += &format!(
-            "  setup {:.3} s, off-line stage {:.3} s (3 views, reconstruction, planning)\n",
-            t.setup_s, t.offline_s
+            "  setup {:.3} s, off-line stage {:.3} s (3 views, then reconstruction {:.3} ms, planning {:.3} ms)\n",
+            t.setup_s,
+            t.offline_s,
+            1e3 * t.reconstruction_s,
+            1e3 * t.planning_s
         );
         out += &format!(
             "  per control step ({} steps): render {:.3} ms, measure {:.3} ms, control {:.4} ms, platform {:.4} ms",

@@ -30,6 +30,9 @@ pub struct OfflineTask {
     pub reconstruction: PlanarReconstruction,
     /// The chosen plan, `None` when planning is disabled.
     pub plan: Option<PlanChoice>,
+    /// Wall time (s) of the reconstruction and of the planning.
+    pub reconstruction_s: f64,
+    pub planning_s: f64,
 }
 
 /// Why the off-line stage failed.
@@ -136,6 +139,7 @@ pub fn prepare_views(
         accept_ambiguous_pure_rotation_normal: true,
         ..Default::default()
     };
+    let started = std::time::Instant::now();
     let reconstruction = twoview::reconstruct_planar_with(
         k,
         &ideal(&initial_normalized),
@@ -143,6 +147,8 @@ pub fn prepare_views(
         &ideal(&aux_normalized),
         &options,
     )?;
+    let reconstruction_s = started.elapsed().as_secs_f64();
+    let started = std::time::Instant::now();
     let plan = if plan {
         let spec = scenario.planner();
         let sol = &reconstruction.solution;
@@ -169,5 +175,7 @@ pub fn prepare_views(
         goal_normalized,
         reconstruction,
         plan,
+        reconstruction_s,
+        planning_s: started.elapsed().as_secs_f64(),
     })
 }

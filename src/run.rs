@@ -124,6 +124,9 @@ pub struct RunTiming {
     /// The off-line stage: acquisition of the three views, reconstruction, planning
     /// (and, on the robot, moving the arm to the views).
     pub offline_s: f64,
+    /// Of the off-line stage: the two-view reconstruction and the planning.
+    pub reconstruction_s: f64,
+    pub planning_s: f64,
     /// The on-line loop's measurements (render and vision, or projection).
     pub sensing: crate::sensing::SensorBusy,
     /// Depth estimation and the control law.
@@ -256,6 +259,8 @@ pub fn run_observed(
             return run.stop_before_the_loop(status, e.to_string(), observer, wall);
         }
     };
+    run.timing.reconstruction_s = offline.reconstruction_s;
+    run.timing.planning_s = offline.planning_s;
     let sensor: &mut dyn Sensor = match &mut rendered {
         Some(r) => r,
         None => &mut projected_loop,
