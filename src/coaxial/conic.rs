@@ -49,7 +49,12 @@ pub enum LineConicIntersection {
 
 /// Two points spanning a line `l` (orthonormal, both orthogonal to `l`).
 fn line_basis(l: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let n = l.normalize();
+    orthonormal_complement(&l.normalize())
+}
+
+/// An orthonormal basis `(a, b)` of the plane orthogonal to the unit vector `n`, with
+/// `a × b = n`.
+fn orthonormal_complement(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let seed = if n.x.abs() < 0.9 {
         Vector3::x()
     } else {
@@ -186,13 +191,32 @@ pub fn fit_conic_direct(points: &[Vector2<f64>]) -> Result<Matrix3<f64>, ConicFi
     let mut s1 = Matrix3::<f64>::zeros();
     let mut s2 = Matrix3::<f64>::zeros();
     let mut s3 = Matrix3::<f64>::zeros();
+    // The symmetric s1, s3 accumulate their upper triangles only (the same products in
+    // the same order as the full outer products, so the same bits), s3's last column and
+    // s2's are products with 1.
     for p in points {
         let q = (p - centroid) * scale;
-        let d1 = Vector3::new(q.x * q.x, q.x * q.y, q.y * q.y);
-        let d2 = Vector3::new(q.x, q.y, 1.0);
-        s1 += d1 * d1.transpose();
-        s2 += d1 * d2.transpose();
-        s3 += d2 * d2.transpose();
+        let d1 = [q.x * q.x, q.x * q.y, q.y * q.y];
+        let d2 = [q.x, q.y];
+        for i in 0..3 {
+            for j in i..3 {
+                s1[(i, j)] += d1[i] * d1[j];
+            }
+            for j in 0..2 {
+                s2[(i, j)] += d1[i] * d2[j];
+            }
+            s2[(i, 2)] += d1[i];
+        }
+        s3[(0, 0)] += d2[0] * d2[0];
+        s3[(0, 1)] += d2[0] * d2[1];
+        s3[(1, 1)] += d2[1] * d2[1];
+        s3[(0, 2)] += d2[0];
+        s3[(1, 2)] += d2[1];
+        s3[(2, 2)] += 1.0;
+    }
+    for (i, j) in [(1, 0), (2, 0), (2, 1)] {
+        s1[(i, j)] = s1[(j, i)];
+        s3[(i, j)] = s3[(j, i)];
     }
     let s3_inv = s3.try_inverse().ok_or(ConicFitError::Degenerate {
         reason: "the points are collinear",
@@ -367,13 +391,7 @@ fn split_rank2(d: &Matrix3<f64>) -> Option<([Vector3<f64>; 2], Vector3<f64>)> {
     let guess = 0.5 * (tr + tr.signum() * (tr * tr - 4.0 * c2).sqrt());
     let e1 = rank2_null_vector(&(d - Matrix3::identity() * guess))?;
     let mu1 = e1.dot(&(d * e1));
-    let seed = if e1.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let u1 = e1.cross(&seed).normalize();
-    let u2 = e1.cross(&u1);
+    let (u1, u2) = orthonormal_complement(&e1);
     let (b00, b01, b11) = (u1.dot(&(d * u1)), u1.dot(&(d * u2)), u2.dot(&(d * u2)));
     let theta = 0.5 * (2.0 * b01).atan2(b00 - b11);
     let (s, c) = theta.sin_cos();
