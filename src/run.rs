@@ -59,6 +59,17 @@ pub enum Status {
     SensingFailed,
 }
 
+impl From<&PlatformFault> for Status {
+    /// The status a run ends with when its platform cannot follow.
+    fn from(f: &PlatformFault) -> Self {
+        match f {
+            PlatformFault::JointLimit(_) => Status::JointLimit,
+            PlatformFault::Singularity(_) => Status::KinematicSingularity,
+            PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
+        }
+    }
+}
+
 impl Status {
     /// Every status name, as written in `summary.json`.
     pub const NAMES: [&'static str; 12] = [
@@ -252,9 +263,7 @@ pub fn run_observed(
                 }
                 OfflineError::Reconstruction(_) => Status::ReconstructionFailed,
                 OfflineError::Planning(_) => Status::PlanningFailed,
-                OfflineError::Robot(PlatformFault::JointLimit(_)) => Status::JointLimit,
-                OfflineError::Robot(PlatformFault::Singularity(_)) => Status::KinematicSingularity,
-                OfflineError::Robot(PlatformFault::TorqueLimit(_)) => Status::TorqueLimit,
+                OfflineError::Robot(f) => Status::from(f),
             };
             return run.stop_before_the_loop(status, e.to_string(), observer, wall);
         }
@@ -299,12 +308,10 @@ fn coaxial_robot(
     let mut robot = RobotPlatform::new(r.config.clone(), &r.q_goal)
         .map_err(|e| (Status::RobotSetupFailed, e.to_string()))?;
     let fault = |f: PlatformFault| {
-        let status = match f {
-            PlatformFault::JointLimit(_) => Status::JointLimit,
-            PlatformFault::Singularity(_) => Status::KinematicSingularity,
-            PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
-        };
-        (status, format!("moving to the off-line views: {f}"))
+        (
+            Status::from(&f),
+            format!("moving to the off-line views: {f}"),
+        )
     };
     robot.move_to(&r.q_goal).map_err(fault)?;
     task.target_from_goal = robot.target_from_camera();
@@ -764,11 +771,7 @@ impl<'a> Runner<'a> {
             let motion = match applied {
                 Ok(m) => m,
                 Err(fault) => {
-                    let status = match &fault {
-                        PlatformFault::JointLimit(_) => Status::JointLimit,
-                        PlatformFault::Singularity(_) => Status::KinematicSingularity,
-                        PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
-                    };
+                    let status = Status::from(&fault);
                     self.time_s = t + dt;
                     self.end(status, fault.to_string());
                     return;

@@ -22,7 +22,6 @@ use crate::planning::coaxial_helix::{
     singular_planes, AxisLine, CoaxialPath, HelixAxisChoice, SingularPlanes,
 };
 use crate::planning::{ImagePlan, QuinticTimeLaw};
-use crate::platform::PlatformFault;
 use crate::platform::{FreeCamera, Platform};
 use crate::record::{FinalError, StepRecord};
 use crate::run::{final_error, stream_seed, Status};
@@ -605,12 +604,7 @@ fn servo(
         match platform.apply_twist(&result.twist, dt) {
             Ok(motion) => previous = Some(motion),
             Err(fault) => {
-                let status = match fault {
-                    PlatformFault::JointLimit(_) => Status::JointLimit,
-                    PlatformFault::Singularity(_) => Status::KinematicSingularity,
-                    PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
-                };
-                return end(out, status, format!("t = {t:.3} s: {fault}"));
+                return end(out, Status::from(&fault), format!("t = {t:.3} s: {fault}"));
             }
         }
         step += 1;
