@@ -1,9 +1,10 @@
 //! A positioning task on a coaxial target with the free-flying camera or the robot
-//! (thesis §5.1.3, §6.1.2): off-line, the goal and initial views are measured, `K` is self-calibrated,
-//! the quadrangle plane reconstructed and the coaxial helix planned; on-line, each
-//! frame the rims and the reference point are measured, the quadrangle is rebuilt with
-//! `ω̂` and normalized with `K̂` (5.8), and the IBVS law (5.11) drives the camera along
-//! the planned quadrangle trajectories, with the depth estimation of the point case.
+//! (thesis §5.1.3, §6.1.2): off-line, the goal and initial views are measured, `K` is
+//! self-calibrated, the quadrangle plane reconstructed and the coaxial helix planned;
+//! on-line, each frame the rims and the reference point are measured, the quadrangle is
+//! rebuilt with `ω̂` and normalized with `K̂` (5.8), and the IBVS law (5.11) drives the
+//! camera along the planned quadrangle trajectories, with the depth estimation of the
+//! point case.
 
 use std::time::Instant;
 
