@@ -113,7 +113,19 @@ fn calib_40() {
 
 #[test]
 fn unreachable_goal_is_refused_with_the_field_and_the_reason() {
-    let path = scenario("robot_exp01");
+    unreachable_goal_is_refused("robot_exp01");
+}
+
+/// Also for a coaxial target, with that reason alone (no view is tested from a pose the
+/// arm cannot take).
+#[test]
+fn unreachable_goal_of_a_coaxial_target_is_refused_with_the_field_and_the_reason() {
+    let err = unreachable_goal_is_refused("robot_coaxial_axis_target");
+    assert!(!err.contains("cannot be measured"), "{err}");
+}
+
+fn unreachable_goal_is_refused(name: &str) -> String {
+    let path = scenario(name);
     let text = std::fs::read_to_string(&path).unwrap();
     let goal = text.find("[poses.goal]").unwrap();
     let mut bad = text.clone();
@@ -125,6 +137,7 @@ fn unreachable_goal_is_refused_with_the_field_and_the_reason() {
         err.contains("poses.goal") && err.contains("unreachable"),
         "{err}"
     );
+    err
 }
 
 /// The root cause of the §6.2.4 divergence at 20–40 % (docs/results.md, "Coarse
