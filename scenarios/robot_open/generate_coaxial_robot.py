@@ -46,7 +46,7 @@ def pose_block(text, name):
         vals[k] = v
     assert vals["euler"] == '"zyz"', vals
     parse = lambda v: [float(x) for x in v.strip("[]").split(",")]
-    return parse(vals["position_m"]), parse(vals["angles_deg"]), start
+    return parse(vals["position_m"]), parse(vals["angles_deg"])
 
 
 def azimuth(p):
@@ -59,8 +59,8 @@ def rpy_block(table, p, r):
 
 def write(stem):
     text = open(f"scenarios/{stem}.toml").read()
-    pi, ai, _ = pose_block(text, "initial")
-    pg, ag, _ = pose_block(text, "goal")
+    pi, ai = pose_block(text, "initial")
+    pg, ag = pose_block(text, "goal")
     # Turn T so that the bisector of the two camera azimuths points at the base (+x in W
     # from a target at negative x).
     bisector = 0.5 * (azimuth(pi) + azimuth(pg))
