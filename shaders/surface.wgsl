@@ -31,10 +31,12 @@ struct Draw {
     mark_colour: vec4<f32>,
     // x: material, y: number of dots, z: number of bands.
     params: vec4<f32>,
-    // (z, half width, 0, 0) of each band, model frame.
+    // (z, half width, largest distance from the axis, 0) of each band, model frame.
     bands: array<vec4<f32>, 8>,
-    // Reference mark: centre xyz (model frame), radius w (0: none).
+    // Reference mark: the points within w of the segment from mark.xyz to
+    // mark_end.xyz (model frame); w = 0: none.
     mark: vec4<f32>,
+    mark_end: vec4<f32>,
 };
 
 const MAX_DOTS: u32 = 256u;
@@ -188,16 +190,28 @@ fn fs_lathe(in: VsOut) -> @location(0) vec4<f32> {
     let dpy = dpdyFine(in.model_pos);
     var colour = draw.base_colour.rgb;
     let zgrad = max(length(vec2<f32>(dzx, dzy)), 1e-20);
+    // Distance from the axis and its screen gradient (for the discs on flat caps).
+    let rho = length(in.model_pos.xy);
+    let radial = in.model_pos.xy / max(rho, 1e-20);
+    let rgrad = max(length(vec2<f32>(dot(radial, dpx.xy), dot(radial, dpy.xy))), 1e-20);
     var c = 0.0;
     let nb = min(u32(draw.params.z), 8u);
     for (var k = 0u; k < nb; k = k + 1u) {
         let b = draw.bands[k];
         let sd = (b.y - abs(in.model_pos.z - b.x)) / zgrad;
-        c = max(c, clamp(0.5 + sd, 0.0, 1.0));
+        let sr = (b.z - rho) / rgrad;
+        c = max(c, clamp(0.5 + sd, 0.0, 1.0) * clamp(0.5 + sr, 0.0, 1.0));
     }
     colour = mix(colour, draw.paint_colour.rgb, c);
     if (draw.mark.w > 0.0) {
-        let d = in.model_pos - draw.mark.xyz;
+        // Closest point of the segment, then the distance to it.
+        let axis = draw.mark_end.xyz - draw.mark.xyz;
+        let len2 = dot(axis, axis);
+        var s = 0.0;
+        if (len2 > 0.0) {
+            s = clamp(dot(in.model_pos - draw.mark.xyz, axis) / len2, 0.0, 1.0);
+        }
+        let d = in.model_pos - (draw.mark.xyz + s * axis);
         let g = length(d);
         let dir = d / max(g, 1e-20);
         let grad = max(length(vec2<f32>(dot(dir, dpx), dot(dir, dpy))), 1e-20);

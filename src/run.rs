@@ -442,7 +442,7 @@ fn run_coaxial_scenario(
         wall_time_s: r.wall_time_s,
         coaxial: r.coaxial.clone(),
         robot: robot.as_ref().map(RobotPlatform::tracking),
-        render: None,
+        render: r.render.clone(),
     };
     observer.on_end(&summary);
     RunOutput {

@@ -176,6 +176,12 @@ impl Sweep {
                 scenario_path.display()
             ))
         })?;
+        if base.rendering.is_some() {
+            return Err(bad(format!(
+                "field `scenario`: {} has `sensing.kind = \"rendered\"`; the sweep draws the pixel noise of projected views (σ is its variable): use a projected scenario",
+                scenario_path.display()
+            )));
+        }
         Ok(Self {
             source: path.to_owned(),
             file,

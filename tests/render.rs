@@ -348,7 +348,7 @@ fn reference_mark_is_drawn_where_it_projects() {
         return;
     };
     let lathe = Lathe::example_bottle();
-    let (p, _) = lathe.mark.unwrap();
+    let p = lathe.mark.unwrap().from;
     let scene = r.upload(&Scene::coaxial(lathe)).unwrap();
     // Looking at the mark's side of the bottle.
     let pose = pose_looking_at([0.4, 0.05, -0.1], [0.0, 0.0, 0.08], [0.0, 0.0, -1.0]);
@@ -476,13 +476,15 @@ fn gl_when_present() {
     }
 }
 
-/// A coaxial scenario is drawn as its solid of revolution: both circles are painted
-/// bands centred on the circles' projections, and `P_r` carries the reference mark.
+/// A coaxial scenario is drawn as its solid of revolution: the upper circle is the edge
+/// of the dark disc on the light lid (all around), the lower circle the lower edge of
+/// the dark strip above the light lip (on its side facing the camera), and the
+/// reference stripe runs along the radius to `P_r`.
 #[test]
 fn coaxial_scenarios_render_their_solid_of_revolution() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
-        .join("coaxial_axis_target.toml");
+        .join("coaxial_rendered.toml");
     let s = servocell::scenario::Scenario::load(&path).unwrap();
     let target = s.coaxial.expect("a coaxial scenario");
     let settings = servocell::render::scenario_settings(&s, None).unwrap();
@@ -494,39 +496,54 @@ fn coaxial_scenarios_render_their_solid_of_revolution() {
     let img = r.render_rgb(&scene, &pose).unwrap().clone();
     let camera_from_target = pose.inverse();
     let eye = pose.translation.vector;
-    let grey = |p: Point3<f64>| {
+    let colour = |p: Point3<f64>| {
         let px = s.camera.project(&(camera_from_target * p)).unwrap();
-        let v = img.get_pixel(px.x.round() as u32, px.y.round() as u32).0;
-        (v, px)
+        img.get_pixel(px.x.round() as u32, px.y.round() as u32).0
     };
-    let mut dark = 0;
-    let mut facing = 0;
-    for c in &target.circles {
-        for k in 0..36 {
-            let phi = k as f64 * std::f64::consts::TAU / 36.0;
-            let p = c.point(phi);
-            // Points of the rim facing the camera (outward normal towards the eye).
-            let normal = Vector3::new(phi.cos(), phi.sin(), 0.0);
-            if normal.dot(&(eye - p.coords)) <= 0.0 || (p - target.reference_point()).norm() < 0.02
-            {
-                continue;
-            }
-            facing += 1;
-            let (v, _) = grey(p);
-            if v.iter().all(|&c| c < 60) {
-                dark += 1;
-            }
+    let dark = |v: [u8; 3]| v.iter().all(|&c| c < 40);
+    let light = |v: [u8; 3]| v.iter().all(|&c| c > 80);
+    let [upper, lower] = target.circles;
+    let mut checked = [0, 0];
+    for k in 0..36 {
+        let phi = k as f64 * std::f64::consts::TAU / 36.0;
+        let (c, sn) = (phi.cos(), phi.sin());
+        if (phi - target.reference_azimuth).rem_euclid(std::f64::consts::TAU) < 0.4
+            || (target.reference_azimuth - phi).rem_euclid(std::f64::consts::TAU) < 0.4
+        {
+            continue;
+        }
+        // On the lid: dark 15 % of the radius inside the circle, light 15 % outside.
+        let at = |f: f64| Point3::new(f * upper.radius * c, f * upper.radius * sn, upper.height);
+        let (inside, outside) = (colour(at(0.85)), colour(at(1.15)));
+        assert!(
+            dark(inside),
+            "lid at azimuth {k}0°: {inside:?} inside the circle"
+        );
+        assert!(
+            light(outside),
+            "lid at azimuth {k}0°: {outside:?} outside the circle"
+        );
+        checked[0] += 1;
+        // The lower circle's side facing the camera: dark strip above, light lip below.
+        let normal = Vector3::new(c, sn, 0.0);
+        let on = lower.point(phi);
+        if normal.dot(&(eye - on.coords).normalize()) > 0.4 {
+            let h = (upper.height - lower.height) / 40.0;
+            let (above, below) = (
+                colour(Point3::new(on.x, on.y, on.z + h)),
+                colour(Point3::new(on.x * 1.01, on.y * 1.01, on.z - 2.0 * h)),
+            );
+            assert!(dark(above), "strip at azimuth {k}0°: {above:?}");
+            assert!(light(below), "lip at azimuth {k}0°: {below:?}");
+            checked[1] += 1;
         }
     }
-    assert!(facing > 20, "{facing} facing rim samples");
-    assert!(
-        dark * 10 >= facing * 9,
-        "{dark} of {facing} rim samples on a dark band"
-    );
-    let (mark, px) = grey(target.reference_point());
-    // Red (shaded by the side light), not the dark band nor the light body.
+    assert!(checked[0] > 30 && checked[1] >= 6, "{checked:?} samples");
+    // Red along the stripe, halfway to P_r.
+    let o = upper.centre();
+    let mark = colour(o + (target.reference_point() - o) * 0.65);
     assert!(
         mark[0] > 60 && mark[0] as u32 > 4 * mark[1] as u32,
-        "P_r at {px} is {mark:?}, not the red mark"
+        "the stripe is {mark:?}, not the red mark"
     );
 }

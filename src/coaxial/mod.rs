@@ -8,6 +8,7 @@
 //! - [`reconstruction`]: scaled pose from the quadrangles (§5.1.2.3, (5.6)–(5.7));
 //! - [`refine`]: maximum-likelihood refinement of `K`, shape and poses from both views;
 //! - [`sensor`]: the projected measurement of the rims (points, noise, fit);
+//! - [`rendered`]: the rendered measurement (the renderer's views, the vision's rims);
 //! - [`servo`]: the free-camera loop on the quadrangle vertices (§5.1.3.1, (5.8)–(5.11)).
 //!
 //! The planner of §5.1.3.2 is [`crate::planning::coaxial_helix`].
@@ -17,6 +18,7 @@ pub mod conic;
 pub mod imaged;
 pub mod reconstruction;
 pub mod refine;
+pub mod rendered;
 pub mod sensor;
 pub mod servo;
 pub mod target;

@@ -32,6 +32,26 @@ pub enum CoaxialLost {
     Reference,
     #[error("rim {rim}: ellipse fit failed: {reason}")]
     Fit { rim: usize, reason: String },
+    #[error("rendered view: {0}")]
+    Image(String),
+}
+
+/// A sensor of a coaxial target: the ellipses and `p_r` of the view from a pose.
+pub trait CoaxialSensing {
+    /// The measurement and the rim points its ellipses were fitted to (the off-line
+    /// views keep them for the maximum-likelihood refinement of [`super::refine`]).
+    fn measure_with_points(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost>;
+
+    /// The measurement alone (the loop's frames).
+    fn measure(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<CoaxialMeasurement, CoaxialLost> {
+        self.measure_with_points(target_from_camera).map(|(m, _)| m)
+    }
 }
 
 /// The projected sensor of a coaxial target.
@@ -77,29 +97,6 @@ impl CoaxialSensor {
             p.y += n.sample(&mut self.rng);
         }
         p
-    }
-
-    /// Measure the target from `target_from_camera`.
-    pub fn measure(
-        &mut self,
-        target_from_camera: &Isometry3<f64>,
-    ) -> Result<CoaxialMeasurement, CoaxialLost> {
-        let mut rims = std::mem::take(&mut self.buffers);
-        let out = self.measure_into(target_from_camera, &mut rims);
-        self.buffers = rims;
-        out
-    }
-
-    /// [`Self::measure`], also returning the noisy rim points the ellipses were fitted
-    /// to (the off-line views keep them for the maximum-likelihood refinement of
-    /// [`super::refine`]).
-    pub fn measure_with_points(
-        &mut self,
-        target_from_camera: &Isometry3<f64>,
-    ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost> {
-        let mut rims: RimPoints = Default::default();
-        let m = self.measure_into(target_from_camera, &mut rims)?;
-        Ok((m, rims))
     }
 
     /// Measure into `rims` (reused buffers: the per-frame path does not allocate).
@@ -167,5 +164,26 @@ impl CoaxialSensor {
             conics,
             reference_px,
         })
+    }
+}
+
+impl CoaxialSensing for CoaxialSensor {
+    fn measure(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<CoaxialMeasurement, CoaxialLost> {
+        let mut rims = std::mem::take(&mut self.buffers);
+        let out = self.measure_into(target_from_camera, &mut rims);
+        self.buffers = rims;
+        out
+    }
+
+    fn measure_with_points(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost> {
+        let mut rims: RimPoints = Default::default();
+        let m = self.measure_into(target_from_camera, &mut rims)?;
+        Ok((m, rims))
     }
 }

@@ -15,7 +15,8 @@ use super::calibration::{relative_errors, RANK_TOL};
 use super::imaged::{axis_candidates, imaged_target_with_iac, ImagedTarget};
 use super::reconstruction::{back_projected_plane_normal, reconstruct, CoaxialReconstruction};
 use super::refine::{refined_reconstruction, ViewData};
-use super::sensor::{CoaxialLost, CoaxialSensor};
+use super::rendered::{CoaxialRendering, RenderedCoaxialSensor};
+use super::sensor::{CoaxialLost, CoaxialSensing, CoaxialSensor};
 use super::target::CoaxialTarget;
 use crate::control::{ControlError, DepthEstimator, DepthSettings, IbvsLaw};
 use crate::geometry::{rotation_angle, Camera, EulerConvention, Intrinsics};
@@ -51,6 +52,9 @@ pub struct CoaxialTask {
     pub control: ControlSpec,
     pub depth: DepthSettings,
     pub stop: StopSpec,
+    /// `sensing.kind = "rendered"`: the views are rendered and measured from their
+    /// pixels (the noise settings then do not apply); else projected.
+    pub rendering: Option<CoaxialRendering>,
 }
 
 impl CoaxialTask {
@@ -79,6 +83,12 @@ impl CoaxialTask {
             control: sc.control().clone(),
             depth: *sc.depth(),
             stop: sc.stop().clone(),
+            rendering: (sensing.kind == crate::sensing::SensingKind::Rendered).then(|| {
+                CoaxialRendering {
+                    scene: crate::render::scenario_scene(sc),
+                    settings: crate::render::scenario_settings(sc, None).map_err(|e| e.to_string()),
+                }
+            }),
         })
     }
 }
@@ -130,6 +140,8 @@ pub struct CoaxialRun {
     /// withheld the depth correction (s).
     pub depth_model_error: f64,
     pub depth_withheld_s: f64,
+    /// Rendered sensing: the adapter and backend of the views.
+    pub render: Option<crate::render::RenderInfo>,
 }
 
 impl CoaxialRun {
@@ -155,6 +167,7 @@ impl CoaxialRun {
             reached: task.target_from_initial,
             depth_model_error: f64::NAN,
             depth_withheld_s: 0.0,
+            render: None,
         }
     }
 }
@@ -176,14 +189,24 @@ struct Offline {
     margin: Option<f64>,
 }
 
-fn offline(task: &CoaxialTask) -> Result<Offline, (Status, String)> {
-    let mut sensor = CoaxialSensor::new(
-        task.camera.clone(),
-        task.target,
-        task.points_per_rim,
-        task.offline_noise_px,
-        stream_seed(task.seed, 0),
-    );
+fn offline(
+    task: &CoaxialTask,
+    rendered: Option<&mut RenderedCoaxialSensor>,
+) -> Result<Offline, (Status, String)> {
+    let mut projected;
+    let sensor: &mut dyn CoaxialSensing = match rendered {
+        Some(r) => r,
+        None => {
+            projected = CoaxialSensor::new(
+                task.camera.clone(),
+                task.target,
+                task.points_per_rim,
+                task.offline_noise_px,
+                stream_seed(task.seed, 0),
+            );
+            &mut projected
+        }
+    };
     let lost = |view: &str, e: CoaxialLost| (Status::FeaturesLost, format!("{view} view: {e}"));
     let (goal, goal_pts) = sensor
         .measure_with_points(&task.target_from_goal)
@@ -353,7 +376,20 @@ pub fn run_coaxial_on(
 ) -> CoaxialRun {
     let wall = Instant::now();
     let mut out = CoaxialRun::before_start(task);
-    let off = match offline(task) {
+    let mut rendered = match &task.rendering {
+        None => None,
+        Some(r) => match RenderedCoaxialSensor::new(&task.camera, &task.target, r) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                out.status = Status::SensingFailed;
+                out.detail = format!("rendered sensing: {e}");
+                out.wall_time_s = wall.elapsed().as_secs_f64();
+                return out;
+            }
+        },
+    };
+    out.render = rendered.as_ref().map(|r| r.info().clone());
+    let off = match offline(task, rendered.as_mut()) {
         Ok(o) => o,
         Err((status, detail)) => {
             out.status = status;
@@ -362,7 +398,15 @@ pub fn run_coaxial_on(
             return out;
         }
     };
-    servo(task, &off, platform, &mut out, keep_trace, on_step);
+    servo(
+        task,
+        &off,
+        rendered.as_mut(),
+        platform,
+        &mut out,
+        keep_trace,
+        on_step,
+    );
     platform.stop();
     let reached = platform.target_from_camera();
     out.reached = reached;
@@ -424,6 +468,7 @@ fn summary(task: &CoaxialTask, off: &Offline, reached: &Isometry3<f64>) -> Coaxi
 fn servo(
     task: &CoaxialTask,
     off: &Offline,
+    rendered: Option<&mut RenderedCoaxialSensor>,
     platform: &mut dyn Platform,
     out: &mut CoaxialRun,
     keep_trace: bool,
@@ -446,13 +491,20 @@ fn servo(
         task.online_noise_px,
         focal,
     );
-    let mut sensor = CoaxialSensor::new(
-        task.camera.clone(),
-        task.target,
-        task.points_per_rim,
-        task.online_noise_px,
-        stream_seed(task.seed, 1),
-    );
+    let mut projected;
+    let sensor: &mut dyn CoaxialSensing = match rendered {
+        Some(r) => r,
+        None => {
+            projected = CoaxialSensor::new(
+                task.camera.clone(),
+                task.target,
+                task.points_per_rim,
+                task.online_noise_px,
+                stream_seed(task.seed, 1),
+            );
+            &mut projected
+        }
+    };
     let t_plan = off.plan.as_ref().map(|p| p.duration()).unwrap_or(0.0);
     let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
     let zero = vec![Vector2::zeros(); 4];

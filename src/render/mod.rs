@@ -21,5 +21,5 @@ pub use device::{BackendChoice, Gpu, RenderError, RenderInfo, BACKEND_ENV};
 pub use mesh::{Mesh, Topology};
 pub use projection::clip_from_camera;
 pub use renderer::{GpuScene, RenderSettings, Renderer};
-pub use scene::{Band, Board, Dot, Lathe, Light, PosedMesh, Rgb, Scene};
-pub use setup::{scenario_scene, scenario_settings};
+pub use scene::{Band, Board, Dot, Lathe, Light, Mark, PosedMesh, Rgb, Scene};
+pub use setup::{coaxial_lathe, scenario_scene, scenario_settings};

@@ -91,6 +91,7 @@ struct DrawUniform {
     params: [f32; 4],
     bands: [[f32; 4]; MAX_BANDS],
     mark: [f32; 4],
+    mark_end: [f32; 4],
 }
 
 #[repr(C)]
@@ -365,6 +366,7 @@ impl Renderer {
             params: [material, 0.0, 0.0, 0.0],
             bands: [[0.0; 4]; MAX_BANDS],
             mark: [0.0; 4],
+            mark_end: [0.0; 4],
         };
         if let Some(board) = &scene.board {
             let mut d = base(board.colour, MATERIAL_BOARD);
@@ -392,10 +394,17 @@ impl Renderer {
             d.mark_colour = rgba(lathe.mark_colour);
             d.params[2] = lathe.bands.len() as f32;
             for (slot, b) in d.bands.iter_mut().zip(&lathe.bands) {
-                *slot = [b.height as f32, b.half_width as f32, 0.0, 0.0];
+                let max_radius = b.max_radius.min(f32::MAX as f64) as f32;
+                *slot = [b.height as f32, b.half_width as f32, max_radius, 0.0];
             }
-            if let Some((p, r)) = lathe.mark {
-                d.mark = [p.x as f32, p.y as f32, p.z as f32, r as f32];
+            if let Some(m) = lathe.mark {
+                d.mark = [
+                    m.from.x as f32,
+                    m.from.y as f32,
+                    m.from.z as f32,
+                    m.radius as f32,
+                ];
+                d.mark_end = [m.to.x as f32, m.to.y as f32, m.to.z as f32, 0.0];
             }
             draws.push(self.make_draw(&mesh, Isometry3::identity(), d, None));
         }

@@ -115,11 +115,44 @@ impl Board {
 }
 
 /// A band painted on a solid of revolution: the surface points with
-/// `|z − height| ≤ half_width`. Its centre line is the circle of the target model.
+/// `|z − height| ≤ half_width` and at most `max_radius` from the axis (infinite: a
+/// strip around the lateral surface; finite: a disc on a flat cap at `height`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Band {
     pub height: f64,
     pub half_width: f64,
+    pub max_radius: f64,
+}
+
+impl Band {
+    /// A strip of the lateral surface, `|z − height| ≤ half_width`.
+    pub fn strip(height: f64, half_width: f64) -> Band {
+        Band {
+            height,
+            half_width,
+            max_radius: f64::INFINITY,
+        }
+    }
+}
+
+/// The reference mark: the surface points within `radius` of the segment `from`–`to`
+/// (a disc about a point when both ends coincide, a stripe otherwise).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mark {
+    pub from: Point3<f64>,
+    pub to: Point3<f64>,
+    pub radius: f64,
+}
+
+impl Mark {
+    /// A disc of `radius` about `centre`.
+    pub fn disc(centre: Point3<f64>, radius: f64) -> Mark {
+        Mark {
+            from: centre,
+            to: centre,
+            radius,
+        }
+    }
 }
 
 /// A solid of revolution about the z axis of T (thesis §5.1.1): a lathe mesh from a
@@ -133,8 +166,8 @@ pub struct Lathe {
     pub colour: Rgb,
     pub band_colour: Rgb,
     pub bands: Vec<Band>,
-    /// Centre of the reference mark (on the surface) and its radius, m.
-    pub mark: Option<(Point3<f64>, f64)>,
+    /// The reference mark (on the surface), m.
+    pub mark: Option<Mark>,
     pub mark_colour: Rgb,
 }
 
@@ -179,21 +212,12 @@ impl Lathe {
             segments: 256,
             colour: [0.85, 0.75, 0.55],
             band_colour: [0.05, 0.05, 0.08],
-            bands: vec![
-                Band {
-                    height: 0.03,
-                    half_width: 0.002,
-                },
-                Band {
-                    height: 0.11,
-                    half_width: 0.002,
-                },
-            ],
+            bands: vec![Band::strip(0.03, 0.002), Band::strip(0.11, 0.002)],
             mark: None,
             mark_colour: [0.95, 0.1, 0.1],
         };
         let r = l.radius_at(0.03).expect("in the profile");
-        l.mark = Some((Point3::new(r, 0.0, 0.03), 0.006));
+        l.mark = Some(Mark::disc(Point3::new(r, 0.0, 0.03), 0.006));
         l
     }
 }

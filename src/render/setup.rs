@@ -8,7 +8,7 @@ use super::renderer::RenderSettings;
 use nalgebra::Isometry3;
 
 use super::mesh::Mesh;
-use super::scene::{Band, Board, Lathe, Light, PosedMesh, Scene};
+use super::scene::{Band, Board, Lathe, Light, Mark, PosedMesh, Scene};
 use crate::coaxial::CoaxialTarget;
 use crate::scenario::file::RenderSpec;
 use crate::scenario::Scenario;
@@ -17,40 +17,91 @@ use crate::scenario::Scenario;
 /// dark bands and the light body).
 pub const REFERENCE_MARK_COLOUR: [f64; 3] = [0.95, 0.1, 0.1];
 
-/// The solid of revolution of a coaxial target (thesis §5.1.1, Fig. 5.1): the frustum
-/// between its two circles, extended beyond each by a lip of a tenth of their distance
-/// (same slope) and closed by flat caps, so that each circle is the centre line of a
-/// painted band of half-width 1/40 of that distance, both band edges on the surface;
-/// the reference point `P_r` is marked by a disc of that same half-width, in a light red
-/// that stands out of the dark band in grey as in colour.
+/// The solid of revolution of a coaxial target (thesis §5.1.1, Fig. 5.1), painted so
+/// that the vision measures both circles and `P_r` where they are
+/// ([`crate::vision::coaxial_rims`]):
+/// - the lateral surface is the frustum through the two circles, extended below the
+///   lower one by a lip of a tenth of their distance (same slope);
+/// - the top is a light lid, a flat cap at the upper circle's height and
+///   [`LID_OVERHANG`] times its radius wider, on which the upper circle is the edge of
+///   a dark disc: from above the whole circle is in sight, as in the projected
+///   sensor's occlusion model ([`crate::coaxial::target`]);
+/// - the lower circle is the lower edge of a dark strip of a twentieth of the circles'
+///   distance painted just above it (the light lip below): its arc facing the camera;
+/// - `P_r` on the upper circle is the outer end of a stripe in the reference colour,
+///   painted on the dark disc along the radius through `P_r` from 0.3 of the radius
+///   (a line of the cap's plane: its image meets the circle's image in `p_r`). A `P_r`
+///   on the lower circle is marked by a disc about it instead.
+///
+/// All edges but the silhouette are drawn with analytic coverage (the shader).
 pub fn coaxial_lathe(t: &CoaxialTarget, r: &RenderSpec) -> Lathe {
     let [a, b] = t.circles;
     let (lo, hi) = if a.height <= b.height { (a, b) } else { (b, a) };
     let span = (hi.height - lo.height).max(1e-6);
     let slope = (hi.radius - lo.radius) / span;
     let lip = 0.1 * span;
-    let half_width = span / 40.0;
+    let strip = span / 20.0;
+    let overhang = LID_OVERHANG * hi.radius;
+    let lid = (0.5 * overhang).min(0.25 * span);
     let profile = vec![
         [0.0, lo.height - lip],
         [(lo.radius - slope * lip).max(1e-4), lo.height - lip],
-        [(hi.radius + slope * lip).max(1e-4), hi.height + lip],
-        [0.0, hi.height + lip],
+        [(hi.radius - slope * lid).max(1e-4), hi.height - lid],
+        [hi.radius + overhang, hi.height - lid],
+        [hi.radius + overhang, hi.height],
+        [0.0, hi.height],
     ];
+    let cap_disc = Band {
+        height: hi.height,
+        half_width: 0.5 * lid,
+        max_radius: hi.radius,
+    };
+    let reference_on_top = t.circles[0].height >= t.circles[1].height;
+    let mark = if reference_on_top {
+        let p = t.reference_point();
+        let o = t.circles[0].centre();
+        let w = STRIPE_HALF_WIDTH * hi.radius;
+        let u = (p - o) / hi.radius;
+        Mark {
+            from: o + 0.3 * hi.radius * u,
+            to: p - w * u,
+            radius: w,
+        }
+    } else {
+        Mark::disc(t.reference_point(), 0.5 * strip)
+    };
     Lathe {
         profile,
         segments: 256,
         colour: r.board_colour,
         band_colour: r.dot_colour,
-        bands: t
-            .circles
-            .iter()
-            .map(|c| Band {
-                height: c.height,
-                half_width,
-            })
-            .collect(),
-        mark: Some((t.reference_point(), half_width)),
+        bands: vec![Band::strip(lo.height + 0.5 * strip, 0.5 * strip), cap_disc],
+        mark: Some(mark),
         mark_colour: REFERENCE_MARK_COLOUR,
+    }
+}
+
+/// How much wider than the upper circle the lid of a coaxial target is (a fraction of
+/// its radius): the light ring around the dark disc, seen behind it.
+pub const LID_OVERHANG: f64 = 0.25;
+
+/// Half-width of the reference stripe, a fraction of the upper circle's radius.
+pub const STRIPE_HALF_WIDTH: f64 = 0.1;
+
+/// The light of a scenario's scene: `[render] light_direction` if set, else from above
+/// onto a coaxial target (its lid lit, its lateral surface evenly) and from the camera
+/// side onto a planar one.
+fn scenario_light(s: &Scenario) -> Light {
+    let r = &s.file.render;
+    let direction = match (r.light_direction, &s.coaxial) {
+        (Some(d), _) => Vector3::from(d),
+        (None, Some(_)) => Vector3::new(0.0, 0.0, -1.0),
+        (None, None) => Light::default().direction,
+    };
+    Light {
+        direction,
+        ambient: r.ambient,
+        diffuse: r.diffuse,
     }
 }
 
@@ -58,11 +109,7 @@ pub fn coaxial_lathe(t: &CoaxialTarget, r: &RenderSpec) -> Lathe {
 /// of revolution of a coaxial target.
 pub fn scenario_scene(s: &Scenario) -> Scene {
     let r = &s.file.render;
-    let light = Light {
-        direction: Vector3::from(r.light_direction),
-        ambient: r.ambient,
-        diffuse: r.diffuse,
-    };
+    let light = scenario_light(s);
     if let Some(t) = &s.coaxial {
         return Scene {
             background: r.background,

@@ -64,8 +64,9 @@ pub struct RenderSpec {
     pub marker_point: usize,
     pub marker_colour: [f64; 3],
     pub background: [f64; 3],
-    /// Direction the light travels, in the target frame.
-    pub light_direction: [f64; 3],
+    /// Direction the light travels, in the target frame; default: along +z onto a
+    /// planar target (from the camera's side), along −z onto a coaxial one (from above).
+    pub light_direction: Option<[f64; 3]>,
     pub ambient: f64,
     pub diffuse: f64,
     /// σ of the Gaussian noise on each pixel value (8-bit levels).
@@ -89,7 +90,7 @@ impl Default for RenderSpec {
             marker_point: 0,
             marker_colour: crate::render::scene::MARKER_COLOUR,
             background: [0.25, 0.25, 0.25],
-            light_direction: light.direction.into(),
+            light_direction: None,
             ambient: light.ambient,
             diffuse: light.diffuse,
             image_noise_levels: 0.0,

@@ -183,12 +183,13 @@ impl Scenario {
             }
         }
         if file.sensing.kind == SensingKind::Rendered {
-            if coaxial.is_some() {
-                errs.push(fe(
-                    "sensing.kind",
-                    "`rendered` sensing of coaxial targets is not available yet: use `projected`"
-                        .into(),
-                ));
+            if let Some(t) = &coaxial {
+                if t.circles[0].height < t.circles[1].height {
+                    errs.push(fe(
+                        "target.circles",
+                        "`rendered` sensing draws the reference point on the lid, the upper circle: list the upper circle first (it carries P_r)".into(),
+                    ));
+                }
             } else if let Some(points) = &points {
                 let m = file.render.marker_point;
                 if m >= points.len() {
@@ -225,7 +226,7 @@ impl Scenario {
                         0.0,
                         0,
                     );
-                    if let Err(e) = s.measure(&pose) {
+                    if let Err(e) = crate::coaxial::sensor::CoaxialSensing::measure(&mut s, &pose) {
                         errs.push(fe(
                             field,
                             format!("the coaxial target cannot be measured in this view: {e}"),
@@ -688,12 +689,13 @@ fn check_render(r: &RenderSpec, errs: &mut Vec<FieldError>) {
             ));
         }
     }
-    let l = r.light_direction;
-    if !l.iter().all(|v| v.is_finite()) || l.iter().all(|v| *v == 0.0) {
-        errs.push(fe(
-            "render.light_direction",
-            format!("must be a finite non-zero vector, got {l:?}"),
-        ));
+    if let Some(l) = r.light_direction {
+        if !l.iter().all(|v| v.is_finite()) || l.iter().all(|v| *v == 0.0) {
+            errs.push(fe(
+                "render.light_direction",
+                format!("must be a finite non-zero vector, got {l:?}"),
+            ));
+        }
     }
     for (name, v) in [
         ("render.ambient", r.ambient),

@@ -90,25 +90,7 @@ impl Dot {
     /// The ellipse with the same area-normalized second moments (semi-axes `2√λ`): the
     /// image ellipse itself for an ideal filled disc.
     pub fn moment_ellipse(&self) -> Ellipse {
-        let eig = nalgebra::SymmetricEigen::new(self.covariance);
-        let (i, j) = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
-            (0, 1)
-        } else {
-            (1, 0)
-        };
-        let axis = eig.eigenvectors.column(i);
-        let mut angle = axis.y.atan2(axis.x);
-        if angle <= -std::f64::consts::FRAC_PI_2 {
-            angle += std::f64::consts::PI;
-        } else if angle > std::f64::consts::FRAC_PI_2 {
-            angle -= std::f64::consts::PI;
-        }
-        Ellipse {
-            centre: self.centre,
-            semi_major: 2.0 * eig.eigenvalues[i].max(0.0).sqrt(),
-            semi_minor: 2.0 * eig.eigenvalues[j].max(0.0).sqrt(),
-            angle,
-        }
+        Ellipse::from_moments(self.centre, &self.covariance)
     }
 
     /// Radius (pixels) of the disc of the same area.

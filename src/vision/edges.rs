@@ -89,30 +89,41 @@ pub fn rim_points(
                 None => continue 'rays,
             }
         }
-        // Directional derivative at the midpoints, outward positive for dark dots.
-        let mut best = (0.0, 0usize);
-        for i in 0..n - 1 {
-            let d = sign * (profile[i + 1] - profile[i]);
-            if d > best.0 {
-                best = (d, i);
-            }
-        }
-        if best.0 <= 0.0 {
-            continue;
-        }
-        let reach = (1.0 / search.step_px).round() as usize;
-        let lo = best.1.saturating_sub(reach);
-        let hi = (best.1 + reach).min(n - 2);
-        let (mut sw, mut ss) = (0.0, 0.0);
-        for i in lo..=hi {
-            let d = (sign * (profile[i + 1] - profile[i])).max(0.0);
-            let s = -half + (i as f64 + 0.5) * search.step_px;
-            sw += d;
-            ss += d * s;
-        }
-        if sw > 0.0 {
-            out.push(p0 + nrm * (ss / sw));
+        if let Some((offset, _)) = edge_offset(&profile[..n], -half, search.step_px, sign) {
+            out.push(p0 + nrm * offset);
         }
     }
     out.len() - before
+}
+
+/// The sub-pixel position of the strongest edge of `profile` (samples `step` apart, the
+/// first at `start` along the normal), rising outwards for `sign = 1`, falling for
+/// `sign = −1`: the centroid of the directional derivative within one pixel on either
+/// side of its peak (see the module doc). Returns the position and the peak derivative
+/// per sample; `None` when the profile never changes in that sense.
+pub fn edge_offset(profile: &[f64], start: f64, step: f64, sign: f64) -> Option<(f64, f64)> {
+    let n = profile.len();
+    if n < 2 {
+        return None;
+    }
+    let mut best = (0.0, 0usize);
+    for i in 0..n - 1 {
+        let d = sign * (profile[i + 1] - profile[i]);
+        if d > best.0 {
+            best = (d, i);
+        }
+    }
+    if best.0 <= 0.0 {
+        return None;
+    }
+    let reach = (1.0 / step).round() as usize;
+    let lo = best.1.saturating_sub(reach);
+    let hi = (best.1 + reach).min(n - 2);
+    let (mut sw, mut ss) = (0.0, 0.0);
+    for i in lo..=hi {
+        let d = (sign * (profile[i + 1] - profile[i])).max(0.0);
+        sw += d;
+        ss += d * (start + (i as f64 + 0.5) * step);
+    }
+    (sw > 0.0).then(|| (ss / sw, best.0))
 }

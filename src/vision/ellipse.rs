@@ -162,6 +162,30 @@ impl Ellipse {
         ))
     }
 
+    /// The ellipse of semi-axes `2√λ` along the eigenvectors of `covariance` (second
+    /// central moments, pixels²): the ellipse itself for a filled ellipse's moments.
+    pub fn from_moments(centre: Vector2<f64>, covariance: &Matrix2<f64>) -> Ellipse {
+        let eig = nalgebra::SymmetricEigen::new(*covariance);
+        let (i, j) = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        let axis = eig.eigenvectors.column(i);
+        let mut angle = axis.y.atan2(axis.x);
+        if angle <= -std::f64::consts::FRAC_PI_2 {
+            angle += std::f64::consts::PI;
+        } else if angle > std::f64::consts::FRAC_PI_2 {
+            angle -= std::f64::consts::PI;
+        }
+        Ellipse {
+            centre,
+            semi_major: 2.0 * eig.eigenvalues[i].max(0.0).sqrt(),
+            semi_minor: 2.0 * eig.eigenvalues[j].max(0.0).sqrt(),
+            angle,
+        }
+    }
+
     /// The point of parameter `t` (radians): `c + R [a cos t, b sin t]`.
     pub fn point(&self, t: f64) -> Vector2<f64> {
         let (s, c) = self.angle.sin_cos();

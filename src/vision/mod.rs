@@ -8,12 +8,14 @@
 //! - [`dots`]: area/shape filters, sub-pixel intensity-weighted centroids, ring markers;
 //! - [`perspective`]: the perspective bias of a disc's centroid and its correction;
 //! - [`edges`]: sub-pixel rim points from the image gradient along normals;
+//! - [`coaxial_rims`]: the two circles and `p_r` of a rendered solid of revolution;
 //! - [`ellipse`]: the conic of (2.6), direct least-squares and robust ellipse fits;
 //! - [`correspondence`]: the automatic labelling rule between views;
 //! - [`tracking`]: identities kept frame to frame, losses reported by feature and reason;
 //! - [`detection`]: one-shot detection of a whole image (`servocell detect`);
 //! - [`undistort`]: measured pixels to undistorted ones (§2.4.4.1).
 
+pub mod coaxial_rims;
 pub mod colour;
 pub mod components;
 pub mod correspondence;

@@ -1,0 +1,93 @@
+//! Rendered sensing of a coaxial target: each view is drawn by the renderer
+//! ([`crate::render::coaxial_lathe`]: the dark disc on the lid, the dark strip above
+//! the base, the reference stripe) and measured from its pixels by
+//! [`crate::vision::coaxial_rims`]; the ellipses are then fitted to the edge points by
+//! the same direct fit as the projected sensor's ([`fit_conic_direct`]), and the
+//! points are what the maximum-likelihood refinement of [`super::refine`] sees.
+
+use nalgebra::Isometry3;
+
+use super::conic::fit_conic_direct;
+use super::sensor::{CoaxialLost, CoaxialMeasurement, CoaxialSensing, RimPoints};
+use super::target::CoaxialTarget;
+use crate::geometry::Camera;
+use crate::render::{GpuScene, RenderInfo, RenderSettings, Renderer, Scene};
+use crate::vision::coaxial_rims::CoaxialRimDetector;
+
+/// What a task needs to render its views: the scene and the render settings (an error
+/// when the scenario's or the environment's backend choice is invalid).
+#[derive(Debug, Clone)]
+pub struct CoaxialRendering {
+    pub scene: Scene,
+    pub settings: Result<RenderSettings, String>,
+}
+
+/// The rendered sensor of a coaxial target.
+pub struct RenderedCoaxialSensor {
+    renderer: Renderer,
+    scene: GpuScene,
+    detector: CoaxialRimDetector,
+    /// `C₁` (the circle of `P_r`) is the upper circle, on the lid.
+    first_is_upper: bool,
+}
+
+impl RenderedCoaxialSensor {
+    /// A renderer of `camera` with `rendering`'s scene uploaded.
+    pub fn new(
+        camera: &Camera,
+        target: &CoaxialTarget,
+        rendering: &CoaxialRendering,
+    ) -> Result<Self, String> {
+        let settings = rendering.settings.clone()?;
+        let renderer = Renderer::new(camera, &settings).map_err(|e| e.to_string())?;
+        let scene = renderer
+            .upload(&rendering.scene)
+            .map_err(|e| e.to_string())?;
+        Ok(Self {
+            renderer,
+            scene,
+            detector: CoaxialRimDetector::default(),
+            first_is_upper: target.circles[0].height >= target.circles[1].height,
+        })
+    }
+
+    /// The adapter and backend the views are rendered with.
+    pub fn info(&self) -> &RenderInfo {
+        self.renderer.info()
+    }
+}
+
+impl CoaxialSensing for RenderedCoaxialSensor {
+    fn measure_with_points(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost> {
+        let image = self
+            .renderer
+            .render(&self.scene, target_from_camera)
+            .map_err(|e| CoaxialLost::Image(e.to_string()))?;
+        let rims = self
+            .detector
+            .detect(image)
+            .map_err(|e| CoaxialLost::Image(e.to_string()))?;
+        let rims_in_order = if self.first_is_upper {
+            [rims.upper.points, rims.lower.points]
+        } else {
+            [rims.lower.points, rims.upper.points]
+        };
+        let mut conics = [nalgebra::Matrix3::zeros(); 2];
+        for (rim, (conic, points)) in conics.iter_mut().zip(&rims_in_order).enumerate() {
+            *conic = fit_conic_direct(points).map_err(|e| CoaxialLost::Fit {
+                rim,
+                reason: e.to_string(),
+            })?;
+        }
+        Ok((
+            CoaxialMeasurement {
+                conics,
+                reference_px: rims.reference,
+            },
+            rims_in_order,
+        ))
+    }
+}

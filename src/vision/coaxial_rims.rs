@@ -1,0 +1,543 @@
+//! The two circles and the reference point of a rendered coaxial target (thesis §5.1.1,
+//! drawn by [`crate::render::coaxial_lathe`]): the upper circle is the edge of a dark
+//! disc on a light lid, seen whole from above; the lower circle is the lower edge of a
+//! dark strip on the lateral surface, seen along its arc facing the camera; `P_r` is
+//! the outer end of a lighter stripe on the disc, along the radius through it.
+//!
+//! 1. Levels: the background is the image's commonest grey level, the paint the
+//!    darkest level held by [`RimSettings::dark_count`] pixels; paint is below their
+//!    midpoint.
+//! 2. The two largest paint components are the disc and the strip; the disc is the one
+//!    that fills its moment ellipse.
+//! 3. Upper circle: along the normals of the disc's moment ellipse, the dark→light
+//!    edge ([`edge_offset`]) with paint inside and light outside; a robust fit, then the
+//!    same search about that fit, the normals now the conic's own.
+//! 4. `p_r`: the stripe's pixels inside the disc, weighted by how much lighter than the
+//!    paint they are; their principal axis is the image of the stripe's centre line (a
+//!    line of the lid's plane), which meets the upper conic in `p_r` (the root nearer
+//!    the stripe). Rim points within the stripe's width of `p_r` are dropped.
+//! 5. Lower circle: the strip's darkness-weighted direct fit follows its centre line;
+//!    along its normals where it runs in the strip, the outward dark→light edge with
+//!    the lip's level beyond it (rays that end on the background meet the silhouette,
+//!    not the circle); a robust fit, then the search about that fit.
+//!
+//! Every point is an image of a point of its circle, so the fits are the circles'
+//! images (2.6) up to the edge location error (hundredths of a pixel on the renderer's
+//! analytic coverage), and the points feed the maximum-likelihood refinement as they
+//! are.
+
+use image::GrayImage;
+use nalgebra::{Matrix2, Vector2, Vector3};
+
+use super::components::{Labeller, Polarity, Region, Window};
+use super::edges::{bilinear, edge_offset};
+use super::ellipse::{
+    fit_ellipse_robust, fit_ellipse_weighted, Conic, Ellipse, EllipseFitError, RobustFit,
+};
+use super::threshold::histogram;
+
+/// Settings of [`CoaxialRimDetector`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RimSettings {
+    /// The paint level is the lowest grey level below which this many pixels lie.
+    pub dark_count: u32,
+    /// Smallest paint component (pixels) taken for the disc or the strip.
+    pub min_area_px: u32,
+    /// Normals searched around each circle.
+    pub rays: usize,
+    /// Half-length (px) of the first search about a rough guess.
+    pub search_px: f64,
+    /// Half-length (px) of the second search about the first fit.
+    pub refine_px: f64,
+    /// Sampling step (px) along a normal.
+    pub step_px: f64,
+    /// Inlier distance (px) of the robust fits.
+    pub inlier_px: f64,
+    /// Fewest edge points kept on a circle.
+    pub min_points: usize,
+}
+
+impl Default for RimSettings {
+    fn default() -> Self {
+        Self {
+            dark_count: 20,
+            min_area_px: 20,
+            rays: 720,
+            search_px: 4.0,
+            refine_px: 2.0,
+            step_px: 0.25,
+            inlier_px: 0.5,
+            min_points: 12,
+        }
+    }
+}
+
+/// One circle's image: its edge points and their fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RimArc {
+    pub conic: Conic,
+    pub points: Vec<Vector2<f64>>,
+}
+
+/// What [`CoaxialRimDetector::detect`] measures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoaxialRims {
+    /// The circle on the lid (the higher one on the axis).
+    pub upper: RimArc,
+    /// The circle above the lip (the lower one).
+    pub lower: RimArc,
+    /// `p_r` on the upper circle.
+    pub reference: Vector2<f64>,
+}
+
+/// Why the rims could not be measured.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RimError {
+    #[error("no paint in the image: the darkest level {dark} is within 16 of the background {background}")]
+    NoPaint { dark: u8, background: u8 },
+    #[error("{found} paint regions of at least {min_area} px where the disc and the strip make 2")]
+    Regions { found: usize, min_area: u32 },
+    #[error("the {circle} circle: {points} edge points (at least {min} needed)")]
+    TooFewPoints {
+        circle: &'static str,
+        points: usize,
+        min: usize,
+    },
+    #[error("the {circle} circle: {0}", .source)]
+    Fit {
+        circle: &'static str,
+        source: EllipseFitError,
+    },
+    #[error("the reference stripe is not seen on the disc")]
+    Stripe,
+}
+
+/// The detector with its reusable buffers.
+#[derive(Debug, Clone, Default)]
+pub struct CoaxialRimDetector {
+    pub settings: RimSettings,
+    labeller: Labeller,
+}
+
+/// Grey levels of an image of the target.
+#[derive(Debug, Clone, Copy)]
+struct Levels {
+    paint: f64,
+    background: f64,
+    /// Paint is at or below.
+    threshold: u8,
+}
+
+impl CoaxialRimDetector {
+    pub fn new(settings: RimSettings) -> Self {
+        Self {
+            settings,
+            labeller: Labeller::new(),
+        }
+    }
+
+    /// Measure the two circles and `p_r` in `image`.
+    pub fn detect(&mut self, image: &GrayImage) -> Result<CoaxialRims, RimError> {
+        let s = self.settings;
+        let levels = levels(image, s.dark_count)?;
+        let window = Window::full(image);
+        let regions: Vec<(u32, Region)> = self
+            .labeller
+            .label(image, &window, levels.threshold, Polarity::DarkOnLight)
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.foreground && r.area >= s.min_area_px)
+            .map(|(i, r)| (i as u32, *r))
+            .collect();
+        let mut largest = regions.clone();
+        largest.sort_by_key(|(_, r)| std::cmp::Reverse(r.area));
+        let [a, b] = match largest.as_slice() {
+            [a, b, ..] => [*a, *b],
+            _ => {
+                return Err(RimError::Regions {
+                    found: regions.len(),
+                    min_area: s.min_area_px,
+                })
+            }
+        };
+        let (disc, strip) = if fill(&a.1) >= fill(&b.1) {
+            (a, b)
+        } else {
+            (b, a)
+        };
+
+        // 3. The upper circle, about the disc's moment ellipse, then about its fit.
+        let (centre, cov) = moments(&disc.1);
+        let guess = Ellipse::from_moments(centre, &cov);
+        let mut points = Vec::new();
+        let upper = "upper";
+        self.edge_points(image, &guess, s.search_px, &levels, None, &mut points);
+        let first = robust(&points, &s, upper)?;
+        let guess = first.ellipse().ok_or(RimError::Fit {
+            circle: upper,
+            source: EllipseFitError::Degenerate,
+        })?;
+        points.clear();
+        self.edge_points(image, &guess, s.refine_px, &levels, None, &mut points);
+
+        // 4. p_r on the stripe's line.
+        let fit = robust(&points, &s, upper)?;
+        let (reference, half_width) = stripe_reference(image, &disc.1, &fit, &levels)?;
+        points.retain(|p| (p - reference).norm() > half_width + 1.5);
+        let upper_arc = arc(points, &s, upper)?;
+
+        // 5. The lower circle, about the strip's centre line, then about its fit.
+        let centre_line = strip_centre_line(image, &strip.1, strip.0, &self.labeller, &levels)
+            .map_err(|source| RimError::Fit {
+                circle: "lower",
+                source,
+            })?;
+        let mut points = Vec::new();
+        let lower = "lower";
+        let in_strip = Some(strip.0);
+        self.edge_points(
+            image,
+            &centre_line,
+            s.search_px,
+            &levels,
+            in_strip,
+            &mut points,
+        );
+        let first = robust(&points, &s, lower)?;
+        let guess = first.ellipse().ok_or(RimError::Fit {
+            circle: lower,
+            source: EllipseFitError::Degenerate,
+        })?;
+        points.clear();
+        self.edge_points(image, &guess, s.refine_px, &levels, in_strip, &mut points);
+        let lower_arc = arc(points, &s, lower)?;
+        Ok(CoaxialRims {
+            upper: upper_arc,
+            lower: lower_arc,
+            reference,
+        })
+    }
+
+    /// The outward dark→light edges along the normals of `guess`, within `half` px,
+    /// with paint one pixel inside and light (not paint, and for the strip's lower edge
+    /// the lip rather than the background) beyond. With `strip`, only the normals that
+    /// start in that component, and only edges whose inner side is in it.
+    fn edge_points(
+        &self,
+        image: &GrayImage,
+        guess: &Ellipse,
+        half: f64,
+        levels: &Levels,
+        strip: Option<u32>,
+        out: &mut Vec<Vector2<f64>>,
+    ) {
+        let s = &self.settings;
+        let n = ((2.0 * half / s.step_px).round() as usize + 1).min(257);
+        let mut profile = [0.0f64; 257];
+        let in_region = |p: Vector2<f64>, label: u32| {
+            let (x, y) = (p.x.round(), p.y.round());
+            x >= 0.0 && y >= 0.0 && self.labeller.region_at(x as u32, y as u32) == Some(label)
+        };
+        let paint_max = levels.threshold as f64;
+        // Beyond the strip's lower edge: the lip, lighter than the background's
+        // midpoint with the paint's threshold; beyond the disc: the lid, lighter still.
+        let light_min = match strip {
+            Some(_) => 0.5 * (levels.background + paint_max).max(paint_max + 8.0),
+            None => paint_max + 0.5 * (levels.background - levels.paint),
+        };
+        let mut found = Vec::with_capacity(s.rays);
+        'rays: for k in 0..s.rays {
+            let t = k as f64 * std::f64::consts::TAU / s.rays as f64;
+            let p0 = guess.point(t);
+            if let Some(label) = strip {
+                if !in_region(p0, label) && !in_region(p0 - guess.normal(t), label) {
+                    continue;
+                }
+            }
+            let nrm = guess.normal(t);
+            for (i, v) in profile.iter_mut().enumerate().take(n) {
+                match bilinear(image, p0 + nrm * (-half + i as f64 * s.step_px)) {
+                    Some(x) => *v = x,
+                    None => continue 'rays,
+                }
+            }
+            let Some((offset, _)) = edge_offset(&profile[..n], -half, s.step_px, 1.0) else {
+                continue;
+            };
+            let p = p0 + nrm * offset;
+            let (Some(inner), Some(outer)) = (
+                bilinear(image, p - nrm * 1.25),
+                bilinear(image, p + nrm * 2.0),
+            ) else {
+                continue;
+            };
+            if inner > paint_max || outer < light_min {
+                continue;
+            }
+            if let Some(label) = strip {
+                if !in_region(p - nrm * 1.25, label) {
+                    continue;
+                }
+            }
+            found.push((p, outer));
+        }
+        if strip.is_some() && found.len() >= 4 {
+            // The lip's level is the commonest beyond the edge; a ray ending on the
+            // background (at the silhouette) sees less.
+            let mut outer: Vec<f64> = found.iter().map(|(_, o)| *o).collect();
+            outer.sort_by(f64::total_cmp);
+            let lip = outer[outer.len() / 2];
+            if lip - levels.background > 8.0 {
+                let min = 0.5 * (lip + levels.background);
+                found.retain(|(_, o)| *o >= min);
+            }
+        }
+        out.extend(found.into_iter().map(|(p, _)| p));
+    }
+}
+
+/// Background (the commonest level), paint (the darkest level held by `dark_count`
+/// pixels) and the threshold between them.
+fn levels(image: &GrayImage, dark_count: u32) -> Result<Levels, RimError> {
+    let hist = histogram(image, &Window::full(image));
+    let background = (0..256).max_by_key(|&v| (hist[v], v)).unwrap_or(0) as u8;
+    let mut total = 0;
+    let mut paint = 0u8;
+    for (v, &h) in hist.iter().enumerate() {
+        total += h;
+        if total >= dark_count {
+            paint = v as u8;
+            break;
+        }
+    }
+    if background.saturating_sub(paint) < 16 {
+        return Err(RimError::NoPaint {
+            dark: paint,
+            background,
+        });
+    }
+    Ok(Levels {
+        paint: paint as f64,
+        background: background as f64,
+        threshold: ((paint as u16 + background as u16) / 2) as u8,
+    })
+}
+
+/// Centroid and central second moments (with the pixel-box term) of a region.
+fn moments(r: &Region) -> (Vector2<f64>, Matrix2<f64>) {
+    let n = r.area.max(1) as f64;
+    let [sx, sy, sxx, sxy, syy] = r.moments;
+    let c = Vector2::new(sx / n, sy / n);
+    let cov = Matrix2::new(
+        sxx / n - c.x * c.x + 1.0 / 12.0,
+        sxy / n - c.x * c.y,
+        sxy / n - c.x * c.y,
+        syy / n - c.y * c.y + 1.0 / 12.0,
+    );
+    (c, cov)
+}
+
+/// The share of its moment ellipse a region fills: 1 for a filled ellipse, small for
+/// a thin arc.
+fn fill(r: &Region) -> f64 {
+    let (c, cov) = moments(r);
+    let e = Ellipse::from_moments(c, &cov);
+    r.area as f64 / (std::f64::consts::PI * e.semi_major * e.semi_minor).max(1e-9)
+}
+
+fn robust(
+    points: &[Vector2<f64>],
+    s: &RimSettings,
+    circle: &'static str,
+) -> Result<Conic, RimError> {
+    if points.len() < s.min_points {
+        return Err(RimError::TooFewPoints {
+            circle,
+            points: points.len(),
+            min: s.min_points,
+        });
+    }
+    let settings = RobustFit {
+        inlier_px: 2.0 * s.inlier_px,
+        ..RobustFit::default()
+    };
+    fit_ellipse_robust(points, &settings)
+        .map(|r| r.conic)
+        .map_err(|source| RimError::Fit { circle, source })
+}
+
+/// The final arc: the inliers of a robust fit of `points`, refitted.
+fn arc(
+    points: Vec<Vector2<f64>>,
+    s: &RimSettings,
+    circle: &'static str,
+) -> Result<RimArc, RimError> {
+    if points.len() < s.min_points {
+        return Err(RimError::TooFewPoints {
+            circle,
+            points: points.len(),
+            min: s.min_points,
+        });
+    }
+    let settings = RobustFit {
+        inlier_px: s.inlier_px,
+        ..RobustFit::default()
+    };
+    let fit = fit_ellipse_robust(&points, &settings)
+        .map_err(|source| RimError::Fit { circle, source })?;
+    let points: Vec<Vector2<f64>> = points
+        .into_iter()
+        .zip(&fit.inliers)
+        .filter_map(|(p, &ok)| ok.then_some(p))
+        .collect();
+    if points.len() < s.min_points {
+        return Err(RimError::TooFewPoints {
+            circle,
+            points: points.len(),
+            min: s.min_points,
+        });
+    }
+    Ok(RimArc {
+        conic: fit.conic,
+        points,
+    })
+}
+
+/// `p_r` and the stripe's half-width (px): the axis of the disc's pixels lighter than
+/// the paint (2 px inside the upper conic), intersected with the conic. A first axis
+/// is their principal axis; a stripe seen obliquely is a sheared strip, whose
+/// principal axis turns towards its diagonal, so the final one joins the midpoints of
+/// its cross-sections parallel to the conic's tangent at the first estimate (under the
+/// locally affine projection those midpoints stay on the stripe's centre line, and the
+/// conic cuts no such cross-section obliquely).
+fn stripe_reference(
+    image: &GrayImage,
+    disc: &Region,
+    conic: &Conic,
+    levels: &Levels,
+) -> Result<(Vector2<f64>, f64), RimError> {
+    let inside = |p: Vector2<f64>| conic.eval(p) < 0.0 && conic.sampson_distance(p) >= 2.0;
+    let (m, d, half_width) = stripe_axis(image, disc, levels, inside)?;
+    let first = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
+    let g = conic.0 * Vector3::new(first.x, first.y, 1.0);
+    let normal = Vector2::new(g.x, g.y).normalize();
+    let (m, d) = stripe_centre_line(image, disc, levels, m, normal, inside).unwrap_or((m, d));
+    let p = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
+    Ok((p, half_width))
+}
+
+/// The point where the line through `m` along `d` meets `conic`, nearer to `m`.
+fn line_meets_conic(conic: &Conic, m: Vector2<f64>, d: Vector2<f64>) -> Option<Vector2<f64>> {
+    let c = &conic.0;
+    let (mh, dh) = (Vector3::new(m.x, m.y, 1.0), Vector3::new(d.x, d.y, 0.0));
+    let qa = dh.dot(&(c * dh));
+    let qb = 2.0 * mh.dot(&(c * dh));
+    let qc = mh.dot(&(c * mh));
+    let disc2 = qb * qb - 4.0 * qa * qc;
+    if !(disc2 >= 0.0 && qa.abs() > 0.0) {
+        return None;
+    }
+    let r = disc2.sqrt();
+    let (t1, t2) = ((-qb + r) / (2.0 * qa), (-qb - r) / (2.0 * qa));
+    let t = if t1.abs() <= t2.abs() { t1 } else { t2 };
+    Some(m + d * t)
+}
+
+/// The stripe's centre line through the midpoints of its cross-sections
+/// perpendicular to `normal`: the weighted regression of the pixels' offsets along the
+/// tangent on their positions along `normal`.
+fn stripe_centre_line(
+    image: &GrayImage,
+    disc: &Region,
+    levels: &Levels,
+    m: Vector2<f64>,
+    normal: Vector2<f64>,
+    keep: impl Fn(Vector2<f64>) -> bool,
+) -> Option<(Vector2<f64>, Vector2<f64>)> {
+    let tangent = Vector2::new(-normal.y, normal.x);
+    let b = disc.bbox;
+    let (mut sw, mut sv, mut su, mut svv, mut svu) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for y in b.y0..b.y1 {
+        for x in b.x0..b.x1 {
+            let w = image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64;
+            let p = Vector2::new(x as f64, y as f64);
+            if w > 0.0 && keep(p) {
+                let (v, u) = (normal.dot(&(p - m)), tangent.dot(&(p - m)));
+                sw += w;
+                sv += w * v;
+                su += w * u;
+                svv += w * v * v;
+                svu += w * v * u;
+            }
+        }
+    }
+    let var = svv / sw - (sv / sw).powi(2);
+    if !(sw > 0.0 && var > 1.0) {
+        return None;
+    }
+    let slope = (svu / sw - sv * su / (sw * sw)) / var;
+    let offset = su / sw - slope * sv / sw;
+    Some((m + tangent * offset, (normal + tangent * slope).normalize()))
+}
+
+/// Centroid, direction and half-width (px) of the pixels of `disc`'s box that `keep`
+/// accepts, weighted by how much lighter than the paint threshold they are.
+fn stripe_axis(
+    image: &GrayImage,
+    disc: &Region,
+    levels: &Levels,
+    keep: impl Fn(Vector2<f64>) -> bool,
+) -> Result<(Vector2<f64>, Vector2<f64>, f64), RimError> {
+    let b = disc.bbox;
+    let (mut sw, mut s1, mut s2) = (0.0, Vector2::zeros(), Matrix2::zeros());
+    for y in b.y0..b.y1 {
+        for x in b.x0..b.x1 {
+            let w = image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64;
+            let p = Vector2::new(x as f64, y as f64);
+            if w > 0.0 && keep(p) {
+                sw += w;
+                s1 += p * w;
+                s2 += p * p.transpose() * w;
+            }
+        }
+    }
+    if sw < 4.0 * (levels.background - levels.paint) {
+        return Err(RimError::Stripe);
+    }
+    let m = s1 / sw;
+    let cov = s2 / sw - m * m.transpose();
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let (major, minor) = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    let d = eig.eigenvectors.column(major).into_owned();
+    // A uniform strip of width W has variance W²/12 across it.
+    let half_width = 0.5 * (12.0 * eig.eigenvalues[minor].max(0.0)).sqrt();
+    Ok((m, d, half_width))
+}
+
+/// The strip's centre line: the direct fit of its pixels weighted by their darkness.
+fn strip_centre_line(
+    image: &GrayImage,
+    strip: &Region,
+    label: u32,
+    labeller: &Labeller,
+    levels: &Levels,
+) -> Result<Ellipse, EllipseFitError> {
+    let b = strip.bbox;
+    let mut pts = Vec::with_capacity(strip.area as usize);
+    let mut w = Vec::with_capacity(strip.area as usize);
+    for y in b.y0..b.y1 {
+        for x in b.x0..b.x1 {
+            if labeller.region_at(x, y) == Some(label) {
+                pts.push(Vector2::new(x as f64, y as f64));
+                w.push(levels.threshold as f64 + 1.0 - image.get_pixel(x, y).0[0] as f64);
+            }
+        }
+    }
+    fit_ellipse_weighted(&pts, Some(&w))?
+        .ellipse()
+        .ok_or(EllipseFitError::Degenerate)
+}

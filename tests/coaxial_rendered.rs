@@ -1,0 +1,180 @@
+//! Rendered sensing of a coaxial target (issue 6, items 1 and 10): the rims and `p_r`
+//! the vision measures in the renderer's images against the analytic projections of
+//! the target, hidden rim points never measured, and the camera self-calibrated from
+//! two rendered views (thesis §5.1.2.2) closing the loop on rendered frames.
+//!
+//! These run on whichever backend exists (GL through EGL on a fresh machine) and fail
+//! when there is none, unless `SERVOCELL_ALLOW_NO_GPU=1`.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Vector2, Vector3};
+use servocell::coaxial::project_circle;
+use servocell::render::{scenario_scene, scenario_settings, Renderer};
+use servocell::run::{run, RunOptions, Status};
+use servocell::scenario::Scenario;
+use servocell::vision::coaxial_rims::CoaxialRimDetector;
+
+fn scenario(name: &str) -> Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    Scenario::load(&path).unwrap()
+}
+
+fn renderer(s: &Scenario) -> Option<Renderer> {
+    let settings = scenario_settings(s, None).unwrap();
+    match Renderer::new(&s.camera, &settings) {
+        Ok(r) => {
+            eprintln!("rendering with {}", r.info());
+            Some(r)
+        }
+        Err(e) => {
+            if std::env::var("SERVOCELL_ALLOW_NO_GPU").as_deref() == Ok("1") {
+                eprintln!("SKIPPED: no graphics adapter: {e}");
+                None
+            } else {
+                panic!("no graphics adapter ({e}); set SERVOCELL_ALLOW_NO_GPU=1 to skip");
+            }
+        }
+    }
+}
+
+/// Signed distance (px, first order) of `p` to the ellipse `c`: positive outside.
+fn signed_distance(c: &Matrix3<f64>, p: &Vector2<f64>) -> f64 {
+    let x = Vector3::new(p.x, p.y, 1.0);
+    let g = c * x;
+    let d = x.dot(&g) / (2.0 * (g.x * g.x + g.y * g.y).sqrt());
+    if c[(0, 0)] + c[(1, 1)] > 0.0 {
+        d
+    } else {
+        -d
+    }
+}
+
+#[test]
+fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measured() {
+    let s = scenario("coaxial_rendered.toml");
+    let target = s.coaxial.unwrap();
+    let Some(mut r) = renderer(&s) else {
+        return;
+    };
+    let scene = r.upload(&scenario_scene(&s)).unwrap();
+    let k = s.camera.intrinsics.matrix();
+    let mut det = CoaxialRimDetector::default();
+    for (view, pose) in [
+        ("initial", s.target_from_initial),
+        ("goal", s.target_from_goal),
+    ] {
+        let rims = det.detect(r.render(&scene, &pose).unwrap()).unwrap();
+        let cft: Isometry3<f64> = pose.inverse();
+        let eye = Point3::from(pose.translation.vector);
+        for (name, arc, c, rim, min_points) in [
+            ("upper", &rims.upper, target.circles[0], 0, 400),
+            ("lower", &rims.lower, target.circles[1], 1, 150),
+        ] {
+            let truth = project_circle(&k, &pose, c.radius, c.height).unwrap();
+            let d: Vec<f64> = arc
+                .points
+                .iter()
+                .map(|p| signed_distance(&truth, p))
+                .collect();
+            let n = d.len() as f64;
+            let mean = d.iter().map(|x| x.abs()).sum::<f64>() / n;
+            let bias = d.iter().sum::<f64>() / n;
+            let max = d.iter().map(|x| x.abs()).fold(0.0, f64::max);
+            eprintln!(
+                "{view} {name}: {} points, mean distance {mean:.4} px, bias {bias:+.4} px, max {max:.4} px",
+                d.len()
+            );
+            assert!(
+                arc.points.len() >= min_points,
+                "{view} {name}: {} points",
+                d.len()
+            );
+            assert!(mean < 0.06, "{view} {name}: mean distance {mean} px");
+            assert!(max < 0.35, "{view} {name}: max distance {max} px");
+            // Every point is the image of a rim point the object does not hide: the
+            // nearest of 3600 projected rim points is a visible one.
+            let mut hidden = 0;
+            for p in &arc.points {
+                let (phi, _) = (0..3600)
+                    .map(|j| j as f64 * std::f64::consts::TAU / 3600.0)
+                    .map(|phi| {
+                        let q = s.camera.project(&(cft * c.point(phi))).unwrap();
+                        (phi, (q - p).norm())
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap();
+                if !target.rim_point_visible(rim, phi, &eye) {
+                    hidden += 1;
+                }
+            }
+            assert_eq!(
+                hidden, 0,
+                "{view} {name}: {hidden} points of the hidden arc"
+            );
+        }
+        let pr = s.camera.project(&(cft * target.reference_point())).unwrap();
+        let e = (rims.reference - pr).norm();
+        eprintln!("{view} p_r: {e:.4} px from its projection");
+        assert!(e < 0.4, "{view}: p_r {e} px from its projection");
+    }
+}
+
+/// The whole task on rendered frames: K̂ from the two rendered views, the plan, and the
+/// loop closed on the rims measured in every frame.
+#[test]
+fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
+    let s = scenario("coaxial_rendered.toml");
+    if renderer(&s).is_none() {
+        return;
+    }
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    let c = sm.coaxial.as_ref().expect("the coaxial summary");
+    eprintln!(
+        "{:?} {}: K̂ relative errors {:?}, final |e_p| {:.4} mm, {:.5}°, render {:?}",
+        sm.status,
+        sm.status_detail,
+        c.k_relative_error,
+        sm.final_error.translation_norm_mm,
+        sm.final_error.rotation_angle_deg,
+        sm.render
+    );
+    assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+    assert!(sm.render.is_some(), "the summary names the adapter");
+    for (i, e) in c.k_relative_error.iter().enumerate() {
+        assert!(e.abs() < 0.015, "K̂ parameter {i}: relative error {e}");
+    }
+    assert!(sm.final_error.translation_norm_mm < 0.5);
+    assert!(sm.final_error.rotation_angle_deg < 0.05);
+    assert!(sm.image_error_px.max_tracking < 2.0);
+}
+
+/// The Monte Carlo sweep draws the noise of projected views: a rendered scenario is
+/// refused, naming the sweep file, the field and the reason.
+#[test]
+fn a_sweep_of_a_rendered_scenario_is_refused() {
+    let dir = std::env::temp_dir().join(format!("servocell-sweep-rendered-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join("coaxial_rendered.toml");
+    let file = dir.join("sweep.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "scenario = {:?}\nsigmas_px = [0.0]\ntrials = 1\nseed = 1\n",
+            scenario.display().to_string()
+        ),
+    )
+    .unwrap();
+    let e = servocell::sweep::Sweep::load(&file)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("sweep.toml") && e.contains("field `scenario`") && e.contains("rendered"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
