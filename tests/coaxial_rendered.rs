@@ -168,10 +168,10 @@ fn a_sweep_of_a_rendered_scenario_is_refused() {
         ),
     )
     .unwrap();
-    let e = servocell::sweep::Sweep::load(&file)
-        .err()
-        .expect("refused")
-        .to_string();
+    let e = match servocell::sweep::Sweep::load(&file) {
+        Ok(_) => panic!("a rendered scenario was accepted by the sweep"),
+        Err(e) => e.to_string(),
+    };
     assert!(
         e.contains("sweep.toml") && e.contains("field `scenario`") && e.contains("rendered"),
         "{e}"
