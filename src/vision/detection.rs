@@ -17,8 +17,29 @@ use super::ellipse::{fit_ellipse_robust, Conic, Ellipse, RobustFit};
 pub enum TargetKind {
     /// Dots on a plane, one of them a ring marker.
     Planar,
-    /// Two circle rims (the two largest ring-shaped components) and reference dots.
+    /// The solid of revolution as the renderer draws it: the two circles and `p_r`
+    /// ([`super::coaxial_rims`]).
     Coaxial,
+}
+
+/// One circle of a coaxial target: its ellipse, its conic `C` of (2.6) and how many
+/// edge points it was fitted to.
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectedCircle {
+    pub ellipse: Option<Ellipse>,
+    pub conic: [[f64; 3]; 3],
+    pub edge_points: usize,
+}
+
+/// The coaxial target's measurement ([`super::coaxial_rims::CoaxialRims`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct CoaxialDetection {
+    /// The circle on the lid (the higher one).
+    pub upper: DetectedCircle,
+    /// The circle above the lip (the lower one, its arc facing the camera).
+    pub lower: DetectedCircle,
+    /// `p_r` on the upper circle.
+    pub reference: Vector2<f64>,
 }
 
 /// One detected dot, with its rim ellipse when enough rim points were found.
@@ -48,8 +69,8 @@ pub struct Detection {
     /// Planar: indices into `dots` in labelling order (the convex hull from the marker,
     /// with positive orientation in (u, v) (clockwise on screen, v pointing down), then an interior dot), when exactly one marker is seen.
     pub order: Option<Vec<usize>>,
-    /// Coaxial: indices into `dots` of the two rims (largest first).
-    pub rims: Vec<usize>,
+    /// Coaxial: the two circles and `p_r`.
+    pub coaxial: Option<CoaxialDetection>,
     /// Why `order` (planar) or `rims` (coaxial) is missing.
     pub note: Option<String>,
 }
@@ -122,7 +143,7 @@ pub fn detect_image(
         threshold: levels.map(|l| l.threshold),
         dots: detected,
         order: None,
-        rims: Vec::new(),
+        coaxial: None,
         note: None,
     };
     match target {
@@ -155,16 +176,21 @@ pub fn detect_image(
             }
         }
         TargetKind::Coaxial => {
-            let mut rings: Vec<usize> = (0..dots.len()).filter(|&i| dots[i].marker).collect();
-            rings.sort_by(|&a, &b| dots[b].area_px.total_cmp(&dots[a].area_px));
-            if rings.len() < 2 {
-                out.note = Some(format!(
-                    "expected two circle rims (rings), found {}",
-                    rings.len()
-                ));
+            let circle = |arc: &super::coaxial_rims::RimArc| DetectedCircle {
+                ellipse: arc.conic.ellipse(),
+                conic: std::array::from_fn(|i| std::array::from_fn(|j| arc.conic.0[(i, j)])),
+                edge_points: arc.points.len(),
+            };
+            match super::coaxial_rims::CoaxialRimDetector::default().detect(image) {
+                Ok(r) => {
+                    out.coaxial = Some(CoaxialDetection {
+                        upper: circle(&r.upper),
+                        lower: circle(&r.lower),
+                        reference: r.reference,
+                    })
+                }
+                Err(e) => out.note = Some(format!("no coaxial target: {e}")),
             }
-            rings.truncate(2);
-            out.rims = rings;
         }
     }
     out
@@ -214,8 +240,25 @@ impl Detection {
         if let Some(o) = &self.order {
             let _ = writeln!(s, "labelling order (marker first): {o:?}");
         }
-        if !self.rims.is_empty() {
-            let _ = writeln!(s, "rims (largest first): {:?}", self.rims);
+        if let Some(c) = &self.coaxial {
+            for (name, d) in [("upper", &c.upper), ("lower", &c.lower)] {
+                let e = d.ellipse.map_or("-".into(), |e| {
+                    format!(
+                        "{:.3}, {:.3}; {:.3}, {:.3}; {:.2}",
+                        e.centre.x,
+                        e.centre.y,
+                        e.semi_major,
+                        e.semi_minor,
+                        e.angle.to_degrees()
+                    )
+                });
+                let _ = writeln!(s, "{name} circle: {e} ({} edge points)", d.edge_points);
+            }
+            let _ = writeln!(
+                s,
+                "reference point p_r: {:.3}, {:.3}",
+                c.reference.x, c.reference.y
+            );
         }
         if let Some(n) = &self.note {
             let _ = writeln!(s, "note: {n}");
