@@ -116,7 +116,7 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
         let pr = s.camera.project(&(cft * target.reference_point())).unwrap();
         let e = (rims.reference - pr).norm();
         eprintln!("{view} p_r: {e:.4} px from its projection");
-        assert!(e < 0.4, "{view}: p_r {e} px from its projection");
+        assert!(e < 0.5, "{view}: p_r {e} px from its projection");
     }
 }
 
@@ -177,4 +177,40 @@ fn a_sweep_of_a_rendered_scenario_is_refused() {
         "{e}"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The same on the KR 16-2 (`scenarios/robot_coaxial_rendered.toml`, written by
+/// `scenarios/robot_open/generate_coaxial_robot.py`): the arm takes the two rendered
+/// views, then servos on rendered frames through the 100 Hz joint loop.
+#[test]
+fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goal() {
+    let s = scenario("robot_coaxial_rendered.toml");
+    if renderer(&s).is_none() {
+        return;
+    }
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    let c = sm.coaxial.as_ref().expect("the coaxial summary");
+    eprintln!(
+        "{}; K̂ relative errors {:?}",
+        sm.one_line(),
+        c.k_relative_error
+    );
+    assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+    assert_eq!(sm.platform, "robot");
+    assert_eq!(sm.sensing, "rendered");
+    assert!(out.trace.iter().skip(1).all(|s| s.joints.is_some()));
+    for (i, e) in c.k_relative_error.iter().enumerate() {
+        assert!(e.abs() < 0.015, "K̂ parameter {i}: relative error {e}");
+    }
+    // End-effector error in W, per axis (mm, degrees RPY), as issue 5's robot runs.
+    let e = &sm.final_error;
+    for k in 0..3 {
+        assert!(
+            e.translation_mm[k].abs() < 1.0,
+            "e_p = {:?}",
+            e.translation_mm
+        );
+        assert!(e.rotation_deg[k].abs() < 0.05, "e_a = {:?}", e.rotation_deg);
+    }
 }

@@ -28,7 +28,7 @@ from generate_robot_scenarios import R_EC, T_EC, add, fmt, mm, mv, rz, ry, sub, 
 
 TARGET_POSITION = [-1.3, 0.0, 0.3]
 VARIANTS = ["coaxial_axis_target", "coaxial_axis_instantaneous", "coaxial_offline_noise",
-            "coaxial_online_noise"]
+            "coaxial_online_noise", "coaxial_rendered"]
 
 
 def zyz(a, b, c):
@@ -127,6 +127,8 @@ def write(stem):
             out.append("# The noisy goal quadrangle is not exactly an image of the quadrangle; on the arm's")
             out.append("# views the loop's equilibrium (zero twist, L⁺e = 0) lies 0.3–0.4 px from it (seed 1).")
             out.append("image_rms_px = 0.5")
+        elif line.startswith("image_rms_px = 0.05") and stem == "coaxial_rendered":
+            out.append("image_rms_px = 0.1   # the arm's f32 physics adds its jitter to the rendered one")
         elif line.startswith("image_rms_px = 1e-4"):
             out.append("image_rms_px = 0.05   # f32 physics leaves ~1e-2 px of jitter")
         else:

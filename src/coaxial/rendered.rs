@@ -1,13 +1,12 @@
 //! Rendered sensing of a coaxial target: each view is drawn by the renderer
 //! ([`crate::render::coaxial_lathe`]: the dark disc on the lid, the dark strip above
 //! the base, the reference stripe) and measured from its pixels by
-//! [`crate::vision::coaxial_rims`]; the ellipses are then fitted to the edge points by
-//! the same direct fit as the projected sensor's ([`fit_conic_direct`]), and the
+//! [`crate::vision::coaxial_rims`] (its ellipses are direct fits of the edge points,
+//! weighted towards the arcs' ends so that they follow the motion smoothly); the edge
 //! points are what the maximum-likelihood refinement of [`super::refine`] sees.
 
 use nalgebra::Isometry3;
 
-use super::conic::fit_conic_direct;
 use super::sensor::{CoaxialLost, CoaxialMeasurement, CoaxialSensing, RimPoints};
 use super::target::CoaxialTarget;
 use crate::geometry::Camera;
@@ -70,24 +69,18 @@ impl CoaxialSensing for RenderedCoaxialSensor {
             .detector
             .detect(image)
             .map_err(|e| CoaxialLost::Image(e.to_string()))?;
-        let rims_in_order = if self.first_is_upper {
-            [rims.upper.points, rims.lower.points]
+        let reference_px = rims.reference;
+        let [first, second] = if self.first_is_upper {
+            [rims.upper, rims.lower]
         } else {
-            [rims.lower.points, rims.upper.points]
+            [rims.lower, rims.upper]
         };
-        let mut conics = [nalgebra::Matrix3::zeros(); 2];
-        for (rim, (conic, points)) in conics.iter_mut().zip(&rims_in_order).enumerate() {
-            *conic = fit_conic_direct(points).map_err(|e| CoaxialLost::Fit {
-                rim,
-                reason: e.to_string(),
-            })?;
-        }
         Ok((
             CoaxialMeasurement {
-                conics,
-                reference_px: rims.reference,
+                conics: [first.conic.0, second.conic.0],
+                reference_px,
             },
-            rims_in_order,
+            [first.points, second.points],
         ))
     }
 }

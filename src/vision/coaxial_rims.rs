@@ -72,11 +72,13 @@ impl Default for RimSettings {
     }
 }
 
-/// One circle's image: its edge points and their fit.
+/// One circle's image: its edge points, their weights in the fit (tapered towards
+/// the ends of the arcs) and the fit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RimArc {
     pub conic: Conic,
     pub points: Vec<Vector2<f64>>,
+    pub weights: Vec<f64>,
 }
 
 /// What [`CoaxialRimDetector::detect`] measures.
@@ -183,7 +185,7 @@ impl CoaxialRimDetector {
         // 4. p_r on the stripe's line.
         let fit = robust(&points, &s, upper)?;
         let (reference, half_width) = stripe_reference(image, &disc.1, &fit, &levels)?;
-        points.retain(|p| (p - reference).norm() > half_width + 1.5);
+        points.retain(|(_, p)| (p - reference).norm() > half_width + 1.5);
         let upper_arc = arc(points, &s, upper)?;
 
         // 5. The lower circle, about the strip's centre line, then about its fit.
@@ -229,7 +231,7 @@ impl CoaxialRimDetector {
         half: f64,
         levels: &Levels,
         strip: Option<u32>,
-        out: &mut Vec<Vector2<f64>>,
+        out: &mut Vec<(usize, Vector2<f64>)>,
     ) {
         let s = &self.settings;
         let n = ((2.0 * half / s.step_px).round() as usize + 1).min(257);
@@ -279,20 +281,20 @@ impl CoaxialRimDetector {
                     continue;
                 }
             }
-            found.push((p, outer));
+            found.push((k, p, outer));
         }
         if strip.is_some() && found.len() >= 4 {
             // The lip's level is the commonest beyond the edge; a ray ending on the
             // background (at the silhouette) sees less.
-            let mut outer: Vec<f64> = found.iter().map(|(_, o)| *o).collect();
+            let mut outer: Vec<f64> = found.iter().map(|(_, _, o)| *o).collect();
             outer.sort_by(f64::total_cmp);
             let lip = outer[outer.len() / 2];
             if lip - levels.background > 8.0 {
                 let min = 0.5 * (lip + levels.background);
-                found.retain(|(_, o)| *o >= min);
+                found.retain(|(_, _, o)| *o >= min);
             }
         }
-        out.extend(found.into_iter().map(|(p, _)| p));
+        out.extend(found.into_iter().map(|(k, p, _)| (k, p)));
     }
 }
 
@@ -346,10 +348,11 @@ fn fill(r: &Region) -> f64 {
 }
 
 fn robust(
-    points: &[Vector2<f64>],
+    points: &[(usize, Vector2<f64>)],
     s: &RimSettings,
     circle: &'static str,
 ) -> Result<Conic, RimError> {
+    let points: Vec<Vector2<f64>> = points.iter().map(|(_, p)| *p).collect();
     if points.len() < s.min_points {
         return Err(RimError::TooFewPoints {
             circle,
@@ -361,46 +364,102 @@ fn robust(
         inlier_px: 2.0 * s.inlier_px,
         ..RobustFit::default()
     };
-    fit_ellipse_robust(points, &settings)
+    fit_ellipse_robust(&points, &settings)
         .map(|r| r.conic)
         .map_err(|source| RimError::Fit { circle, source })
 }
 
-/// The final arc: the inliers of a robust fit of `points`, refitted.
+/// The final arc: the inliers of a robust fit of `points` (with their ray indices),
+/// refitted with weights that taper over [`TAPER_RAYS`] rays towards the ends of each
+/// run of consecutive rays. A point where an arc ends (the silhouette, the stripe)
+/// appears or vanishes from one frame to the next as the view moves; the taper lets it
+/// do so with a weight near zero instead of one, so that the fit (whose ends have the
+/// most leverage on a partial arc) follows the motion smoothly.
 fn arc(
-    points: Vec<Vector2<f64>>,
+    points: Vec<(usize, Vector2<f64>)>,
     s: &RimSettings,
     circle: &'static str,
 ) -> Result<RimArc, RimError> {
+    let too_few = |n: usize| RimError::TooFewPoints {
+        circle,
+        points: n,
+        min: s.min_points,
+    };
     if points.len() < s.min_points {
-        return Err(RimError::TooFewPoints {
-            circle,
-            points: points.len(),
-            min: s.min_points,
-        });
+        return Err(too_few(points.len()));
     }
     let settings = RobustFit {
         inlier_px: s.inlier_px,
         ..RobustFit::default()
     };
-    let fit = fit_ellipse_robust(&points, &settings)
-        .map_err(|source| RimError::Fit { circle, source })?;
-    let points: Vec<Vector2<f64>> = points
+    let xy: Vec<Vector2<f64>> = points.iter().map(|(_, p)| *p).collect();
+    let fit =
+        fit_ellipse_robust(&xy, &settings).map_err(|source| RimError::Fit { circle, source })?;
+    let kept: Vec<(usize, Vector2<f64>)> = points
         .into_iter()
         .zip(&fit.inliers)
         .filter_map(|(p, &ok)| ok.then_some(p))
         .collect();
-    if points.len() < s.min_points {
-        return Err(RimError::TooFewPoints {
-            circle,
-            points: points.len(),
-            min: s.min_points,
-        });
+    if kept.len() < s.min_points {
+        return Err(too_few(kept.len()));
     }
+    let rays: Vec<usize> = kept.iter().map(|(k, _)| *k).collect();
+    let weights = run_taper(&rays, s.rays);
+    let points: Vec<Vector2<f64>> = kept.into_iter().map(|(_, p)| p).collect();
+    let conic = fit_ellipse_weighted(&points, Some(&weights))
+        .map_err(|source| RimError::Fit { circle, source })?;
     Ok(RimArc {
-        conic: fit.conic,
+        conic,
         points,
+        weights,
     })
+}
+
+/// Rays over which an arc's weights rise from its ends (of 720 about the ellipse).
+pub const TAPER_RAYS: usize = 12;
+
+/// Gaps of at most this many rays do not end a run.
+const RUN_GAP: usize = 3;
+
+/// The taper weight of each of `rays` (increasing ray indices of `total` about the
+/// ellipse): `(d + 1) / (TAPER_RAYS + 1)`, at most 1, with `d` the number of rays to
+/// the nearer end of its run (runs wrap around; gaps of up to [`RUN_GAP`] rays are
+/// bridged).
+fn run_taper(rays: &[usize], total: usize) -> Vec<f64> {
+    let n = rays.len();
+    let gap = |a: usize, b: usize| (b + total - a) % total; // rays from a to b
+                                                            // A run boundary before index i when the step from i − 1 to i is a gap.
+    let starts: Vec<bool> = (0..n)
+        .map(|i| gap(rays[(i + n - 1) % n], rays[i]) > RUN_GAP + 1 || n == 1)
+        .collect();
+    if !starts.iter().any(|&b| b) {
+        return vec![1.0; n]; // one closed run: the whole ellipse
+    }
+    let mut to_start = vec![0usize; n];
+    let mut to_end = vec![0usize; n];
+    let first = starts.iter().position(|&b| b).expect("a run starts");
+    for step in 0..n {
+        let i = (first + step) % n;
+        let prev = (i + n - 1) % n;
+        to_start[i] = if starts[i] {
+            0
+        } else {
+            to_start[prev] + gap(rays[prev], rays[i])
+        };
+    }
+    let last = (first + n - 1) % n;
+    for step in 0..n {
+        let i = (last + n - step) % n;
+        let next = (i + 1) % n;
+        to_end[i] = if starts[next] {
+            0
+        } else {
+            to_end[next] + gap(rays[i], rays[next])
+        };
+    }
+    (0..n)
+        .map(|i| ((to_start[i].min(to_end[i]) + 1) as f64 / (TAPER_RAYS + 1) as f64).min(1.0))
+        .collect()
 }
 
 /// `p_r` and the stripe's half-width (px): the axis of the disc's pixels lighter than
@@ -416,7 +475,15 @@ fn stripe_reference(
     conic: &Conic,
     levels: &Levels,
 ) -> Result<(Vector2<f64>, f64), RimError> {
-    let inside = |p: Vector2<f64>| conic.eval(p) < 0.0 && conic.sampson_distance(p) >= 2.0;
+    // Pixels enter the stripe's sums over one pixel from 2 px inside the conic: a pixel
+    // crossing that margin as the view moves changes the line a little, not by a step.
+    let inside = |p: Vector2<f64>| {
+        if conic.eval(p) < 0.0 {
+            (conic.sampson_distance(p) - 2.0).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    };
     let (m, d, half_width) = stripe_axis(image, disc, levels, inside)?;
     let first = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
     let g = conic.0 * Vector3::new(first.x, first.y, 1.0);
@@ -452,16 +519,17 @@ fn stripe_centre_line(
     levels: &Levels,
     m: Vector2<f64>,
     normal: Vector2<f64>,
-    keep: impl Fn(Vector2<f64>) -> bool,
+    keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Option<(Vector2<f64>, Vector2<f64>)> {
     let tangent = Vector2::new(-normal.y, normal.x);
     let b = disc.bbox;
     let (mut sw, mut sv, mut su, mut svv, mut svu) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for y in b.y0..b.y1 {
         for x in b.x0..b.x1 {
-            let w = image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64;
             let p = Vector2::new(x as f64, y as f64);
-            if w > 0.0 && keep(p) {
+            let w =
+                (image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64).max(0.0) * keep(p);
+            if w > 0.0 {
                 let (v, u) = (normal.dot(&(p - m)), tangent.dot(&(p - m)));
                 sw += w;
                 sv += w * v;
@@ -480,21 +548,22 @@ fn stripe_centre_line(
     Some((m + tangent * offset, (normal + tangent * slope).normalize()))
 }
 
-/// Centroid, direction and half-width (px) of the pixels of `disc`'s box that `keep`
-/// accepts, weighted by how much lighter than the paint threshold they are.
+/// Centroid, direction and half-width (px) of the pixels of `disc`'s box, weighted by
+/// how much lighter than the paint threshold they are, times `keep`.
 fn stripe_axis(
     image: &GrayImage,
     disc: &Region,
     levels: &Levels,
-    keep: impl Fn(Vector2<f64>) -> bool,
+    keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Result<(Vector2<f64>, Vector2<f64>, f64), RimError> {
     let b = disc.bbox;
     let (mut sw, mut s1, mut s2) = (0.0, Vector2::zeros(), Matrix2::zeros());
     for y in b.y0..b.y1 {
         for x in b.x0..b.x1 {
-            let w = image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64;
             let p = Vector2::new(x as f64, y as f64);
-            if w > 0.0 && keep(p) {
+            let w =
+                (image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64).max(0.0) * keep(p);
+            if w > 0.0 {
                 sw += w;
                 s1 += p * w;
                 s2 += p * p.transpose() * w;
