@@ -610,3 +610,51 @@ fn strip_centre_line(
         .ellipse()
         .ok_or(EllipseFitError::Degenerate)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn w(rays: &[usize], total: usize) -> Vec<f64> {
+        run_taper(rays, total)
+    }
+
+    #[test]
+    fn a_whole_ellipse_has_no_ends() {
+        let rays: Vec<usize> = (0..720).collect();
+        assert!(w(&rays, 720).iter().all(|&x| x == 1.0));
+        // Gaps of up to RUN_GAP rays are bridged.
+        let rays: Vec<usize> = (0..720).filter(|k| k % 3 != 0).collect();
+        assert!(w(&rays, 720).iter().all(|&x| x == 1.0));
+    }
+
+    #[test]
+    fn weights_rise_from_both_ends_of_an_arc() {
+        let rays: Vec<usize> = (100..200).collect();
+        let ws = w(&rays, 720);
+        let step = 1.0 / (TAPER_RAYS + 1) as f64;
+        assert!((ws[0] - step).abs() < 1e-12 && (ws[99] - step).abs() < 1e-12);
+        assert!((ws[1] - 2.0 * step).abs() < 1e-12);
+        assert!(ws[50] == 1.0);
+        // Symmetric about the middle.
+        for i in 0..100 {
+            assert!((ws[i] - ws[99 - i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn runs_wrap_around_and_a_gap_splits_them() {
+        // One run from 700 through 719 and 0 to 30, then a second one from 300 to 340.
+        let mut rays: Vec<usize> = (0..=30).collect();
+        rays.extend(300..=340);
+        rays.extend(700..720);
+        let ws = w(&rays, 720);
+        let at = |ray: usize| ws[rays.iter().position(|&r| r == ray).unwrap()];
+        let step = 1.0 / (TAPER_RAYS + 1) as f64;
+        assert!((at(700) - step).abs() < 1e-12, "{}", at(700));
+        assert!((at(30) - step).abs() < 1e-12);
+        assert_eq!(at(0), 1.0, "ray 0 is in the middle of the wrapped run");
+        assert!((at(300) - step).abs() < 1e-12 && (at(340) - step).abs() < 1e-12);
+        assert_eq!(at(320), 1.0);
+    }
+}
