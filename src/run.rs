@@ -7,10 +7,10 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
-use crate::coaxial::servo::{run_coaxial_on, CoaxialRun, CoaxialTask};
+use crate::coaxial::servo::{run_coaxial_on, CoaxialFrame, CoaxialRun, CoaxialTask};
 use crate::control::{ControlError, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
-use crate::observe::{RunContext, RunObserver, StepExtras};
+use crate::observe::{CameraImage, ImageEllipse, RunContext, RunObserver, StepExtras};
 use crate::offline::Views;
 use crate::offline::{normalize_points, prepare, prepare_views, OfflineError, OfflineTask};
 use crate::platform::{FreeCamera, Platform, PlatformFault};
@@ -345,14 +345,16 @@ fn run_coaxial_scenario(
         },
     });
     let wants_extras = observer.wants_extras();
-    let mut on_step = |step: &StepRecord, p: &dyn Platform| {
+    let mut on_step = |step: &StepRecord, p: &dyn Platform, frame: &CoaxialFrame<'_>| {
         if wants_extras {
             let joints = p.joint_states();
             let links = p.frame_chain();
+            let ellipses: Vec<ImageEllipse> = frame.ellipses.iter().flatten().copied().collect();
             let extras = StepExtras {
+                image: frame.image.map(CameraImage::Gray),
                 joints: joints.as_ref(),
                 links: &links,
-                ..StepExtras::default()
+                ellipses: &ellipses,
             };
             observer.on_step(step, &extras);
         } else {

@@ -539,3 +539,39 @@ fn rendered_runs_record_the_image_and_the_dots_ellipses() {
         assert_eq!(loops, 4, "one ellipse per dot");
     }
 }
+
+/// Rendered sensing of a coaxial target: `/camera/image` carries the rendered frames
+/// (not the synthetic view of the measured points) and `/camera/annotations` the two
+/// fitted ellipses of every step.
+#[test]
+fn coaxial_rendered_mcap_has_the_rendered_frames_and_both_ellipses() {
+    let s = Scenario::load(&scenario_path("coaxial_rendered.toml")).unwrap();
+    let (output, files, _dir) = record(&s, "coaxial-rendered", false);
+    assert_eq!(output.summary.status, Status::Converged);
+    let steps = output.trace.len();
+    let log = read_mcap(&files.mcap.clone().unwrap().0);
+    let images = &log[topics::IMAGE];
+    assert_eq!(images.messages.len(), steps);
+    let last = images.messages.last().unwrap();
+    let png = base64_decode(last["data"].as_str().unwrap()).unwrap();
+    let img = image::load_from_memory(&png).unwrap().to_luma8();
+    assert_eq!((img.width(), img.height()), (640, 480));
+    // The rendered solid: its dark paint, its light lid and the background.
+    let dark = img.pixels().filter(|p| p.0[0] < 30).count();
+    let light = img.pixels().filter(|p| p.0[0] > 200).count();
+    assert!(
+        dark > 500 && light > 200,
+        "{dark} dark and {light} light pixels"
+    );
+    let ann = &log[topics::ANNOTATIONS];
+    assert_eq!(ann.messages.len(), steps);
+    for m in &ann.messages {
+        let loops = m["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["type"] == 2)
+            .count();
+        assert_eq!(loops, 2, "two ellipse outlines per step: {m}");
+    }
+}

@@ -57,6 +57,10 @@ impl RenderedCoaxialSensor {
 }
 
 impl CoaxialSensing for RenderedCoaxialSensor {
+    fn image(&self) -> Option<&image::GrayImage> {
+        Some(self.renderer.last_grey())
+    }
+
     fn measure_with_points(
         &mut self,
         target_from_camera: &Isometry3<f64>,

@@ -45,6 +45,11 @@ pub trait CoaxialSensing {
         target_from_camera: &Isometry3<f64>,
     ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost>;
 
+    /// The image of the last measurement, when the sensor makes one (recorders show it).
+    fn image(&self) -> Option<&image::GrayImage> {
+        None
+    }
+
     /// The measurement alone (the loop's frames).
     fn measure(
         &mut self,

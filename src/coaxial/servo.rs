@@ -356,12 +356,31 @@ fn offline(
 
 /// What the loop tells about each step it recorded: the record and the platform
 /// after the step's measurement (recorders read the joint states and frames from it).
-pub type StepCallback<'a> = dyn FnMut(&StepRecord, &dyn Platform) + 'a;
+pub type StepCallback<'a> = dyn FnMut(&StepRecord, &dyn Platform, &CoaxialFrame<'_>) + 'a;
+
+/// What the step's measurement saw: the camera image (rendered sensing) and the two
+/// fitted ellipses `C₁`, `C₂` (pixels).
+#[derive(Debug, Clone, Copy)]
+pub struct CoaxialFrame<'a> {
+    pub image: Option<&'a image::GrayImage>,
+    pub ellipses: [Option<crate::observe::ImageEllipse>; 2],
+}
+
+/// The ellipse of a measured conic, for the recorders.
+fn image_ellipse(c: &nalgebra::Matrix3<f64>) -> Option<crate::observe::ImageEllipse> {
+    crate::vision::Conic::from_matrix(*c)
+        .ellipse()
+        .map(|e| crate::observe::ImageEllipse {
+            center: [e.centre.x, e.centre.y],
+            semi_axes: [e.semi_major, e.semi_minor],
+            angle_rad: e.angle,
+        })
+}
 
 /// Run the task end to end with the free-flying camera. Never panics on a valid task.
 pub fn run_coaxial(task: &CoaxialTask, keep_trace: bool) -> CoaxialRun {
     let mut platform = FreeCamera::new(task.target_from_initial);
-    run_coaxial_on(task, &mut platform, keep_trace, &mut |_, _| {})
+    run_coaxial_on(task, &mut platform, keep_trace, &mut |_, _, _| {})
 }
 
 /// Run the task end to end on `platform`, which must hold the camera at
@@ -612,7 +631,11 @@ fn servo(
                 joints: platform.joint_sample(),
             });
             if let Some(step) = out.trace.last() {
-                on_step(step, &*platform);
+                let frame = CoaxialFrame {
+                    image: sensor.image(),
+                    ellipses: meas.conics.each_ref().map(image_ellipse),
+                };
+                on_step(step, &*platform, &frame);
             }
         }
         let result = match result {

@@ -690,6 +690,11 @@ impl Renderer {
         Ok(&self.rgb)
     }
 
+    /// The grey image of the last [`Self::render`].
+    pub fn last_grey(&self) -> &GrayImage {
+        &self.grey
+    }
+
     /// The scene seen from `target_from_camera`, as a linear 8-bit grey image (Rec. 709
     /// luminance; buffer reused from frame to frame).
     pub fn render(
