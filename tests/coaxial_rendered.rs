@@ -214,3 +214,66 @@ fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goa
         assert!(e.rotation_deg[k].abs() < 0.05, "e_a = {:?}", e.rotation_deg);
     }
 }
+
+/// Self-calibration from 30 random pairs of rendered views: 0.5–0.8 m from the
+/// object's middle, 17–57° above the horizontal, 57–150° apart in azimuth, their
+/// elevations 9–23° apart (equal ones are the rank-4 orbit of §5.1.2.2), rolled ±29°.
+/// With the same views the projected sensor recovers `K` (errors below 0.05 %); from pixels the
+/// focal lengths come within a few percent. Views from 17° (the lid's disc 8 px
+/// tall) bias `c_y` by up to 17 %. Before the focal-length restarts of
+/// `coaxial::refine::focal_restarts`, three pairs from 40–57° converged 83–90 % short
+/// in focal length.
+#[test]
+fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
+    use nalgebra::{Point3, UnitQuaternion};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use servocell::coaxial::servo::{run_coaxial, CoaxialTask};
+    use servocell::render::world::look_at;
+
+    let s = scenario("coaxial_rendered.toml");
+    if renderer(&s).is_none() {
+        return;
+    }
+    let base = CoaxialTask::from_scenario(&s, true).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let view = |rng: &mut ChaCha8Rng, az: f64, el: f64| {
+        let d: f64 = rng.random_range(0.5..0.8);
+        let at = Point3::new(0.0, 0.0, 0.11);
+        let eye = at + Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * d;
+        let roll: f64 = rng.random_range(-0.5..0.5);
+        look_at(&eye, &at, &Vector3::z()).unwrap()
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll)
+    };
+    let (mut within_5, mut calibrated, mut worst_focal) = (0, 0, 0.0f64);
+    for trial in 0..30 {
+        let az0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        let daz: f64 = rng.random_range(1.0..2.6);
+        let el0: f64 = rng.random_range(0.3..0.85);
+        let del: f64 = rng.random_range(0.15..0.4) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let mut t = base.clone();
+        t.target_from_initial = view(&mut rng, az0, el0);
+        t.target_from_goal = view(&mut rng, az0 + daz, (el0 + del).clamp(0.3, 1.0));
+        // The off-line stage only: one control step.
+        t.stop.max_time_s = 0.02;
+        let r = run_coaxial(&t, false);
+        match &r.coaxial {
+            Some(c) => {
+                let e = c.k_relative_error;
+                eprintln!("pair {trial:2}: K̂ relative errors {e:.4?}");
+                calibrated += 1;
+                worst_focal = worst_focal.max(e[0].abs()).max(e[1].abs());
+                if e.iter().all(|x| x.abs() < 0.05) {
+                    within_5 += 1;
+                }
+            }
+            None => eprintln!("pair {trial:2}: {:?} {}", r.status, r.detail),
+        }
+    }
+    eprintln!(
+        "{calibrated} of 30 calibrated, {within_5} within 5 %, worst focal error {worst_focal:.4}"
+    );
+    assert!(calibrated >= 28, "{calibrated} of 30 pairs calibrated");
+    assert!(within_5 >= 25, "{within_5} of 30 pairs within 5 %");
+    assert!(worst_focal < 0.05, "worst focal length error {worst_focal}");
+}

@@ -503,6 +503,84 @@ pub fn model_from_views(
     })
 }
 
+/// Focal-length scales of the extra starts of [`focal_restarts`].
+pub const RESTART_FOCAL_SCALES: [f64; 5] = [0.5, 2.0, 4.0, 8.0, 16.0];
+
+/// A refined model whose residual exceeds this many times the rims' own ellipse fits'
+/// is tried again from other focal lengths.
+pub const RESTART_RESIDUAL_RATIO: f64 = 2.0;
+
+/// RMS Sampson distance (px) of every rim point to its own rim's direct ellipse fit:
+/// the residual a model that explains the data can reach.
+fn own_fit_rms(data: &[ViewData; 2]) -> Option<f64> {
+    let (mut ss, mut n) = (0.0, 0usize);
+    for view in data {
+        for rim in view.rims {
+            let c = super::conic::fit_conic_direct(rim).ok()?;
+            ss += rim.iter().map(|p| sampson(&c, p).powi(2)).sum::<f64>();
+            n += rim.len();
+        }
+    }
+    (n > 0).then(|| (ss / n as f64).sqrt())
+}
+
+/// When the refined model fits the rims clearly worse than their own ellipse fits do
+/// ([`RESTART_RESIDUAL_RATIO`]), the refinement is started again from the linear `K̂`
+/// with its focal lengths (and skew) scaled by [`RESTART_FOCAL_SCALES`], the models
+/// built from each view's quadrangle with that `K` ([`model_from_views`]); the lowest
+/// residual wins. Two views of a small solid leave the likelihood flat along the focal
+/// length (`docs/sweeps.md`): on rendered views from 40–57° above the lid the linear
+/// `K̂` came out 83–90 % short in focal length with a refined residual 3–190 times the
+/// edges' own, and the restart from 4–8 times that focal length reached the edges' own
+/// residual with `K̂` within 1–3 % (`tests/coaxial_rendered.rs`).
+fn focal_restarts(
+    best: Option<Refinement>,
+    k_lin: &Intrinsics,
+    data: &[ViewData; 2],
+) -> Option<Refinement> {
+    let own = own_fit_rms(data)?;
+    if best
+        .as_ref()
+        .is_some_and(|r| r.rms_px <= RESTART_RESIDUAL_RATIO * own)
+    {
+        return best;
+    }
+    let conics: Option<Vec<[Matrix3<f64>; 2]>> = data
+        .iter()
+        .map(|v| {
+            Some([
+                super::conic::fit_conic_direct(v.rims[0]).ok()?,
+                super::conic::fit_conic_direct(v.rims[1]).ok()?,
+            ])
+        })
+        .collect();
+    let Some(conics) = conics else {
+        return best;
+    };
+    let restarts = RESTART_FOCAL_SCALES.iter().filter_map(|&scale| {
+        let mut k = *k_lin;
+        k.fx *= scale;
+        k.fy *= scale;
+        k.skew *= scale;
+        let km = k.matrix();
+        let omega = (km * km.transpose()).try_inverse()?;
+        let view = |i: usize| {
+            super::imaged::imaged_target_with_iac(
+                &conics[i][0],
+                &conics[i][1],
+                &omega,
+                data[i].reference,
+            )
+            .ok()
+        };
+        let start = model_from_views(&k, &view(0)?, &view(1)?)?;
+        refine(&start, data)
+    });
+    best.into_iter()
+        .chain(restarts)
+        .min_by(|a, b| a.rms_px.total_cmp(&b.rms_px))
+}
+
 /// The off-line reconstruction of [`super::reconstruct`] refined by [`refine`]: `K̂`,
 /// `ω̂ = (K̂K̂ᵀ)⁻¹` (5.4) and the quadrangles of both views from the refined model, then
 /// (5.6)–(5.7) and the synthetic-view disambiguation on those quadrangles (which the
@@ -531,12 +609,12 @@ pub fn refined_reconstruction(
         },
     ];
     // Both starts are refined; the lower maximum-likelihood cost wins.
-    let Some(r) = starts
+    let best = starts
         .iter()
         .flatten()
         .filter_map(|m| refine(m, data))
-        .min_by(|a, b| a.rms_px.total_cmp(&b.rms_px))
-    else {
+        .min_by(|a, b| a.rms_px.total_cmp(&b.rms_px));
+    let Some(r) = focal_restarts(best, &k_lin, data) else {
         return (linear.clone(), None);
     };
     let k = r.model.intrinsics;

@@ -463,7 +463,7 @@ fn run_taper(rays: &[usize], total: usize) -> Vec<f64> {
 }
 
 /// `p_r` and the stripe's half-width (px): the axis of the disc's pixels lighter than
-/// the paint (2 px inside the upper conic), intersected with the conic. A first axis
+/// the paint (1–2 px inside the upper conic), intersected with the conic. A first axis
 /// is their principal axis; a stripe seen obliquely is a sheared strip, whose
 /// principal axis turns towards its diagonal, so the final one joins the midpoints of
 /// its cross-sections parallel to the conic's tangent at the first estimate (under the
@@ -475,11 +475,12 @@ fn stripe_reference(
     conic: &Conic,
     levels: &Levels,
 ) -> Result<(Vector2<f64>, f64), RimError> {
-    // Pixels enter the stripe's sums over one pixel from 2 px inside the conic: a pixel
-    // crossing that margin as the view moves changes the line a little, not by a step.
+    // Pixels enter the stripe's sums over one pixel from 1 px inside the conic (the
+    // rim's coverage ramp is half a pixel wide): a pixel crossing that margin as the
+    // view moves changes the line a little, not by a step.
     let inside = |p: Vector2<f64>| {
         if conic.eval(p) < 0.0 {
-            (conic.sampson_distance(p) - 2.0).clamp(0.0, 1.0)
+            (conic.sampson_distance(p) - 1.0).clamp(0.0, 1.0)
         } else {
             0.0
         }
@@ -570,7 +571,7 @@ fn stripe_axis(
             }
         }
     }
-    if sw < 4.0 * (levels.background - levels.paint) {
+    if sw < 2.0 * (levels.background - levels.paint) {
         return Err(RimError::Stripe);
     }
     let m = s1 / sw;
