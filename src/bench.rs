@@ -34,6 +34,9 @@ pub struct RunBench {
     /// The fastest of the repetitions.
     pub timing: RunTiming,
     pub repeats: u32,
+    /// Views of the off-line stage: 3 for a planar target (goal, auxiliary, initial),
+    /// 2 for a coaxial one.
+    pub offline_views: usize,
 }
 
 impl RunBench {
@@ -63,9 +66,10 @@ impl RunBench {
             self.repeats
         );
         out += &format!(
-            "  setup {:.3} s, off-line stage {:.3} s (3 views, then reconstruction {:.3} ms, planning {:.3} ms)\n",
+            "  setup {:.3} s, off-line stage {:.3} s ({} views, then reconstruction {:.3} ms, planning {:.3} ms)\n",
             t.setup_s,
             t.offline_s,
+            self.offline_views,
             1e3 * t.reconstruction_s,
             1e3 * t.planning_s
         );
@@ -101,6 +105,7 @@ pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> Run
             sim_time_s: out.summary.sim_time_s,
             timing: out.timing,
             repeats: repeats.max(1),
+            offline_views: if scenario.coaxial.is_some() { 2 } else { 3 },
         };
         if best
             .as_ref()

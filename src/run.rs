@@ -451,11 +451,7 @@ fn run_coaxial_scenario(
         summary,
         trace: r.trace,
         offline: None,
-        timing: RunTiming {
-            wall_s: r.wall_time_s,
-            steps: r.steps,
-            ..RunTiming::default()
-        },
+        timing: r.timing,
     }
 }
 

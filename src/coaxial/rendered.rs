@@ -5,12 +5,15 @@
 //! weighted towards the arcs' ends so that they follow the motion smoothly); the edge
 //! points are what the maximum-likelihood refinement of [`super::refine`] sees.
 
+use std::time::Instant;
+
 use nalgebra::Isometry3;
 
 use super::sensor::{CoaxialLost, CoaxialMeasurement, CoaxialSensing, RimPoints};
 use super::target::CoaxialTarget;
 use crate::geometry::Camera;
 use crate::render::{GpuScene, RenderInfo, RenderSettings, Renderer, Scene};
+use crate::sensing::SensorBusy;
 use crate::vision::coaxial_rims::CoaxialRimDetector;
 
 /// What a task needs to render its views: the scene and the render settings (an error
@@ -28,6 +31,7 @@ pub struct RenderedCoaxialSensor {
     detector: CoaxialRimDetector,
     /// `C₁` (the circle of `P_r`) is the upper circle, on the lid.
     first_is_upper: bool,
+    busy: SensorBusy,
 }
 
 impl RenderedCoaxialSensor {
@@ -47,6 +51,7 @@ impl RenderedCoaxialSensor {
             scene,
             detector: CoaxialRimDetector::default(),
             first_is_upper: target.circles[0].height >= target.circles[1].height,
+            busy: SensorBusy::default(),
         })
     }
 
@@ -61,18 +66,25 @@ impl CoaxialSensing for RenderedCoaxialSensor {
         Some(self.renderer.last_grey())
     }
 
+    fn busy(&self) -> Option<SensorBusy> {
+        Some(self.busy)
+    }
+
     fn measure_with_points(
         &mut self,
         target_from_camera: &Isometry3<f64>,
     ) -> Result<(CoaxialMeasurement, RimPoints), CoaxialLost> {
+        let started = Instant::now();
         let image = self
             .renderer
             .render(&self.scene, target_from_camera)
             .map_err(|e| CoaxialLost::Image(e.to_string()))?;
-        let rims = self
-            .detector
-            .detect(image)
-            .map_err(|e| CoaxialLost::Image(e.to_string()))?;
+        let rendered = Instant::now();
+        self.busy.render_s += (rendered - started).as_secs_f64();
+        self.busy.frames += 1;
+        let rims = self.detector.detect(image);
+        self.busy.measure_s += rendered.elapsed().as_secs_f64();
+        let rims = rims.map_err(|e| CoaxialLost::Image(e.to_string()))?;
         let reference_px = rims.reference;
         let [first, second] = if self.first_is_upper {
             [rims.upper, rims.lower]

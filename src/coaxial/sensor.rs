@@ -50,6 +50,12 @@ pub trait CoaxialSensing {
         None
     }
 
+    /// Time spent rendering and measuring so far, for sensors that keep it (the
+    /// caller times the others).
+    fn busy(&self) -> Option<crate::sensing::SensorBusy> {
+        None
+    }
+
     /// The measurement alone (the loop's frames).
     fn measure(
         &mut self,

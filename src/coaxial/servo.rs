@@ -26,7 +26,7 @@ use crate::planning::coaxial_helix::{
 use crate::planning::{ImagePlan, QuinticTimeLaw};
 use crate::platform::{FreeCamera, Platform};
 use crate::record::{FinalError, StepRecord};
-use crate::run::{final_error, stream_seed, Status};
+use crate::run::{final_error, stream_seed, RunTiming, Status};
 use crate::scenario::{ControlSpec, StopSpec};
 use crate::twoview::PlanarOptions;
 
@@ -142,6 +142,8 @@ pub struct CoaxialRun {
     pub depth_withheld_s: f64,
     /// Rendered sensing: the adapter and backend of the views.
     pub render: Option<crate::render::RenderInfo>,
+    /// Where the wall time went (`servocell bench run`).
+    pub timing: RunTiming,
 }
 
 impl CoaxialRun {
@@ -168,6 +170,7 @@ impl CoaxialRun {
             depth_model_error: f64::NAN,
             depth_withheld_s: 0.0,
             render: None,
+            timing: RunTiming::default(),
         }
     }
 }
@@ -187,6 +190,9 @@ struct Offline {
     goal_normalized: Vec<Vector2<f64>>,
     singular: Option<SingularPlanes>,
     margin: Option<f64>,
+    /// Wall time of the calibration, reconstruction and refinement, and of the plan.
+    reconstruction_s: f64,
+    planning_s: f64,
 }
 
 fn offline(
@@ -218,6 +224,7 @@ fn offline(
         axis_candidates(&m.conics[0], &m.conics[1])
             .map_err(|e| (Status::ReconstructionFailed, format!("{view} view: {e}")))
     };
+    let reconstruction = Instant::now();
     let (ci, cf) = (cand(&initial, "initial")?, cand(&goal, "goal")?);
     let noisy = task.offline_noise_px > 0.0;
     let options = PlanarOptions {
@@ -287,6 +294,8 @@ fn offline(
     };
     let goal_normalized = seen(&goal).unwrap_or_else(|_| norm(&rec.goal));
     let initial_seen = seen(&initial).unwrap_or_else(|_| initial_normalized.clone());
+    let reconstruction_s = reconstruction.elapsed().as_secs_f64();
+    let planning = Instant::now();
     let (mut plan, mut singular, mut margin) = (None, None, None);
     let mut offsets = [vec![Vector2::zeros(); 4], vec![Vector2::zeros(); 4]];
     if task.planning {
@@ -344,6 +353,8 @@ fn offline(
         plan = Some(p);
     }
     Ok(Offline {
+        reconstruction_s,
+        planning_s: planning.elapsed().as_secs_f64(),
         rec,
         plan,
         offsets,
@@ -395,6 +406,7 @@ pub fn run_coaxial_on(
 ) -> CoaxialRun {
     let wall = Instant::now();
     let mut out = CoaxialRun::before_start(task);
+    let setup = Instant::now();
     let mut rendered = match &task.rendering {
         None => None,
         Some(r) => match RenderedCoaxialSensor::new(&task.camera, &task.target, r) {
@@ -408,7 +420,11 @@ pub fn run_coaxial_on(
         },
     };
     out.render = rendered.as_ref().map(|r| r.info().clone());
-    let off = match offline(task, rendered.as_mut()) {
+    out.timing.setup_s = setup.elapsed().as_secs_f64();
+    let started = Instant::now();
+    let off = offline(task, rendered.as_mut());
+    out.timing.offline_s = started.elapsed().as_secs_f64();
+    let off = match off {
         Ok(o) => o,
         Err((status, detail)) => {
             out.status = status;
@@ -432,6 +448,10 @@ pub fn run_coaxial_on(
     out.final_error = final_error(&task.target_from_goal, &reached, task.goal_euler);
     out.coaxial = Some(summary(task, &off, &reached));
     out.wall_time_s = wall.elapsed().as_secs_f64();
+    out.timing.wall_s = out.wall_time_s;
+    out.timing.steps = out.steps;
+    out.timing.reconstruction_s = off.reconstruction_s;
+    out.timing.planning_s = off.planning_s;
     out
 }
 
@@ -524,6 +544,9 @@ fn servo(
             &mut projected
         }
     };
+    // A sensor that times itself (rendered) has the off-line views in its count.
+    let busy_offline = sensor.busy().unwrap_or_default();
+    let self_timed = sensor.busy().is_some();
     let t_plan = off.plan.as_ref().map(|p| p.duration()).unwrap_or(0.0);
     let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
     let zero = vec![Vector2::zeros(); 4];
@@ -540,7 +563,20 @@ fn servo(
         out.sim_time_s = t;
         out.steps = step;
         let pose = platform.target_from_camera();
-        let meas = match sensor.measure(&pose) {
+        let measuring = Instant::now();
+        let meas = sensor.measure(&pose);
+        if !self_timed {
+            out.timing.sensing.measure_s += measuring.elapsed().as_secs_f64();
+            out.timing.sensing.frames += 1;
+        } else if let Some(b) = sensor.busy() {
+            out.timing.sensing = crate::sensing::SensorBusy {
+                render_s: b.render_s - busy_offline.render_s,
+                measure_s: b.measure_s - busy_offline.measure_s,
+                frames: b.frames - busy_offline.frames,
+                region_frames: 0,
+            };
+        }
+        let meas = match meas {
             Ok(m) => m,
             Err(e) => {
                 return end(
@@ -576,6 +612,7 @@ fn servo(
                 Vector2::new(m.x / m.z, m.y / m.z)
             })
             .collect();
+        let controlling = Instant::now();
         if let Some(motion) = &previous {
             depth.update(&x, motion, dt);
         }
@@ -614,6 +651,7 @@ fn servo(
         }
         out.final_rms_px = rms;
         let result = law.compute(&x, &x_d, &x_d_dot, &depths);
+        out.timing.control_s += controlling.elapsed().as_secs_f64();
         if keep_trace {
             let cft = pose.inverse();
             out.trace.push(StepRecord {
@@ -677,7 +715,10 @@ fn servo(
         if !(v <= control.max_linear_speed && w <= control.max_angular_speed) {
             return end(out, Status::Diverged, format!("commanded twist |v| = {v:.3} m/s, |ω| = {w:.3} rad/s exceeds the limits at t = {t:.3} s"));
         }
-        match platform.apply_twist(&result.twist, dt) {
+        let moving = Instant::now();
+        let moved = platform.apply_twist(&result.twist, dt);
+        out.timing.platform_s += moving.elapsed().as_secs_f64();
+        match moved {
             Ok(motion) => previous = Some(motion),
             Err(fault) => {
                 return end(out, Status::from(&fault), format!("t = {t:.3} s: {fault}"));

@@ -53,6 +53,9 @@ pub struct RimSettings {
     pub step_px: f64,
     /// Inlier distance (px) of the robust fits.
     pub inlier_px: f64,
+    /// RANSAC draws of the robust fits: the edge points are nearly all inliers (a
+    /// draw of 6 is clean with probability 0.95⁶ ≈ 0.74 at 5 % outliers).
+    pub ransac_iterations: usize,
     /// Fewest edge points kept on a circle.
     pub min_points: usize,
 }
@@ -67,6 +70,7 @@ impl Default for RimSettings {
             refine_px: 2.0,
             step_px: 0.25,
             inlier_px: 0.5,
+            ransac_iterations: 40,
             min_points: 12,
         }
     }
@@ -362,6 +366,7 @@ fn robust(
     }
     let settings = RobustFit {
         inlier_px: 2.0 * s.inlier_px,
+        iterations: s.ransac_iterations,
         ..RobustFit::default()
     };
     fit_ellipse_robust(&points, &settings)
@@ -390,6 +395,7 @@ fn arc(
     }
     let settings = RobustFit {
         inlier_px: s.inlier_px,
+        iterations: s.ransac_iterations,
         ..RobustFit::default()
     };
     let xy: Vec<Vector2<f64>> = points.iter().map(|(_, p)| *p).collect();
