@@ -98,3 +98,14 @@ fn rendered_runs_are_byte_identical_on_each_backend() {
     }
     assert!(tested > 0, "no render backend at all");
 }
+
+#[test]
+fn rendered_coaxial_runs_are_byte_identical() {
+    let path = scenario("coaxial_rendered.toml");
+    let (a, b) = twice("coaxial", &["run", path.to_str().unwrap()]);
+    assert_eq!(a, b);
+    let v: serde_json::Value = serde_json::from_slice(&a).unwrap();
+    assert_eq!(v["sensing"], "rendered");
+    assert_eq!(v["status"], "converged");
+    assert!(v["coaxial"]["k_estimate"].is_array());
+}
