@@ -120,31 +120,36 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
     }
 }
 
-/// The whole task on rendered frames: K̂ from the two rendered views, the plan, and the
-/// loop closed on the rims measured in every frame.
-#[test]
-fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
-    let s = scenario("coaxial_rendered.toml");
-    if renderer(&s).is_none() {
-        return;
-    }
+/// Run a rendered coaxial scenario (`None` without a graphics adapter, when allowed):
+/// it converges, names its adapter, and `K̂` is within 1.5 % in every parameter.
+fn run_rendered(name: &str) -> Option<servocell::run::RunOutput> {
+    let s = scenario(name);
+    renderer(&s)?;
     let out = run(&s, &RunOptions::default());
     let sm = &out.summary;
     let c = sm.coaxial.as_ref().expect("the coaxial summary");
     eprintln!(
-        "{:?} {}: K̂ relative errors {:?}, final |e_p| {:.4} mm, {:.5}°, render {:?}",
-        sm.status,
-        sm.status_detail,
-        c.k_relative_error,
-        sm.final_error.translation_norm_mm,
-        sm.final_error.rotation_angle_deg,
-        sm.render
+        "{}; K̂ relative errors {:?}",
+        sm.one_line(),
+        c.k_relative_error
     );
     assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+    assert_eq!(sm.sensing, "rendered");
     assert!(sm.render.is_some(), "the summary names the adapter");
     for (i, e) in c.k_relative_error.iter().enumerate() {
         assert!(e.abs() < 0.015, "K̂ parameter {i}: relative error {e}");
     }
+    Some(out)
+}
+
+/// The whole task on rendered frames: K̂ from the two rendered views, the plan, and the
+/// loop closed on the rims measured in every frame.
+#[test]
+fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
+    let Some(out) = run_rendered("coaxial_rendered.toml") else {
+        return;
+    };
+    let sm = &out.summary;
     assert!(sm.final_error.translation_norm_mm < 0.5);
     assert!(sm.final_error.rotation_angle_deg < 0.05);
     assert!(sm.image_error_px.max_tracking < 2.0);
@@ -184,25 +189,12 @@ fn a_sweep_of_a_rendered_scenario_is_refused() {
 /// views, then servos on rendered frames through the 100 Hz joint loop.
 #[test]
 fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goal() {
-    let s = scenario("robot_coaxial_rendered.toml");
-    if renderer(&s).is_none() {
+    let Some(out) = run_rendered("robot_coaxial_rendered.toml") else {
         return;
-    }
-    let out = run(&s, &RunOptions::default());
+    };
     let sm = &out.summary;
-    let c = sm.coaxial.as_ref().expect("the coaxial summary");
-    eprintln!(
-        "{}; K̂ relative errors {:?}",
-        sm.one_line(),
-        c.k_relative_error
-    );
-    assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
     assert_eq!(sm.platform, "robot");
-    assert_eq!(sm.sensing, "rendered");
     assert!(out.trace.iter().skip(1).all(|s| s.joints.is_some()));
-    for (i, e) in c.k_relative_error.iter().enumerate() {
-        assert!(e.abs() < 0.015, "K̂ parameter {i}: relative error {e}");
-    }
     // End-effector error in W, per axis (mm, degrees RPY), as issue 5's robot runs.
     let e = &sm.final_error;
     for k in 0..3 {

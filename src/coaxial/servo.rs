@@ -195,24 +195,34 @@ struct Offline {
     planning_s: f64,
 }
 
+/// The rendered sensor when there is one, else a projected sensor (stored in `slot`)
+/// with pixel noise `noise_px` from the random stream `stream` of the task's seed (0:
+/// the off-line views, 1: the loop's frames).
+fn sensor_of<'a>(
+    task: &CoaxialTask,
+    rendered: Option<&'a mut RenderedCoaxialSensor>,
+    slot: &'a mut Option<CoaxialSensor>,
+    noise_px: f64,
+    stream: u64,
+) -> &'a mut dyn CoaxialSensing {
+    match rendered {
+        Some(r) => r,
+        None => slot.insert(CoaxialSensor::new(
+            task.camera.clone(),
+            task.target,
+            task.points_per_rim,
+            noise_px,
+            stream_seed(task.seed, stream),
+        )),
+    }
+}
+
 fn offline(
     task: &CoaxialTask,
     rendered: Option<&mut RenderedCoaxialSensor>,
 ) -> Result<Offline, (Status, String)> {
-    let mut projected;
-    let sensor: &mut dyn CoaxialSensing = match rendered {
-        Some(r) => r,
-        None => {
-            projected = CoaxialSensor::new(
-                task.camera.clone(),
-                task.target,
-                task.points_per_rim,
-                task.offline_noise_px,
-                stream_seed(task.seed, 0),
-            );
-            &mut projected
-        }
-    };
+    let mut projected = None;
+    let sensor = sensor_of(task, rendered, &mut projected, task.offline_noise_px, 0);
     let lost = |view: &str, e: CoaxialLost| (Status::FeaturesLost, format!("{view} view: {e}"));
     let (goal, goal_pts) = sensor
         .measure_with_points(&task.target_from_goal)
@@ -530,20 +540,8 @@ fn servo(
         task.online_noise_px,
         focal,
     );
-    let mut projected;
-    let sensor: &mut dyn CoaxialSensing = match rendered {
-        Some(r) => r,
-        None => {
-            projected = CoaxialSensor::new(
-                task.camera.clone(),
-                task.target,
-                task.points_per_rim,
-                task.online_noise_px,
-                stream_seed(task.seed, 1),
-            );
-            &mut projected
-        }
-    };
+    let mut projected = None;
+    let sensor = sensor_of(task, rendered, &mut projected, task.online_noise_px, 1);
     // A sensor that times itself (rendered) has the off-line views in its count.
     let busy_offline = sensor.busy().unwrap_or_default();
     let self_timed = sensor.busy().is_some();

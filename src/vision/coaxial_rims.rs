@@ -175,22 +175,13 @@ impl CoaxialRimDetector {
         // 3. The upper circle, about the disc's moment ellipse, then about its fit.
         let (centre, cov) = moments(&disc.1);
         let guess = Ellipse::from_moments(centre, &cov);
-        let mut points = Vec::new();
-        let upper = "upper";
-        self.edge_points(image, &guess, s.search_px, &levels, None, &mut points);
-        let first = robust(&points, &s, upper)?;
-        let guess = first.ellipse().ok_or(RimError::Fit {
-            circle: upper,
-            source: EllipseFitError::Degenerate,
-        })?;
-        points.clear();
-        self.edge_points(image, &guess, s.refine_px, &levels, None, &mut points);
+        let mut points = self.two_searches(image, &guess, &levels, None, "upper")?;
 
         // 4. p_r on the stripe's line.
-        let fit = robust(&points, &s, upper)?;
+        let fit = robust(&points, &s, "upper")?;
         let (reference, half_width) = stripe_reference(image, &disc.1, &fit, &levels)?;
         points.retain(|(_, p)| (p - reference).norm() > half_width + 1.5);
-        let upper_arc = arc(points, &s, upper)?;
+        let upper_arc = arc(points, &s, "upper")?;
 
         // 5. The lower circle, about the strip's centre line, then about its fit.
         let centre_line = strip_centre_line(image, &strip.1, strip.0, &self.labeller, &levels)
@@ -198,30 +189,36 @@ impl CoaxialRimDetector {
                 circle: "lower",
                 source,
             })?;
-        let mut points = Vec::new();
-        let lower = "lower";
-        let in_strip = Some(strip.0);
-        self.edge_points(
-            image,
-            &centre_line,
-            s.search_px,
-            &levels,
-            in_strip,
-            &mut points,
-        );
-        let first = robust(&points, &s, lower)?;
-        let guess = first.ellipse().ok_or(RimError::Fit {
-            circle: lower,
-            source: EllipseFitError::Degenerate,
-        })?;
-        points.clear();
-        self.edge_points(image, &guess, s.refine_px, &levels, in_strip, &mut points);
-        let lower_arc = arc(points, &s, lower)?;
+        let points = self.two_searches(image, &centre_line, &levels, Some(strip.0), "lower")?;
+        let lower_arc = arc(points, &s, "lower")?;
         Ok(CoaxialRims {
             upper: upper_arc,
             lower: lower_arc,
             reference,
         })
+    }
+
+    /// The edge points of a circle: [`Self::edge_points`] within `search_px` of `guess`,
+    /// a robust fit, then within `refine_px` of that fit (its normals the conic's own).
+    fn two_searches(
+        &self,
+        image: &GrayImage,
+        guess: &Ellipse,
+        levels: &Levels,
+        strip: Option<u32>,
+        circle: &'static str,
+    ) -> Result<Vec<(usize, Vector2<f64>)>, RimError> {
+        let s = &self.settings;
+        let mut points = Vec::new();
+        self.edge_points(image, guess, s.search_px, levels, strip, &mut points);
+        let first = robust(&points, s, circle)?;
+        let guess = first.ellipse().ok_or(RimError::Fit {
+            circle,
+            source: EllipseFitError::Degenerate,
+        })?;
+        points.clear();
+        self.edge_points(image, &guess, s.refine_px, levels, strip, &mut points);
+        Ok(points)
     }
 
     /// The outward dark→light edges along the normals of `guess`, within `half` px,
