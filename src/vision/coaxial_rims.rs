@@ -526,22 +526,14 @@ fn stripe_centre_line(
     keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Option<(Vector2<f64>, Vector2<f64>)> {
     let tangent = Vector2::new(-normal.y, normal.x);
-    let b = disc.bbox;
     let (mut sw, mut sv, mut su, mut svv, mut svu) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for y in b.y0..b.y1 {
-        for x in b.x0..b.x1 {
-            let p = Vector2::new(x as f64, y as f64);
-            let w =
-                (image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64).max(0.0) * keep(p);
-            if w > 0.0 {
-                let (v, u) = (normal.dot(&(p - m)), tangent.dot(&(p - m)));
-                sw += w;
-                sv += w * v;
-                su += w * u;
-                svv += w * v * v;
-                svu += w * v * u;
-            }
-        }
+    for (p, w) in stripe_pixels(image, disc, levels, keep) {
+        let (v, u) = (normal.dot(&(p - m)), tangent.dot(&(p - m)));
+        sw += w;
+        sv += w * v;
+        su += w * u;
+        svv += w * v * v;
+        svu += w * v * u;
     }
     let var = svv / sw - (sv / sw).powi(2);
     if !(sw > 0.0 && var > 1.0) {
@@ -552,27 +544,37 @@ fn stripe_centre_line(
     Some((m + tangent * offset, (normal + tangent * slope).normalize()))
 }
 
-/// Centroid, direction and half-width (px) of the pixels of `disc`'s box, weighted by
-/// how much lighter than the paint threshold they are, times `keep`.
+/// The pixels of `disc`'s box with their weights: how much lighter than the paint
+/// threshold they are, times `keep` (zero weights left out).
+fn stripe_pixels<'a>(
+    image: &'a GrayImage,
+    disc: &Region,
+    levels: &'a Levels,
+    keep: impl Fn(Vector2<f64>) -> f64 + 'a,
+) -> impl Iterator<Item = (Vector2<f64>, f64)> + 'a {
+    let b = disc.bbox;
+    (b.y0..b.y1)
+        .flat_map(move |y| (b.x0..b.x1).map(move |x| (x, y)))
+        .filter_map(move |(x, y)| {
+            let p = Vector2::new(x as f64, y as f64);
+            let lighter = image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64;
+            let w = lighter.max(0.0) * keep(p);
+            (w > 0.0).then_some((p, w))
+        })
+}
+
+/// Centroid, direction and half-width (px) of the stripe's pixels ([`stripe_pixels`]).
 fn stripe_axis(
     image: &GrayImage,
     disc: &Region,
     levels: &Levels,
     keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Result<(Vector2<f64>, Vector2<f64>, f64), RimError> {
-    let b = disc.bbox;
     let (mut sw, mut s1, mut s2) = (0.0, Vector2::zeros(), Matrix2::zeros());
-    for y in b.y0..b.y1 {
-        for x in b.x0..b.x1 {
-            let p = Vector2::new(x as f64, y as f64);
-            let w =
-                (image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64).max(0.0) * keep(p);
-            if w > 0.0 {
-                sw += w;
-                s1 += p * w;
-                s2 += p * p.transpose() * w;
-            }
-        }
+    for (p, w) in stripe_pixels(image, disc, levels, keep) {
+        sw += w;
+        s1 += p * w;
+        s2 += p * p.transpose() * w;
     }
     if sw < 2.0 * (levels.background - levels.paint) {
         return Err(RimError::Stripe);
