@@ -269,3 +269,27 @@ fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
     assert!(within_5 >= 25, "{within_5} of 30 pairs within 5 %");
     assert!(worst_focal < 0.05, "worst focal length error {worst_focal}");
 }
+
+/// A rendered view from below the lid is refused at validation, by field and reason.
+#[test]
+fn a_rendered_view_from_below_the_lid_is_refused() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join("coaxial_rendered.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bad = text.replace(
+        "position_m = [-0.25, 0.45, 0.55]",
+        "position_m = [-0.25, 0.45, 0.2]",
+    );
+    assert_ne!(bad, text);
+    let err = Scenario::from_toml(&bad, &path).unwrap_err().to_string();
+    assert!(
+        err.contains("poses.goal") && err.contains("below the lid's plane"),
+        "{err}"
+    );
+    // Projected, the same view is accepted as far as the lid goes.
+    let projected = bad.replace("kind = \"rendered\"", "kind = \"projected\"");
+    if let Err(e) = Scenario::from_toml(&projected, &path) {
+        assert!(!e.to_string().contains("below the lid"), "{e}");
+    }
+}

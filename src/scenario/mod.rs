@@ -232,6 +232,18 @@ impl Scenario {
                             format!("the coaxial target cannot be measured in this view: {e}"),
                         ));
                     }
+                    // Rendered, the upper circle is the edge of the disc on the lid.
+                    let lid = target.circles[0].height.max(target.circles[1].height);
+                    let above = pose.translation.vector.z - lid;
+                    if file.sensing.kind == SensingKind::Rendered && above <= 0.0 {
+                        errs.push(fe(
+                            field,
+                            format!(
+                                "`rendered` sensing measures the upper circle on the lid, seen from above: the camera is {:.3} m below the lid's plane (z = {lid} m in T)",
+                                -above
+                            ),
+                        ));
+                    }
                 }
             }
         }
