@@ -339,3 +339,74 @@ fn detect_prints_dots_marker_and_order() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(stderr(&missing).contains("no/such.png"));
 }
+
+/// `servocell render` of a coaxial scenario, then `servocell detect --target coaxial`:
+/// the two circles and `p_r` where the target's projection puts them.
+#[test]
+fn detect_measures_a_rendered_coaxial_target() {
+    let dir = tmpdir("detect-coaxial");
+    let png = dir.join("goal.png");
+    let path = scenario("coaxial_rendered.toml");
+    let r = servocell(&[
+        "render",
+        path.to_str().unwrap(),
+        "--pose",
+        "goal",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    if !r.status.success() && std::env::var("SERVOCELL_ALLOW_NO_GPU").as_deref() == Ok("1") {
+        eprintln!("SKIPPED: {}", stderr(&r));
+        return;
+    }
+    assert!(r.status.success(), "{}", stderr(&r));
+    let o = servocell(&[
+        "detect",
+        png.to_str().unwrap(),
+        "--target",
+        "coaxial",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["coaxial"];
+    assert!(c.is_object(), "{v}");
+    // The truth from the scenario's camera and goal pose.
+    let s = servocell::scenario::Scenario::load(&path).unwrap();
+    let t = s.coaxial.unwrap();
+    let cft = s.target_from_goal.inverse();
+    let pr = s.camera.project(&(cft * t.reference_point())).unwrap();
+    let got = c["reference"].as_array().unwrap();
+    let d = ((got[0].as_f64().unwrap() - pr.x).powi(2) + (got[1].as_f64().unwrap() - pr.y).powi(2))
+        .sqrt();
+    assert!(d < 0.5, "p_r {d} px from its projection");
+    for (name, circle) in [("upper", t.circles[0]), ("lower", t.circles[1])] {
+        assert!(
+            c[name]["edge_points"].as_u64().unwrap() > 100,
+            "{name}: {}",
+            c[name]
+        );
+        // The ellipse's centre against the projected circle's (centre of the conic).
+        let truth = servocell::coaxial::project_circle(
+            &s.camera.intrinsics.matrix(),
+            &s.target_from_goal,
+            circle.radius,
+            circle.height,
+        )
+        .unwrap();
+        let inv = truth.try_inverse().unwrap();
+        let centre = (inv[(0, 2)] / inv[(2, 2)], inv[(1, 2)] / inv[(2, 2)]);
+        let e = &c[name]["ellipse"]["centre"];
+        let (u, w) = (e[0].as_f64().unwrap(), e[1].as_f64().unwrap());
+        assert!(
+            (u - centre.0).abs() < 0.3 && (w - centre.1).abs() < 0.3,
+            "{name}: centre ({u}, {w}) against {centre:?}"
+        );
+    }
+    let table = servocell(&["detect", png.to_str().unwrap(), "--target", "coaxial"]);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        text.contains("upper circle") && text.contains("reference point p_r"),
+        "{text}"
+    );
+}
