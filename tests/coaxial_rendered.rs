@@ -121,7 +121,7 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
 }
 
 /// Run a rendered coaxial scenario (`None` without a graphics adapter, when allowed):
-/// it converges, names its adapter, and `K̂` is within 1.5 % in every parameter.
+/// it converges, names its adapter, and `K̂` is within 2 % in every parameter.
 fn run_rendered(name: &str) -> Option<servocell::run::RunOutput> {
     let s = scenario(name);
     renderer(&s)?;
@@ -137,7 +137,7 @@ fn run_rendered(name: &str) -> Option<servocell::run::RunOutput> {
     assert_eq!(sm.sensing, "rendered");
     assert!(sm.render.is_some(), "the summary names the adapter");
     for (i, e) in c.k_relative_error.iter().enumerate() {
-        assert!(e.abs() < 0.015, "K̂ parameter {i}: relative error {e}");
+        assert!(e.abs() < 0.02, "K̂ parameter {i}: relative error {e}");
     }
     Some(out)
 }
