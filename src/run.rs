@@ -186,7 +186,11 @@ pub fn run_observed(
     options: &RunOptions,
     observer: &mut dyn RunObserver,
 ) -> RunOutput {
-    if let Some(task) = CoaxialTask::from_scenario(scenario, options.no_plan) {
+    if let Some(mut task) = CoaxialTask::from_scenario(scenario, options.no_plan) {
+        if let (Some(backend), Some(r)) = (options.backend, task.rendering.as_mut()) {
+            r.settings = crate::render::scenario_settings(scenario, Some(backend))
+                .map_err(|e| e.to_string());
+        }
         return run_coaxial_scenario(scenario, &task, observer);
     }
     let wall = Instant::now();

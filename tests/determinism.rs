@@ -99,13 +99,33 @@ fn rendered_runs_are_byte_identical_on_each_backend() {
     assert!(tested > 0, "no render backend at all");
 }
 
+/// A coaxial target on rendered frames, on each backend present (`--backend` reaches
+/// the coaxial loop's renderer: the summary names it).
 #[test]
-fn rendered_coaxial_runs_are_byte_identical() {
+fn rendered_coaxial_runs_are_byte_identical_on_each_backend() {
     let path = scenario("coaxial_rendered.toml");
-    let (a, b) = twice("coaxial", &["run", path.to_str().unwrap()]);
-    assert_eq!(a, b);
-    let v: serde_json::Value = serde_json::from_slice(&a).unwrap();
-    assert_eq!(v["sensing"], "rendered");
-    assert_eq!(v["status"], "converged");
-    assert!(v["coaxial"]["k_estimate"].is_array());
+    let mut tested = 0;
+    for backend in ["gl", "vulkan"] {
+        let probe = Command::new(env!("CARGO_BIN_EXE_servocell"))
+            .args(["bench", "render", "--backend", backend, "--frames", "1"])
+            .output()
+            .expect("binary runs");
+        if !probe.status.success() {
+            eprintln!(
+                "SKIPPED {backend}: {}",
+                String::from_utf8_lossy(&probe.stderr)
+            );
+            continue;
+        }
+        let tag = format!("coaxial-{backend}");
+        let (a, b) = twice(&tag, &["run", path.to_str().unwrap(), "--backend", backend]);
+        assert_eq!(a, b, "{backend}");
+        let v: serde_json::Value = serde_json::from_slice(&a).unwrap();
+        assert_eq!(v["sensing"], "rendered");
+        assert_eq!(v["render"]["backend"], backend);
+        assert_eq!(v["status"], "converged");
+        assert!(v["coaxial"]["k_estimate"].is_array());
+        tested += 1;
+    }
+    assert!(tested > 0, "no render backend at all");
 }

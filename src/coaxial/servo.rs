@@ -425,6 +425,7 @@ pub fn run_coaxial_on(
                 out.status = Status::SensingFailed;
                 out.detail = format!("rendered sensing: {e}");
                 out.wall_time_s = wall.elapsed().as_secs_f64();
+                out.timing.wall_s = out.wall_time_s;
                 return out;
             }
         },
@@ -440,6 +441,7 @@ pub fn run_coaxial_on(
             out.status = status;
             out.detail = detail;
             out.wall_time_s = wall.elapsed().as_secs_f64();
+            out.timing.wall_s = out.wall_time_s;
             return out;
         }
     };
