@@ -155,13 +155,13 @@ impl CoaxialRimDetector {
             .filter(|(_, r)| r.foreground && r.area >= s.min_area_px)
             .map(|(i, r)| (i as u32, *r))
             .collect();
-        let mut largest = regions.clone();
+        let mut largest = regions;
         largest.sort_by_key(|(_, r)| std::cmp::Reverse(r.area));
         let [a, b] = match largest.as_slice() {
             [a, b, ..] => [*a, *b],
             _ => {
                 return Err(RimError::Regions {
-                    found: regions.len(),
+                    found: largest.len(),
                     min_area: s.min_area_px,
                 })
             }
@@ -245,7 +245,7 @@ impl CoaxialRimDetector {
         // Beyond the strip's lower edge: the lip, lighter than the background's
         // midpoint with the paint's threshold; beyond the disc: the lid, lighter still.
         let light_min = match strip {
-            Some(_) => 0.5 * (levels.background + paint_max).max(paint_max + 8.0),
+            Some(_) => (0.5 * (levels.background + paint_max)).max(paint_max + 8.0),
             None => paint_max + 0.5 * (levels.background - levels.paint),
         };
         let mut found = Vec::with_capacity(s.rays);
@@ -285,8 +285,8 @@ impl CoaxialRimDetector {
             found.push((k, p, outer));
         }
         if strip.is_some() && found.len() >= 4 {
-            // The lip's level is the commonest beyond the edge; a ray ending on the
-            // background (at the silhouette) sees less.
+            // The lip's level is the median beyond the edges (most rays end on the lip);
+            // a ray ending on the background (at the silhouette) sees less.
             let mut outer: Vec<f64> = found.iter().map(|(_, _, o)| *o).collect();
             outer.sort_by(f64::total_cmp);
             let lip = outer[outer.len() / 2];
