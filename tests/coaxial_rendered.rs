@@ -212,9 +212,10 @@ fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goa
 /// elevations 9–23° apart (equal ones are the rank-4 orbit of §5.1.2.2), rolled ±29°.
 /// With the same views the projected sensor recovers `K` (errors below 0.05 %); from pixels the
 /// focal lengths come within a few percent. Views from 17° (the lid's disc 8 px
-/// tall) bias `c_y` by up to 17 %. Before the focal-length restarts of
+/// tall) bias `c_y` by up to 10 %. Before the focal-length restarts of
 /// `coaxial::refine::focal_restarts`, three pairs from 40–57° converged 83–90 % short
-/// in focal length.
+/// in focal length; before `coaxial::refine::reconstruction_from_views`, one pair
+/// ended in `reconstruction_failed`.
 #[test]
 fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
     use nalgebra::{Point3, UnitQuaternion};
@@ -265,8 +266,8 @@ fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
     eprintln!(
         "{calibrated} of 30 calibrated, {within_5} within 5 %, worst focal error {worst_focal:.4}"
     );
-    assert!(calibrated >= 28, "{calibrated} of 30 pairs calibrated");
-    assert!(within_5 >= 25, "{within_5} of 30 pairs within 5 %");
+    assert_eq!(calibrated, 30, "{calibrated} of 30 pairs calibrated");
+    assert!(within_5 >= 27, "{within_5} of 30 pairs within 5 %");
     assert!(worst_focal < 0.05, "worst focal length error {worst_focal}");
 }
 

@@ -25,7 +25,7 @@ use nalgebra::{
     Isometry3, Matrix3, Point3, SMatrix, SVector, Translation3, UnitQuaternion, Vector2, Vector3,
 };
 
-use super::calibration::intrinsics_from_iac;
+use super::calibration::{intrinsics_from_iac, SelfCalibration};
 use super::conic::ComplexPoint;
 use super::imaged::{AxisGeometry, ImagedTarget};
 use super::reconstruction::{reconstruct_quadrangles, CoaxialReconstruction};
@@ -617,41 +617,65 @@ pub fn refined_reconstruction(
     let Some(r) = focal_restarts(best, &k_lin, data) else {
         return (linear.clone(), None);
     };
-    let k = r.model.intrinsics;
-    let Some(omega) = (k.matrix() * k.matrix().transpose()).try_inverse() else {
-        return (linear.clone(), Some(r));
-    };
-    if r.rms_px.partial_cmp(&r.rms_initial_px) != Some(std::cmp::Ordering::Less)
-        || intrinsics_from_iac(&omega).is_none()
-    {
+    if r.rms_px.partial_cmp(&r.rms_initial_px) != Some(std::cmp::Ordering::Less) {
         return (linear.clone(), Some(r));
     }
-    let mut calibration = linear.calibration;
+    match from_refined(&linear.calibration, &r, options) {
+        Some(rec) => (rec, Some(r)),
+        None => (linear.clone(), Some(r)),
+    }
+}
+
+/// The reconstruction of a refined model: its `K̂` and `ω̂`, the quadrangles it images
+/// in both views, and (5.6)–(5.7) with the synthetic-view disambiguation on them.
+/// `None` when its `ω̂` is no IAC or the quadrangles cannot be decomposed.
+fn from_refined(
+    linear: &SelfCalibration,
+    r: &Refinement,
+    options: &PlanarOptions,
+) -> Option<CoaxialReconstruction> {
+    let k = r.model.intrinsics;
+    let omega = (k.matrix() * k.matrix().transpose()).try_inverse()?;
+    intrinsics_from_iac(&omega)?;
+    let mut calibration = *linear;
     calibration.intrinsics = k;
     calibration.omega = omega;
     let (initial, goal) = (r.model.imaged(0), r.model.imaged(1));
-    let Ok(planar) = reconstruct_quadrangles(&calibration, &initial, &goal, options) else {
-        return (linear.clone(), Some(r));
-    };
+    let planar = reconstruct_quadrangles(&calibration, &initial, &goal, options).ok()?;
     let k_inv = k.inverse();
     let n = planar.solution.normal_initial;
     let scaled = |x: &Vector3<f64>| {
         let m = k_inv * x;
         m / n.dot(&m)
     };
-    (
-        CoaxialReconstruction {
-            centres_scaled: [
-                scaled(&initial.quadrangle[1]),
-                scaled(&initial.quadrangle[2]),
-            ],
-            calibration,
-            initial,
-            goal,
-            planar,
-        },
-        Some(r),
-    )
+    Some(CoaxialReconstruction {
+        centres_scaled: [
+            scaled(&initial.quadrangle[1]),
+            scaled(&initial.quadrangle[2]),
+        ],
+        calibration,
+        initial,
+        goal,
+        planar,
+    })
+}
+
+/// When the linear reconstruction (5.6)–(5.7) of the quadrangles finds no physical
+/// decomposition but the self-calibration stands: the model seen from each view with
+/// the linear `K̂` ([`model_from_views`]), refined (with [`focal_restarts`]), and the
+/// reconstruction of the refined model ([`from_refined`]). On rendered views one pair of
+/// 30 (`tests/coaxial_rendered.rs`) failed that way, its noise-bent quadrangles putting
+/// a point behind the synthetic camera of Fig. 5.3.
+pub fn reconstruction_from_views(
+    calibration: &SelfCalibration,
+    per_view: [Option<&ImagedTarget>; 2],
+    data: &[ViewData; 2],
+    options: &PlanarOptions,
+) -> Option<CoaxialReconstruction> {
+    let k_lin = calibration.intrinsics;
+    let start = model_from_views(&k_lin, per_view[0]?, per_view[1]?)?;
+    let r = focal_restarts(refine(&start, data), &k_lin, data)?;
+    from_refined(calibration, &r, options)
 }
 
 #[cfg(test)]

@@ -11,10 +11,13 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
+use super::calibration::calibrate;
 use super::calibration::{relative_errors, RANK_TOL};
 use super::imaged::{axis_candidates, imaged_target_with_iac, ImagedTarget};
-use super::reconstruction::{back_projected_plane_normal, reconstruct, CoaxialReconstruction};
-use super::refine::{refined_reconstruction, ViewData};
+use super::reconstruction::{
+    back_projected_plane_normal, reconstruct, CoaxialError, CoaxialReconstruction,
+};
+use super::refine::{reconstruction_from_views, refined_reconstruction, ViewData};
 use super::rendered::{CoaxialRendering, RenderedCoaxialSensor};
 use super::sensor::{CoaxialLost, CoaxialSensing, CoaxialSensor};
 use super::target::CoaxialTarget;
@@ -243,13 +246,6 @@ fn offline(
         pure_translation_tol_rad: if noisy { 1e-3 } else { 1e-6 },
         min_normal_margin_rad: if noisy { 0.0 } else { 1e-6 },
     };
-    let rec = reconstruct(
-        (&ci, initial.reference_px),
-        (&cf, goal.reference_px),
-        RANK_TOL,
-        &options,
-    )
-    .map_err(|e| (Status::ReconstructionFailed, e.to_string()))?;
     let data = [
         ViewData {
             rims: [&initial_pts[0], &initial_pts[1]],
@@ -260,17 +256,36 @@ fn offline(
             reference: goal.reference_px,
         },
     ];
+    let views_with = |omega: &nalgebra::Matrix3<f64>| {
+        [&initial, &goal]
+            .map(|m| imaged_target_with_iac(&m.conics[0], &m.conics[1], omega, m.reference_px).ok())
+    };
+    let rec = match reconstruct(
+        (&ci, initial.reference_px),
+        (&cf, goal.reference_px),
+        RANK_TOL,
+        &options,
+    ) {
+        Ok(rec) => rec,
+        // The calibration stands but the linear quadrangles have no physical
+        // decomposition: the maximum-likelihood model from the two views instead.
+        Err(e @ CoaxialError::TwoView(_)) => calibrate(&ci, &cf, RANK_TOL)
+            .ok()
+            .and_then(|cal| {
+                let per_view = views_with(&cal.omega);
+                reconstruction_from_views(
+                    &cal,
+                    [per_view[0].as_ref(), per_view[1].as_ref()],
+                    &data,
+                    &options,
+                )
+            })
+            .ok_or_else(|| (Status::ReconstructionFailed, e.to_string()))?,
+        Err(e) => return Err((Status::ReconstructionFailed, e.to_string())),
+    };
     // Per-view starts for the refinement: l_∞ from the rounder ellipse and ω̂ of the
     // linear calibration.
-    let per_view = [&initial, &goal].map(|m| {
-        imaged_target_with_iac(
-            &m.conics[0],
-            &m.conics[1],
-            &rec.calibration.omega,
-            m.reference_px,
-        )
-        .ok()
-    });
+    let per_view = views_with(&rec.calibration.omega);
     let (rec, _) = refined_reconstruction(
         &rec,
         [per_view[0].as_ref(), per_view[1].as_ref()],
