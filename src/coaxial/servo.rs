@@ -11,8 +11,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
-use super::calibration::calibrate;
-use super::calibration::{relative_errors, RANK_TOL};
+use super::calibration::{calibrate, relative_errors, RANK_TOL};
 use super::imaged::{axis_candidates, imaged_target_with_iac, ImagedTarget};
 use super::reconstruction::{
     back_projected_plane_normal, reconstruct, CoaxialError, CoaxialReconstruction,
