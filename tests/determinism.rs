@@ -41,6 +41,26 @@ fn twice(tag: &str, args: &[&str]) -> (Vec<u8>, Vec<u8>) {
     (out.remove(0), out.remove(0))
 }
 
+/// The render backends this machine has (`servocell bench render` draws a frame).
+fn backends_present() -> Vec<&'static str> {
+    ["gl", "vulkan"]
+        .into_iter()
+        .filter(|backend| {
+            let probe = Command::new(env!("CARGO_BIN_EXE_servocell"))
+                .args(["bench", "render", "--backend", backend, "--frames", "1"])
+                .output()
+                .expect("binary runs");
+            if !probe.status.success() {
+                eprintln!(
+                    "SKIPPED {backend}: {}",
+                    String::from_utf8_lossy(&probe.stderr)
+                );
+            }
+            probe.status.success()
+        })
+        .collect()
+}
+
 #[test]
 fn noisy_projected_runs_are_byte_identical() {
     // sim1 with the seeded pixel noise of the noise scenario variant: the noise
@@ -66,18 +86,7 @@ fn noisy_projected_runs_are_byte_identical() {
 #[test]
 fn rendered_runs_are_byte_identical_on_each_backend() {
     let mut tested = 0;
-    for backend in ["gl", "vulkan"] {
-        let probe = Command::new(env!("CARGO_BIN_EXE_servocell"))
-            .args(["bench", "render", "--backend", backend, "--frames", "1"])
-            .output()
-            .expect("binary runs");
-        if !probe.status.success() {
-            eprintln!(
-                "SKIPPED {backend}: {}",
-                String::from_utf8_lossy(&probe.stderr)
-            );
-            continue;
-        }
+    for backend in backends_present() {
         let path = scenario("sim1_planar.toml");
         let (a, b) = twice(
             backend,
@@ -105,18 +114,7 @@ fn rendered_runs_are_byte_identical_on_each_backend() {
 fn rendered_coaxial_runs_are_byte_identical_on_each_backend() {
     let path = scenario("coaxial_rendered.toml");
     let mut tested = 0;
-    for backend in ["gl", "vulkan"] {
-        let probe = Command::new(env!("CARGO_BIN_EXE_servocell"))
-            .args(["bench", "render", "--backend", backend, "--frames", "1"])
-            .output()
-            .expect("binary runs");
-        if !probe.status.success() {
-            eprintln!(
-                "SKIPPED {backend}: {}",
-                String::from_utf8_lossy(&probe.stderr)
-            );
-            continue;
-        }
+    for backend in backends_present() {
         let tag = format!("coaxial-{backend}");
         let (a, b) = twice(&tag, &["run", path.to_str().unwrap(), "--backend", backend]);
         assert_eq!(a, b, "{backend}");
