@@ -134,6 +134,32 @@ pub trait RunObserver {
     fn on_end(&mut self, _summary: &Summary) {}
 }
 
+/// Tell `observer` about `step`: when it wants the extras, with the platform's joint
+/// states and frame chain, `image`, and the ellipses `ellipses` makes (gathered only
+/// then); else with none.
+pub fn report_step(
+    observer: &mut dyn RunObserver,
+    step: &StepRecord,
+    platform: &dyn crate::platform::Platform,
+    image: Option<CameraImage<'_>>,
+    ellipses: impl FnOnce() -> Vec<ImageEllipse>,
+) {
+    if !observer.wants_extras() {
+        observer.on_step(step, &StepExtras::default());
+        return;
+    }
+    let joints = platform.joint_states();
+    let links = platform.frame_chain();
+    let ellipses = ellipses();
+    let extras = StepExtras {
+        image,
+        joints: joints.as_ref(),
+        links: &links,
+        ellipses: &ellipses,
+    };
+    observer.on_step(step, &extras);
+}
+
 /// No observer.
 impl RunObserver for () {
     fn wants_extras(&self) -> bool {

@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::coaxial::servo::{run_coaxial_on, CoaxialFrame, CoaxialRun, CoaxialTask};
 use crate::control::{ControlError, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
-use crate::observe::{CameraImage, ImageEllipse, RunContext, RunObserver, StepExtras};
+use crate::observe::{report_step, CameraImage, RunContext, RunObserver};
 use crate::offline::Views;
 use crate::offline::{normalize_points, prepare, prepare_views, OfflineError, OfflineTask};
 use crate::platform::{FreeCamera, Platform, PlatformFault};
@@ -348,22 +348,14 @@ fn run_coaxial_scenario(
             _ => Vec::new(),
         },
     });
-    let wants_extras = observer.wants_extras();
     let mut on_step = |step: &StepRecord, p: &dyn Platform, frame: &CoaxialFrame<'_>| {
-        if wants_extras {
-            let joints = p.joint_states();
-            let links = p.frame_chain();
-            let ellipses: Vec<ImageEllipse> = frame.ellipses.iter().flatten().copied().collect();
-            let extras = StepExtras {
-                image: frame.image.map(CameraImage::Gray),
-                joints: joints.as_ref(),
-                links: &links,
-                ellipses: &ellipses,
-            };
-            observer.on_step(step, &extras);
-        } else {
-            observer.on_step(step, &StepExtras::default());
-        }
+        report_step(
+            observer,
+            step,
+            p,
+            frame.image.map(CameraImage::Gray),
+            || frame.ellipses.iter().flatten().copied().collect(),
+        );
     };
     let (r, robot) = match robot {
         None => {
@@ -701,20 +693,9 @@ impl<'a> Runner<'a> {
                 joints: self.platform.joint_sample(),
             });
             if let Some(step) = self.trace.last() {
-                if observer.wants_extras() {
-                    let joints = self.platform.joint_states();
-                    let links = self.platform.frame_chain();
-                    let ellipses = sensor.ellipses();
-                    let extras = StepExtras {
-                        image: sensor.image(),
-                        joints: joints.as_ref(),
-                        links: &links,
-                        ellipses: &ellipses,
-                    };
-                    observer.on_step(step, &extras);
-                } else {
-                    observer.on_step(step, &StepExtras::default());
-                }
+                report_step(observer, step, &*self.platform, sensor.image(), || {
+                    sensor.ellipses()
+                });
             }
             let out = match out {
                 Ok(o) => o,
