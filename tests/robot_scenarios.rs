@@ -49,7 +49,6 @@ fn exp00_no_planning() {
     check("robot_exp00_no_planning");
 }
 #[test]
-#[ignore = "open: the goal of experiments I and V is reachable only elbow-down (A3 = -54.8°), the initial pose only elbow-up; the servo cannot cross the stretched-arm singularity and A5 reaches -130°; see docs/results.md"]
 fn exp01() {
     check("robot_exp01");
 }
@@ -66,7 +65,6 @@ fn exp04() {
     check("robot_exp04");
 }
 #[test]
-#[ignore = "open: the goal of experiments I and V is reachable only elbow-down (A3 = -54.8°), the initial pose only elbow-up; the servo cannot cross the stretched-arm singularity and A5 reaches -130°; see docs/results.md"]
 fn exp05() {
     check("robot_exp05");
 }
@@ -109,6 +107,87 @@ fn calib_30() {
 #[test]
 fn calib_40() {
     check("robot_calib_40");
+}
+
+/// Experiment I with its goal as printed (t_y = +0.6, `tests/data/`): the goal is reachable
+/// only with the elbow below the shoulder–wrist line, the initial pose only above it, so
+/// the servo drives the wrist into A5's limit (docs/results.md, "Target placement and lost
+/// numbers"); the run ends `joint_limit`, naming the joint, its reference and its range.
+#[test]
+fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/robot_exp01_as_printed.toml");
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let sm = run(&s, &RunOptions::default()).summary;
+    assert_eq!(sm.status, Status::JointLimit, "{}", sm.status_detail);
+    assert!(
+        sm.status_detail.contains("`joint_a5`") && sm.status_detail.contains("[-130.0°, 130.0°]"),
+        "{}",
+        sm.status_detail
+    );
+    let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
+    assert_eq!(expect.check(&sm), Ok(()));
+}
+
+/// Experiment V with `[robot] min_singular_value = 0.13`: the arm's smallest singular
+/// value along the run is 0.124 (with 0.15 the run ends in its first steps), so it
+/// stops 1.6 s in as `kinematic_singularity`, with the value, the bound and the time.
+#[test]
+fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
+    let path = scenario("robot_exp05");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor), "robot_exp05 layout changed");
+    let text = text.replace(anchor, &format!("{anchor}min_singular_value = 0.13\n"));
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let sm = run(&s, &RunOptions::default()).summary;
+    assert_eq!(
+        sm.status,
+        Status::KinematicSingularity,
+        "{}",
+        sm.status_detail
+    );
+    assert!(
+        sm.sim_time_s > 1.0,
+        "{}: {} s",
+        sm.status_detail,
+        sm.sim_time_s
+    );
+    assert!(
+        sm.status_detail.contains("< 1.3e-1"),
+        "{}",
+        sm.status_detail
+    );
+}
+
+/// Experiment V on a copy of the arm whose A2 may give 400 N m: holding the goal view
+/// against gravity takes 460 N m, so the move to the goal saturates A2 and the run ends
+/// `torque_limit`, naming the joint and its effort limit.
+#[test]
+fn a_run_past_an_effort_limit_ends_torque_limit() {
+    let urdf_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf");
+    let urdf = std::fs::read_to_string(&urdf_path).unwrap();
+    let a2 = urdf.find("name=\"joint_a2\"").unwrap();
+    let effort = a2 + urdf[a2..].find("effort=\"2500\"").unwrap();
+    let mut weak = urdf.clone();
+    weak.replace_range(effort..effort + "effort=\"2500\"".len(), "effort=\"400\"");
+    let weak_path =
+        std::env::temp_dir().join(format!("servocell-weak-a2-{}.urdf", std::process::id()));
+    std::fs::write(&weak_path, weak).unwrap();
+    let path = scenario("robot_exp05");
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "\"../assets/robots/kr16.urdf\"",
+        &format!("{:?}", weak_path.to_str().unwrap()),
+    );
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let sm = run(&s, &RunOptions::default()).summary;
+    std::fs::remove_file(&weak_path).ok();
+    assert_eq!(sm.status, Status::TorqueLimit, "{}", sm.status_detail);
+    assert!(
+        sm.status_detail
+            .contains("`joint_a2` held its effort limit 400 N m"),
+        "{}",
+        sm.status_detail
+    );
 }
 
 #[test]

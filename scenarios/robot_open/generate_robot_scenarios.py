@@ -15,6 +15,9 @@ of the initial attitude, facing both views; the initial position is kept and the
 initial attitude is re-aimed at the target by the smallest rotation; the auxiliary view
 is the goal camera turned AUX_DEG about the target's x axis.
 
+Experiments I and V use the goal t_y = -0.6 instead of the printed +0.6 (GOAL_Y_NOTE);
+experiment I as printed is written to tests/data/ as the test of a `joint_limit` end.
+
 Run from the repository root: python3 scenarios/robot_open/generate_robot_scenarios.py
 """
 import math
@@ -168,11 +171,18 @@ K_INIT = ((-0.8, -0.16, 0.62), (-112.97, 28.65, 0))
 # §6.2.4 lost the goal position: its attitude is §6.2.1's goal, so §6.2.1's position.
 K_GOAL = ((-0.9, -0.4, 0.8), (-95.11, 18.79, 48.59))
 
+# Experiments I and V print the goal position (-1.2, 0.6, 0.8). There the printed goal
+# attitude is reachable only with the elbow below the shoulder-wrist line and the
+# initial poses only above it, so no continuous motion joins them (docs/results.md).
+# With t_y = -0.6 both goals are reachable with the elbow up, and the views agree better
+# (initial re-aim 61.3 -> 33.9 deg for I, 43.6 -> 26.9 deg for V): read as a lost sign.
+GOAL_Y_NOTE = ("The thesis prints the goal t_y = 0.6; this file uses t_y = -0.6 (a lost sign: "
+               "docs/results.md, \"Target placement and lost numbers\").")
 EXPERIMENTS = [
     ("robot_exp00_no_planning", "§6.2.1: first trial, no planning, small displacement.", False,
      ((-0.9, -0.4, 0.9), (-89.4, 17.8, 34.3)), ((-0.9, -0.4, 0.8), (-95.1, 18.79, 48.58)), None),
     ("robot_exp01", "§6.2.2 experiment I (ad hoc target).", True, A,
-     ((-1.2, 0.6, 0.8), (-37, -31.5, 40)), None),
+     ((-1.2, -0.6, 0.8), (-37, -31.5, 40)), GOAL_Y_NOTE),
     ("robot_exp02", "§6.2.2 experiment II (ad hoc target).", True, A,
      ((-0.8, -0.3, 1.2), (-91.7, 23, 83)), None),
     ("robot_exp03", "§6.2.2 experiment III (ad hoc target).", True, A,
@@ -181,7 +191,7 @@ EXPERIMENTS = [
      ((-0.67, -0.5, 0.6), (-91.7, 23, 83.1)), ((-0.8, -0.3, 0.9), (-68.8, 22.9, 54.4)),
      "The thesis lost experiment IV's goal t_y, t_z; this file uses t_y = -0.3, t_z = 0.9."),
     ("robot_exp05", "§6.2.2 experiment V (ad hoc target).", True, B,
-     ((-1.2, 0.6, 0.8), (-37, -31.5, 65.9)), None),
+     ((-1.2, -0.6, 0.8), (-37, -31.5, 65.9)), GOAL_Y_NOTE),
     ("robot_exp06", "§6.2.2 experiment VI (ad hoc target).", True, B,
      ((-0.8, -0.3, 1.2), (-91.7, 22.9, 83.1)), None),
     ("robot_exp07", "§6.2.2 experiment VII (ad hoc target).", True, B,
@@ -213,7 +223,8 @@ def pose(table, p, r):
     return f"[{table}]\nposition_m = {fmt(p)}\neuler = \"rpy\"\nangles_deg = {fmt(to_rpy(r))}\n"
 
 
-def write(name, title, planning, init, goal, note, intr=None, depth=None):
+def write(name, title, planning, init, goal, note, intr=None, depth=None, folder="scenarios",
+          status="converged"):
     g = place(init[0], init[1], goal[0], goal[1])
     lines = [f"# Thesis {title}",
              "# Thesis §6.2 end-effector poses E in W (RPY = Rz(φ)Ry(θ)Rx(ψ), degrees); W is the",
@@ -234,7 +245,8 @@ def write(name, title, planning, init, goal, note, intr=None, depth=None):
     out += "[target]\nkind = \"planar\"\nsquare_side_m = 0.09\n\n"
     out += pose("target.pose_in_world", g["target"], g["rt"]) + "\n"
     out += ("[robot]\nurdf = \"../assets/robots/kr16.urdf\"\nbase_link = \"world\"\n"
-            "tip_link = \"flange\"\ncamera_link = \"camera_link\"\n\n")
+            "tip_link = \"flange\"\ncamera_link = \"camera_link\"\n\n").replace(
+        "../assets", "../" * folder.count("/") + "../assets")
     out += pose("poses.initial", list(init[0]), g["ri"]) + "\n"
     out += pose("poses.goal", list(goal[0]), rpy(*goal[1])) + "\n"
     out += pose("poses.auxiliary", g["pa"], g["ra"]) + "\n"
@@ -242,8 +254,8 @@ def write(name, title, planning, init, goal, note, intr=None, depth=None):
         out += f"[depth]\n{depth}\n\n"
     out += (f"[planner]\nenabled = {'true' if planning else 'false'}\nduration_s = 10\n\n"
             "[stop]\nmax_time_s = 30\nimage_rms_px = 0.05   # f32 physics leaves ~1e-2 px of jitter\n\n"
-            "[expect]\nstatus = \"converged\"\n")
-    with open(f"scenarios/{name}.toml", "w") as f:
+            f"[expect]\nstatus = \"{status}\"\n")
+    with open(f"{folder}/{name}.toml", "w") as f:
         f.write(out)
     print(f"{name}: target at {g['dist']:.2f} m, re-aim {g['ang']:.1f}°")
 
@@ -257,6 +269,12 @@ def main():
               True, K_INIT, K_GOAL,
               "The thesis lost the goal position of §6.2.4; its attitude is §6.2.1's goal, so this file uses §6.2.1's goal position (-0.9, -0.4, 0.8).",
               intr)
+    # Experiment I as printed (goal t_y = +0.6), kept as a test of the `joint_limit` end
+    # (tests/robot_scenarios.rs): the goal needs the elbow down, the initial pose has it up.
+    write("robot_exp01_as_printed", "§6.2.2 experiment I with the goal as printed (t_y = +0.6).",
+          True, A, ((-1.2, 0.6, 0.8), (-37, -31.5, 40)),
+          "Not a shipped scenario: the test that a run into a joint limit ends `joint_limit`.",
+          folder="tests/data", status="joint_limit")
 
 
 if __name__ == "__main__":
