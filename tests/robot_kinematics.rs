@@ -167,3 +167,47 @@ fn urdf_errors_name_the_file_and_the_element() {
         m.warnings[0]
     );
 }
+
+/// A readable mesh is loaded as the link's shape; a file that exists but is not a mesh
+/// is replaced by a box, with a warning naming the link and the file (rapier itself
+/// would drop the shape silently).
+#[test]
+fn readable_meshes_load_and_unreadable_ones_are_replaced_with_a_warning() {
+    let dir = std::env::temp_dir().join(format!("servocell-meshes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let facet = |n: &str, a: &str, b: &str, c: &str| {
+        format!(
+            "facet normal {n}\nouter loop\nvertex {a}\nvertex {b}\nvertex {c}\nendloop\nendfacet\n"
+        )
+    };
+    let (o, x, y, z) = ("0 0 0", "0.1 0 0", "0 0.1 0", "0 0 0.1");
+    let stl = format!(
+        "solid tetra\n{}{}{}{}endsolid tetra\n",
+        facet("0 0 -1", o, y, x),
+        facet("0 -1 0", o, x, z),
+        facet("-1 0 0", o, z, y),
+        facet("0.577 0.577 0.577", x, y, z)
+    );
+    std::fs::write(dir.join("tetra.stl"), stl).unwrap();
+    std::fs::write(dir.join("broken.stl"), "solid broken\nfacet normal oops\n").unwrap();
+    let good = std::fs::read_to_string(urdf()).unwrap();
+    let with_mesh = |file: &str| {
+        let text = good.replacen(
+            "<geometry><box size=\"0.4 0.2 0.2\"/></geometry></collision>",
+            &format!("<geometry><mesh filename=\"{file}\"/></geometry></collision>"),
+            1,
+        );
+        RobotModel::from_str(&text, Path::new("arm.urdf"), &dir, "base_link", "tool0").unwrap()
+    };
+    let m = with_mesh("tetra.stl");
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    let m = with_mesh("broken.stl");
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    assert!(
+        m.warnings[0].contains("<link name=\"link_3\"> <collision> mesh `broken.stl`")
+            && m.warnings[0].contains("replaced by a 5 cm box"),
+        "{}",
+        m.warnings[0]
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

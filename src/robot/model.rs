@@ -446,7 +446,23 @@ fn check_numbers(urdf: &urdf_rs::Robot) -> Result<(), (String, String)> {
     Ok(())
 }
 
-/// Meshes the loader cannot read (missing file, unknown format) are replaced by a small
+/// Why rapier's mesh loader cannot turn the file into a collision shape, if it cannot
+/// (rapier3d-urdf would then drop the shape without a word).
+fn mesh_read_problem(path: &Path) -> Option<String> {
+    let converter = rapier3d::geometry::MeshConverter::TriMesh;
+    let scale = rapier3d::math::Vector::splat(1.0);
+    match rapier3d_meshloader::load_from_path(path, &converter, scale) {
+        Err(e) => Some(format!("{} cannot be read: {e}", path.display())),
+        Ok(shapes) if shapes.is_empty() => Some(format!("{} holds no mesh", path.display())),
+        Ok(shapes) => shapes.into_iter().find_map(|s| {
+            s.err()
+                .map(|e| format!("{} is not a valid triangle mesh: {e}", path.display()))
+        }),
+    }
+}
+
+/// Meshes the loader cannot read (missing file, unknown format, unreadable or empty
+/// contents) are replaced by a small
 /// box so that the link keeps a collision shape; each replacement is reported.
 fn replace_unreadable_meshes(urdf: &mut urdf_rs::Robot, mesh_dir: &Path) -> Vec<String> {
     let mut warnings = Vec::new();
@@ -466,7 +482,7 @@ fn replace_unreadable_meshes(urdf: &mut urdf_rs::Robot, mesh_dir: &Path) -> Vec<
             } else if !path.is_file() {
                 Some(format!("{} does not exist", path.display()))
             } else {
-                None
+                mesh_read_problem(&path)
             };
             if let Some(p) = problem {
                 warnings.push(format!(
