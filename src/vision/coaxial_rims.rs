@@ -11,7 +11,9 @@
 //!    that fills its moment ellipse.
 //! 3. Upper circle: along the normals of the disc's moment ellipse, the dark→light
 //!    edge ([`edge_offset`]) with paint inside and light outside; a robust fit, then the
-//!    same search about that fit, the normals now the conic's own.
+//!    same search about that fit, the normals now the conic's own, each point then
+//!    placed from the pixels of the edge's transition themselves ([`EdgeRamp`]: the
+//!    bilinear profile's pattern error of ±0.1 px drops to thousandths).
 //! 4. `p_r`: the stripe's pixels inside the disc, weighted by how much lighter than the
 //!    paint they are; their principal axis is the image of the stripe's centre line (a
 //!    line of the lid's plane), which meets the upper conic in `p_r` (the root nearer
@@ -19,18 +21,20 @@
 //! 5. Lower circle: the strip's darkness-weighted direct fit follows its centre line;
 //!    along its normals where it runs in the strip, the outward dark→light edge with
 //!    the lip's level beyond it (rays that end on the background meet the silhouette,
-//!    not the circle); a robust fit, then the search about that fit.
+//!    not the circle); a robust fit, then the search about that fit, placed on the
+//!    ramp as in 3.
 //!
 //! Every point is an image of a point of its circle, so the fits are the circles'
-//! images (2.6) up to the edge location error (hundredths of a pixel on the renderer's
-//! analytic coverage), and the points feed the maximum-likelihood refinement as they
+//! images (2.6) up to the edge location error (on the renderer's analytic coverage, a
+//! few thousandths of a pixel: 0.003 px mean, 0.016 px at worst over 60 random views),
+//! and the points feed the maximum-likelihood refinement as they
 //! are.
 
 use image::GrayImage;
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 use super::components::{Labeller, Polarity, Region, Window};
-use super::edges::{bilinear, edge_offset};
+use super::edges::{bilinear, edge_offset, EdgeRamp};
 use super::ellipse::{
     fit_ellipse_robust, fit_ellipse_weighted, Conic, Ellipse, EllipseFitError, RobustFit,
 };
@@ -210,21 +214,24 @@ impl CoaxialRimDetector {
     ) -> Result<Vec<(usize, Vector2<f64>)>, RimError> {
         let s = &self.settings;
         let mut points = Vec::new();
-        self.edge_points(image, guess, s.search_px, levels, strip, &mut points);
+        self.edge_points(image, guess, s.search_px, levels, strip, false, &mut points);
         let first = robust(&points, s, circle)?;
         let guess = first.ellipse().ok_or(RimError::Fit {
             circle,
             source: EllipseFitError::Degenerate,
         })?;
         points.clear();
-        self.edge_points(image, &guess, s.refine_px, levels, strip, &mut points);
+        self.edge_points(image, &guess, s.refine_px, levels, strip, true, &mut points);
         Ok(points)
     }
 
     /// The outward dark→light edges along the normals of `guess`, within `half` px,
     /// with paint one pixel inside and light (not paint, and for the strip's lower edge
     /// the lip rather than the background) beyond. With `strip`, only the normals that
-    /// start in that component, and only edges whose inner side is in it.
+    /// start in that component, and only edges whose inner side is in it. With `ramp`,
+    /// each point is then placed from the pixels of its edge's transition
+    /// ([`on_ramps`]).
+    #[allow(clippy::too_many_arguments)]
     fn edge_points(
         &self,
         image: &GrayImage,
@@ -232,6 +239,7 @@ impl CoaxialRimDetector {
         half: f64,
         levels: &Levels,
         strip: Option<u32>,
+        ramp: bool,
         out: &mut Vec<(usize, Vector2<f64>)>,
     ) {
         let s = &self.settings;
@@ -295,8 +303,97 @@ impl CoaxialRimDetector {
                 found.retain(|(_, _, o)| *o >= min);
             }
         }
-        out.extend(found.into_iter().map(|(k, p, _)| (k, p)));
+        let points = found.into_iter().map(|(k, p, _)| (k, p));
+        if ramp {
+            on_ramps(image, guess, points.collect(), out);
+        } else {
+            out.extend(points);
+        }
     }
+}
+
+/// `points` (ray index, point) of one circle moved onto the edge its pixels show
+/// ([`EdgeRamp`]): the step's levels are the modes beside `guess`; each ray's ramp
+/// pixels and their own slope (the regression of `c` on `s`, which does not depend on
+/// how far `guess` is from the edge there); the common slope is the median over the
+/// rays; a ray whose pixels rise at another slope (or fall) does not see this step
+/// alone — another edge or the silhouette is within its box — and is dropped, as is
+/// one without ramp pixels.
+fn on_ramps(
+    image: &GrayImage,
+    guess: &Ellipse,
+    points: Vec<(usize, Vector2<f64>)>,
+    out: &mut Vec<(usize, Vector2<f64>)>,
+) {
+    let conic = guess.conic();
+    let Some(r) = EdgeRamp::from_modes(image, &conic, points.iter().map(|(_, p)| *p)) else {
+        return;
+    };
+    let rays: Vec<RayRamp> = points
+        .into_iter()
+        .map(|(k, p)| {
+            let mut px = Vec::new();
+            r.samples(image, &conic, p, conic_normal(&conic, p), |d, c| {
+                px.push((d, c))
+            });
+            (k, p, px)
+        })
+        .collect();
+    let slopes: Vec<Option<f64>> = rays.iter().map(|(_, _, px)| ray_slope(px)).collect();
+    let mut known: Vec<f64> = slopes.iter().flatten().copied().collect();
+    if known.is_empty() {
+        return;
+    }
+    known.sort_by(f64::total_cmp);
+    let slope = known[known.len() / 2];
+    if slope <= 0.0 {
+        return;
+    }
+    for ((k, p, px), own) in rays.into_iter().zip(slopes) {
+        if px.is_empty() || own.is_some_and(|o| (o / slope - 1.0).abs() > RAMP_SLOPE_TOLERANCE) {
+            continue;
+        }
+        let d = px.iter().map(|(s, c)| s - (c - 0.5) / slope).sum::<f64>() / px.len() as f64;
+        // From p, the edge is d − (p's own distance from `guess`) along the normal.
+        let nrm = conic_normal(&conic, p);
+        out.push((k, p + nrm * (d - conic.signed_distance(p))));
+    }
+}
+
+/// A ray's index, its point and its ramp pixels `(s, c)`.
+type RayRamp = (usize, Vector2<f64>, Vec<(f64, f64)>);
+
+/// A ray's own ramp slope may differ from the common one by this share.
+const RAMP_SLOPE_TOLERANCE: f64 = 0.3;
+
+/// The slope of the level `c` against the distance `s` over one ray's ramp pixels (the
+/// regression's), when their distances spread enough (Σ(s − s̄)² > 0.05 px²).
+fn ray_slope(px: &[(f64, f64)]) -> Option<f64> {
+    let n = px.len() as f64;
+    if px.len() < 2 {
+        return None;
+    }
+    let (ms, mc) = px
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (s, c)| (a + s / n, b + c / n));
+    let (mut scs, mut sss) = (0.0, 0.0);
+    for (s, c) in px {
+        scs += (s - ms) * (c - mc);
+        sss += (s - ms) * (s - ms);
+    }
+    (sss > 0.05).then(|| scs / sss)
+}
+
+/// The outward unit normal of the ellipse `conic`'s level set through `p`.
+fn conic_normal(conic: &Conic, p: Vector2<f64>) -> Vector2<f64> {
+    let x = Vector3::new(p.x, p.y, 1.0);
+    let g = (conic.0 * x).xy();
+    let sign = if conic.0[(0, 0)] + conic.0[(1, 1)] >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    g.normalize() * sign
 }
 
 /// Background (the commonest level), paint (the darkest level held by `dark_count`

@@ -97,6 +97,20 @@ impl Conic {
         }
     }
 
+    /// The first-order signed distance of `p` from an ellipse (px): `xᵀCx / ‖∇(xᵀCx)‖`,
+    /// positive outside whatever the sign of `C`.
+    pub fn signed_distance(&self, p: Vector2<f64>) -> f64 {
+        let x = Vector3::new(p.x, p.y, 1.0);
+        let cx = self.0 * x;
+        let g = 2.0 * cx.xy().norm();
+        let d = if g == 0.0 { 0.0 } else { x.dot(&cx) / g };
+        if self.0[(0, 0)] + self.0[(1, 1)] >= 0.0 {
+            d
+        } else {
+            -d
+        }
+    }
+
     /// The pole of the line `l` (Theorem 2.1.3.2 read backwards: `x = C⁻¹ l`), as a pixel.
     /// `None` when `C` is singular or the pole is at infinity.
     pub fn pole(&self, line: &Vector3<f64>) -> Option<Vector2<f64>> {
