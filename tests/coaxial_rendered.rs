@@ -150,8 +150,8 @@ fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
         return;
     };
     let sm = &out.summary;
-    // Issue 6's bounds: the loop stops 0.50 mm / 0.044° from the goal, in an
-    // equilibrium 0.007 px RMS off the goal quadrangle (docs/results.md).
+    // Issue 6's bounds: the loop stops 0.44 mm / 0.039° from the goal, in an
+    // equilibrium 0.009 px RMS off the goal quadrangle (docs/results.md).
     assert!(sm.final_error.translation_norm_mm < 1.0);
     assert!(sm.final_error.rotation_angle_deg < 0.05);
     assert!(sm.image_error_px.max_tracking < 2.0);

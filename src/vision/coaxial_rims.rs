@@ -183,7 +183,10 @@ impl CoaxialRimDetector {
 
         // 4. p_r on the stripe's line.
         let fit = robust(&points, &s, "upper")?;
-        let (reference, half_width) = stripe_reference(image, &disc.1, &fit, &levels)?;
+        // The disc's paint level, the zero of the stripe's weights.
+        let paint = EdgeRamp::from_modes(image, &fit, points.iter().map(|(_, p)| *p))
+            .map_or(levels.paint, |r| r.inner);
+        let (reference, half_width) = stripe_reference(image, &disc.1, &fit, &levels, paint)?;
         points.retain(|(_, p)| (p - reference).norm() > half_width + 1.5);
         let upper_arc = arc(points, &s, "upper")?;
 
@@ -359,6 +362,10 @@ fn on_ramps(
         out.push((k, p + nrm * (d - conic.signed_distance(p))));
     }
 }
+
+/// Grey levels above the disc's paint level below which a pixel does not count for the
+/// stripe (quantization and noise of the paint itself).
+const STRIPE_FLOOR: f64 = 3.0;
 
 /// A ray's index, its point and its ramp pixels `(s, c)`.
 type RayRamp = (usize, Vector2<f64>, Vec<(f64, f64)>);
@@ -574,6 +581,7 @@ fn stripe_reference(
     disc: &Region,
     conic: &Conic,
     levels: &Levels,
+    paint: f64,
 ) -> Result<(Vector2<f64>, f64), RimError> {
     // Pixels enter the stripe's sums over one pixel from 1 px inside the conic (the
     // rim's coverage ramp is half a pixel wide): a pixel crossing that margin as the
@@ -585,11 +593,11 @@ fn stripe_reference(
             0.0
         }
     };
-    let (m, d, half_width) = stripe_axis(image, disc, levels, inside)?;
+    let (m, d, half_width) = stripe_axis(image, disc, levels, paint, inside)?;
     let first = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
     let g = conic.0 * Vector3::new(first.x, first.y, 1.0);
     let normal = Vector2::new(g.x, g.y).normalize();
-    let (m, d) = stripe_centre_line(image, disc, levels, m, normal, inside).unwrap_or((m, d));
+    let (m, d) = stripe_centre_line(image, disc, paint, m, normal, inside).unwrap_or((m, d));
     let p = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
     Ok((p, half_width))
 }
@@ -617,14 +625,14 @@ fn line_meets_conic(conic: &Conic, m: Vector2<f64>, d: Vector2<f64>) -> Option<V
 fn stripe_centre_line(
     image: &GrayImage,
     disc: &Region,
-    levels: &Levels,
+    paint: f64,
     m: Vector2<f64>,
     normal: Vector2<f64>,
     keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Option<(Vector2<f64>, Vector2<f64>)> {
     let tangent = Vector2::new(-normal.y, normal.x);
     let (mut sw, mut sv, mut su, mut svv, mut svu) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (p, w) in stripe_pixels(image, disc, levels, keep) {
+    for (p, w) in stripe_pixels(image, disc, paint, keep) {
         let (v, u) = (normal.dot(&(p - m)), tangent.dot(&(p - m)));
         sw += w;
         sv += w * v;
@@ -641,12 +649,17 @@ fn stripe_centre_line(
     Some((m + tangent * offset, (normal + tangent * slope).normalize()))
 }
 
-/// The pixels of `disc`'s box with their weights: how much lighter than the paint
-/// threshold they are, times `keep` (zero weights left out).
+/// The pixels of `disc`'s box with their weights: how much lighter than the disc's
+/// `paint` level (beyond [`STRIPE_FLOOR`]) they are, times `keep` (zero weights left
+/// out). Linear in the stripe's coverage of a pixel, so that the cross-sections'
+/// centroids do not move with the stripe's sub-pixel phase (measured from the paint
+/// threshold, half-way to the background, only the pixels more than about two thirds
+/// covered counted: `p_r` was 0.03–0.21 px off in the views of
+/// `scenarios/coaxial_rendered.toml`, now 0.07–0.08 px).
 fn stripe_pixels<'a>(
     image: &'a GrayImage,
     disc: &Region,
-    levels: &'a Levels,
+    paint: f64,
     keep: impl Fn(Vector2<f64>) -> f64 + 'a,
 ) -> impl Iterator<Item = (Vector2<f64>, f64)> + 'a {
     let b = disc.bbox;
@@ -654,7 +667,7 @@ fn stripe_pixels<'a>(
         .flat_map(move |y| (b.x0..b.x1).map(move |x| (x, y)))
         .filter_map(move |(x, y)| {
             let p = Vector2::new(x as f64, y as f64);
-            let lighter = image.get_pixel(x, y).0[0] as f64 - levels.threshold as f64;
+            let lighter = image.get_pixel(x, y).0[0] as f64 - paint - STRIPE_FLOOR;
             let w = lighter.max(0.0) * keep(p);
             (w > 0.0).then_some((p, w))
         })
@@ -665,10 +678,11 @@ fn stripe_axis(
     image: &GrayImage,
     disc: &Region,
     levels: &Levels,
+    paint: f64,
     keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Result<(Vector2<f64>, Vector2<f64>, f64), RimError> {
     let (mut sw, mut s1, mut s2) = (0.0, Vector2::zeros(), Matrix2::zeros());
-    for (p, w) in stripe_pixels(image, disc, levels, keep) {
+    for (p, w) in stripe_pixels(image, disc, paint, keep) {
         sw += w;
         s1 += p * w;
         s2 += p * p.transpose() * w;
