@@ -593,7 +593,8 @@ fn stripe_reference(
             0.0
         }
     };
-    let (m, d, half_width) = stripe_axis(image, disc, levels, paint, inside)?;
+    let centre = conic.ellipse().ok_or(RimError::Stripe)?.centre;
+    let (m, d, half_width) = stripe_axis(image, disc, levels, paint, centre, inside)?;
     let first = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
     let g = conic.0 * Vector3::new(first.x, first.y, 1.0);
     let normal = Vector2::new(g.x, g.y).normalize();
@@ -679,6 +680,7 @@ fn stripe_axis(
     disc: &Region,
     levels: &Levels,
     paint: f64,
+    centre: Vector2<f64>,
     keep: impl Fn(Vector2<f64>) -> f64,
 ) -> Result<(Vector2<f64>, Vector2<f64>, f64), RimError> {
     let (mut sw, mut s1, mut s2) = (0.0, Vector2::zeros(), Matrix2::zeros());
@@ -693,11 +695,12 @@ fn stripe_axis(
     let m = s1 / sw;
     let cov = s2 / sw - m * m.transpose();
     let eig = nalgebra::SymmetricEigen::new(cov);
-    let (major, minor) = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
-        (0, 1)
-    } else {
-        (1, 0)
-    };
+    // The stripe runs along a radius of the disc: of the two principal axes, the one
+    // nearer the direction from the disc's centre. Not simply the longer one: seen from
+    // low with the radius pointing at the camera, the stripe is shorter than it is wide.
+    let radial = (m - centre).normalize();
+    let along = |i: usize| eig.eigenvectors.column(i).dot(&radial).abs();
+    let (major, minor) = if along(0) >= along(1) { (0, 1) } else { (1, 0) };
     let d = eig.eigenvectors.column(major).into_owned();
     // A uniform strip of width W has variance W²/12 across it.
     let half_width = 0.5 * (12.0 * eig.eigenvalues[minor].max(0.0)).sqrt();
