@@ -6,12 +6,13 @@
 //! These run on whichever backend exists (GL through EGL on a fresh machine) and fail
 //! when there is none, unless `SERVOCELL_ALLOW_NO_GPU=1`.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use servocell::coaxial::project_circle;
 use servocell::render::{scenario_scene, scenario_settings, Renderer};
 use servocell::run::{run, RunOptions, Status};
 use servocell::scenario::Scenario;
 use servocell::vision::coaxial_rims::CoaxialRimDetector;
+use servocell::vision::ellipse::Conic;
 
 fn scenario(name: &str) -> Scenario {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -35,18 +36,6 @@ fn renderer(s: &Scenario) -> Option<Renderer> {
                 panic!("no graphics adapter ({e}); set SERVOCELL_ALLOW_NO_GPU=1 to skip");
             }
         }
-    }
-}
-
-/// Signed distance (px, first order) of `p` to the ellipse `c`: positive outside.
-fn signed_distance(c: &Matrix3<f64>, p: &Vector2<f64>) -> f64 {
-    let x = Vector3::new(p.x, p.y, 1.0);
-    let g = c * x;
-    let d = x.dot(&g) / (2.0 * (g.x * g.x + g.y * g.y).sqrt());
-    if c[(0, 0)] + c[(1, 1)] > 0.0 {
-        d
-    } else {
-        -d
     }
 }
 
@@ -75,7 +64,7 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
             let d: Vec<f64> = arc
                 .points
                 .iter()
-                .map(|p| signed_distance(&truth, p))
+                .map(|p| Conic(truth).signed_distance(*p))
                 .collect();
             let n = d.len() as f64;
             let mean = d.iter().map(|x| x.abs()).sum::<f64>() / n;

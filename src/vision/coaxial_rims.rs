@@ -321,7 +321,8 @@ impl CoaxialRimDetector {
 /// how far `guess` is from the edge there); the common slope is the median over the
 /// rays; a ray whose pixels rise at another slope (or fall) does not see this step
 /// alone — another edge or the silhouette is within its box — and is dropped, as is
-/// one without ramp pixels.
+/// one without ramp pixels. Where no step is seen at all (no levels, no slope), the
+/// points stay as the profile placed them.
 fn on_ramps(
     image: &GrayImage,
     guess: &Ellipse,
@@ -330,35 +331,32 @@ fn on_ramps(
 ) {
     let conic = guess.conic();
     let Some(r) = EdgeRamp::from_modes(image, &conic, points.iter().map(|(_, p)| *p)) else {
+        out.extend(points);
         return;
     };
     let rays: Vec<RayRamp> = points
-        .into_iter()
-        .map(|(k, p)| {
+        .iter()
+        .map(|&(k, p)| {
+            let nrm = conic_normal(&conic, p);
             let mut px = Vec::new();
-            r.samples(image, &conic, p, conic_normal(&conic, p), |d, c| {
-                px.push((d, c))
-            });
-            (k, p, px)
+            r.samples(image, &conic, p, nrm, |d, c| px.push((d, c)));
+            (k, p, nrm, px)
         })
         .collect();
-    let slopes: Vec<Option<f64>> = rays.iter().map(|(_, _, px)| ray_slope(px)).collect();
+    let slopes: Vec<Option<f64>> = rays.iter().map(|(_, _, _, px)| ray_slope(px)).collect();
     let mut known: Vec<f64> = slopes.iter().flatten().copied().collect();
-    if known.is_empty() {
-        return;
-    }
     known.sort_by(f64::total_cmp);
-    let slope = known[known.len() / 2];
+    let slope = known.get(known.len() / 2).copied().unwrap_or(0.0);
     if slope <= 0.0 {
+        out.extend(points);
         return;
     }
-    for ((k, p, px), own) in rays.into_iter().zip(slopes) {
+    for ((k, p, nrm, px), own) in rays.into_iter().zip(slopes) {
         if px.is_empty() || own.is_some_and(|o| (o / slope - 1.0).abs() > RAMP_SLOPE_TOLERANCE) {
             continue;
         }
         let d = px.iter().map(|(s, c)| s - (c - 0.5) / slope).sum::<f64>() / px.len() as f64;
         // From p, the edge is d − (p's own distance from `guess`) along the normal.
-        let nrm = conic_normal(&conic, p);
         out.push((k, p + nrm * (d - conic.signed_distance(p))));
     }
 }
@@ -367,8 +365,8 @@ fn on_ramps(
 /// stripe (quantization and noise of the paint itself).
 const STRIPE_FLOOR: f64 = 3.0;
 
-/// A ray's index, its point and its ramp pixels `(s, c)`.
-type RayRamp = (usize, Vector2<f64>, Vec<(f64, f64)>);
+/// A ray's index, its point, the normal there and its ramp pixels `(s, c)`.
+type RayRamp = (usize, Vector2<f64>, Vector2<f64>, Vec<(f64, f64)>);
 
 /// A ray's own ramp slope may differ from the common one by this share.
 const RAMP_SLOPE_TOLERANCE: f64 = 0.3;
