@@ -179,13 +179,11 @@ impl CoaxialRimDetector {
         // 3. The upper circle, about the disc's moment ellipse, then about its fit.
         let (centre, cov) = moments(&disc.1);
         let guess = Ellipse::from_moments(centre, &cov);
-        let mut points = self.two_searches(image, &guess, &levels, None, "upper")?;
+        let (mut points, ramp) = self.two_searches(image, &guess, &levels, None, "upper")?;
 
-        // 4. p_r on the stripe's line.
+        // 4. p_r on the stripe's line, its pixels weighted from the disc's paint level.
         let fit = robust(&points, &s, "upper")?;
-        // The disc's paint level, the zero of the stripe's weights.
-        let paint = EdgeRamp::from_modes(image, &fit, points.iter().map(|(_, p)| *p))
-            .map_or(levels.paint, |r| r.inner);
+        let paint = ramp.map_or(levels.paint, |r| r.inner);
         let (reference, half_width) = stripe_reference(image, &disc.1, &fit, &levels, paint)?;
         points.retain(|(_, p)| (p - reference).norm() > half_width + 1.5);
         let upper_arc = arc(points, &s, "upper")?;
@@ -196,7 +194,8 @@ impl CoaxialRimDetector {
                 circle: "lower",
                 source,
             })?;
-        let points = self.two_searches(image, &centre_line, &levels, Some(strip.0), "lower")?;
+        let (points, _) =
+            self.two_searches(image, &centre_line, &levels, Some(strip.0), "lower")?;
         let lower_arc = arc(points, &s, "lower")?;
         Ok(CoaxialRims {
             upper: upper_arc,
@@ -206,7 +205,8 @@ impl CoaxialRimDetector {
     }
 
     /// The edge points of a circle: [`Self::edge_points`] within `search_px` of `guess`,
-    /// a robust fit, then within `refine_px` of that fit (its normals the conic's own).
+    /// a robust fit, then within `refine_px` of that fit (its normals the conic's own),
+    /// placed on their ramps ([`on_ramps`]); with the step's levels there.
     fn two_searches(
         &self,
         image: &GrayImage,
@@ -214,27 +214,26 @@ impl CoaxialRimDetector {
         levels: &Levels,
         strip: Option<u32>,
         circle: &'static str,
-    ) -> Result<Vec<(usize, Vector2<f64>)>, RimError> {
+    ) -> Result<(RimPoints, Option<EdgeRamp>), RimError> {
         let s = &self.settings;
         let mut points = Vec::new();
-        self.edge_points(image, guess, s.search_px, levels, strip, false, &mut points);
+        self.edge_points(image, guess, s.search_px, levels, strip, &mut points);
         let first = robust(&points, s, circle)?;
         let guess = first.ellipse().ok_or(RimError::Fit {
             circle,
             source: EllipseFitError::Degenerate,
         })?;
         points.clear();
-        self.edge_points(image, &guess, s.refine_px, levels, strip, true, &mut points);
-        Ok(points)
+        self.edge_points(image, &guess, s.refine_px, levels, strip, &mut points);
+        let mut placed = Vec::with_capacity(points.len());
+        let ramp = on_ramps(image, &guess, points, &mut placed);
+        Ok((placed, ramp))
     }
 
     /// The outward dark→light edges along the normals of `guess`, within `half` px,
     /// with paint one pixel inside and light (not paint, and for the strip's lower edge
     /// the lip rather than the background) beyond. With `strip`, only the normals that
-    /// start in that component, and only edges whose inner side is in it. With `ramp`,
-    /// each point is then placed from the pixels of its edge's transition
-    /// ([`on_ramps`]).
-    #[allow(clippy::too_many_arguments)]
+    /// start in that component, and only edges whose inner side is in it.
     fn edge_points(
         &self,
         image: &GrayImage,
@@ -242,7 +241,6 @@ impl CoaxialRimDetector {
         half: f64,
         levels: &Levels,
         strip: Option<u32>,
-        ramp: bool,
         out: &mut Vec<(usize, Vector2<f64>)>,
     ) {
         let s = &self.settings;
@@ -306,12 +304,7 @@ impl CoaxialRimDetector {
                 found.retain(|(_, _, o)| *o >= min);
             }
         }
-        let points = found.into_iter().map(|(k, p, _)| (k, p));
-        if ramp {
-            on_ramps(image, guess, points.collect(), out);
-        } else {
-            out.extend(points);
-        }
+        out.extend(found.into_iter().map(|(k, p, _)| (k, p)));
     }
 }
 
@@ -322,17 +315,17 @@ impl CoaxialRimDetector {
 /// rays; a ray whose pixels rise at another slope (or fall) does not see this step
 /// alone — another edge or the silhouette is within its box — and is dropped, as is
 /// one without ramp pixels. Where no step is seen at all (no levels, no slope), the
-/// points stay as the profile placed them.
+/// points stay as the profile placed them. Returns the step's levels, if seen.
 fn on_ramps(
     image: &GrayImage,
     guess: &Ellipse,
     points: Vec<(usize, Vector2<f64>)>,
     out: &mut Vec<(usize, Vector2<f64>)>,
-) {
+) -> Option<EdgeRamp> {
     let conic = guess.conic();
     let Some(r) = EdgeRamp::from_modes(image, &conic, points.iter().map(|(_, p)| *p)) else {
         out.extend(points);
-        return;
+        return None;
     };
     let rays: Vec<RayRamp> = points
         .iter()
@@ -349,7 +342,7 @@ fn on_ramps(
     let slope = known.get(known.len() / 2).copied().unwrap_or(0.0);
     if slope <= 0.0 {
         out.extend(points);
-        return;
+        return Some(r);
     }
     for ((k, p, nrm, px), own) in rays.into_iter().zip(slopes) {
         if px.is_empty() || own.is_some_and(|o| (o / slope - 1.0).abs() > RAMP_SLOPE_TOLERANCE) {
@@ -359,11 +352,15 @@ fn on_ramps(
         // From p, the edge is d − (p's own distance from `guess`) along the normal.
         out.push((k, p + nrm * (d - conic.signed_distance(p))));
     }
+    Some(r)
 }
 
 /// Grey levels above the disc's paint level below which a pixel does not count for the
 /// stripe (quantization and noise of the paint itself).
 const STRIPE_FLOOR: f64 = 3.0;
+
+/// Edge points with the index of the ray that found each.
+type RimPoints = Vec<(usize, Vector2<f64>)>;
 
 /// A ray's index, its point, the normal there and its ramp pixels `(s, c)`.
 type RayRamp = (usize, Vector2<f64>, Vector2<f64>, Vec<(f64, f64)>);
