@@ -29,7 +29,7 @@ struct Draw {
     base_colour: vec4<f32>,
     paint_colour: vec4<f32>,
     mark_colour: vec4<f32>,
-    // x: material, y: number of dots, z: number of bands.
+    // x: material, y: number of dots, z: number of bands, w: 1 / cos(Δ/2) of a lathe's azimuth steps Δ.
     params: vec4<f32>,
     // (z, half width, largest distance from the axis, 0) of each band, model frame.
     bands: array<vec4<f32>, 8>,
@@ -55,6 +55,10 @@ struct VsOut {
     @location(0) model_pos: vec3<f32>,
     @location(1) view_pos: vec3<f32>,
     @location(2) view_normal: vec3<f32>,
+    @location(3) model_normal: vec3<f32>,
+    // From the camera centre to the vertex, in the model frame (affine in the position,
+    // so interpolated exactly).
+    @location(4) model_ray: vec3<f32>,
 };
 
 @vertex
@@ -65,6 +69,9 @@ fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> 
     out.model_pos = position;
     out.view_pos = vp.xyz;
     out.view_normal = (draw.view_from_model * vec4<f32>(normal, 0.0)).xyz;
+    out.model_normal = normal;
+    let m = draw.view_from_model;
+    out.model_ray = vec3<f32>(dot(m[0].xyz, vp.xyz), dot(m[1].xyz, vp.xyz), dot(m[2].xyz, vp.xyz));
     return out;
 }
 
@@ -181,24 +188,75 @@ fn fs_board_slivers(in: VsOut) -> @location(0) vec4<f32> {
     return board(in, true);
 }
 
+// The point of the true surface of revolution that the pixel sees. The lathe's facets
+// (azimuth steps of Δ; draw.params.w = 1 / cos(Δ/2)) are chords of it: at height z a facet is the
+// chord between the surface's points at the azimuths of its two edges, at ρ(z) cos(Δ/2)
+// from the axis along its middle azimuth u (the horizontal part of the facet plane's
+// normal, from the screen derivatives of `p`), so the surface above `p` is at
+// ρ(z) = |p_xy · u| / cos(Δ/2), and `p` lies up to 7.5·10⁻⁵ ρ inside it with 256 steps
+// (0.002 px at 0.7 m: a band's edge imaged that much inside its circle). One Newton
+// step along the viewing ray from the camera centre onto the cone
+// ρ = ρ(z_p) + b (z − z_p) (b = dρ/dz of the profile segment, from the normal) lands
+// on the surface to second order in that sag. Flat caps (no radial normal) are exact
+// already; the step is bounded where the ray grazes.
+fn lathe_surface_point(
+    p: vec3<f32>,
+    n: vec3<f32>,
+    d: vec3<f32>,
+    dpx: vec3<f32>,
+    dpy: vec3<f32>,
+) -> vec3<f32> {
+    let facet = cross(dpx, dpy).xy;
+    let u = facet / max(length(facet), 1e-30);
+    let rho = max(length(p.xy), 1e-12);
+    // draw.params.w: 1 / cos(Δ/2).
+    let sag = max(abs(dot(p.xy, u)) * draw.params.w - rho, 0.0);
+    let nr = length(n.xy);
+    let b = -n.z / max(nr, 1e-6);
+    // f(s) = |x(s)_xy| − ρ_surface(z(s)) along x(s) = p + (s − 1) d: f(1) = −sag, and
+    // f'(1) = (p_xy · d_xy) / ρ − b d_z.
+    let slope = min(dot(p.xy, d.xy) / rho - b * d.z, -1e-12);
+    let step = max(sag / slope, -20.0 * sag / max(length(d), 1e-12));
+    return p + select(0.0, step, nr > 1e-3) * d;
+}
+
 // Material 2: the solid of revolution with its bands and reference mark.
 @fragment
 fn fs_lathe(in: VsOut) -> @location(0) vec4<f32> {
-    let dzx = dpdxFine(in.model_pos.z);
-    let dzy = dpdyFine(in.model_pos.z);
-    let dpx = dpdxFine(in.model_pos);
-    let dpy = dpdyFine(in.model_pos);
+    let p = lathe_surface_point(
+        in.model_pos,
+        in.model_normal,
+        in.model_ray,
+        dpdxFine(in.model_pos),
+        dpdyFine(in.model_pos),
+    );
+    // Distance from the axis (for the discs on flat caps).
+    let rho = length(p.xy);
+    let radial = p.xy / max(rho, 1e-20);
+    // The screen derivatives of the surface point, exact at the pixel's centre: the ray
+    // of unit depth r = Rᵀ K⁻¹ (u, v, 1) is affine in the pixel, so its fine derivatives
+    // are exact, and on the tangent plane (normal N) through p = eye + z r the hit point
+    // moves by z (r_u − (N · r_u) / (N · r) r). (The derivatives of p itself are one-pixel
+    // differences: on a curved or foreshortened surface they are off by half the second
+    // derivative, alternately in the two pixels of a quad, a pixel-grid pattern of up to
+    // 0.005 px in the edges' positions.)
+    let r = in.model_ray / in.view_pos.z;
+    let rx = dpdxFine(r);
+    let ry = dpdyFine(r);
+    let profile = normalize(vec2<f32>(length(in.model_normal.xy), in.model_normal.z));
+    let normal = vec3<f32>(radial * profile.x, profile.y);
+    let nr = dot(normal, r);
+    let facing = select(nr, -1e-6, abs(nr) < 1e-6);
+    let dpx = in.view_pos.z * (rx - dot(normal, rx) / facing * r);
+    let dpy = in.view_pos.z * (ry - dot(normal, ry) / facing * r);
     var colour = draw.base_colour.rgb;
-    let zgrad = max(length(vec2<f32>(dzx, dzy)), 1e-20);
-    // Distance from the axis and its screen gradient (for the discs on flat caps).
-    let rho = length(in.model_pos.xy);
-    let radial = in.model_pos.xy / max(rho, 1e-20);
+    let zgrad = max(length(vec2<f32>(dpx.z, dpy.z)), 1e-20);
     let rgrad = max(length(vec2<f32>(dot(radial, dpx.xy), dot(radial, dpy.xy))), 1e-20);
     var c = 0.0;
     let nb = min(u32(draw.params.z), 8u);
     for (var k = 0u; k < nb; k = k + 1u) {
         let b = draw.bands[k];
-        let sd = (b.y - abs(in.model_pos.z - b.x)) / zgrad;
+        let sd = (b.y - abs(p.z - b.x)) / zgrad;
         let sr = (b.z - rho) / rgrad;
         c = max(c, clamp(0.5 + sd, 0.0, 1.0) * clamp(0.5 + sr, 0.0, 1.0));
     }
@@ -209,9 +267,9 @@ fn fs_lathe(in: VsOut) -> @location(0) vec4<f32> {
         let len2 = dot(axis, axis);
         var s = 0.0;
         if (len2 > 0.0) {
-            s = clamp(dot(in.model_pos - draw.mark.xyz, axis) / len2, 0.0, 1.0);
+            s = clamp(dot(p - draw.mark.xyz, axis) / len2, 0.0, 1.0);
         }
-        let d = in.model_pos - (draw.mark.xyz + s * axis);
+        let d = p - (draw.mark.xyz + s * axis);
         let g = length(d);
         let dir = d / max(g, 1e-20);
         let grad = max(length(vec2<f32>(dot(dir, dpx), dot(dir, dpy))), 1e-20);

@@ -254,7 +254,16 @@ fn lathe_bands_lie_on_the_conics_of_their_circles() {
     let Some(mut r) = renderer(&camera, RenderSettings::default()) else {
         return;
     };
+    for segments in [256, 24] {
+        lathe_bands_on_their_conics(&mut r, &camera, segments);
+    }
+}
+
+/// The bands of a lathe tessellated with `segments` azimuth steps, seen from three
+/// viewpoints: their edges, read off single pixels, against the conics of their circles.
+fn lathe_bands_on_their_conics(r: &mut Renderer, camera: &Camera, segments: u32) {
     let mut lathe = Lathe::example_bottle();
+    lathe.segments = segments;
     lathe.mark = None;
     lathe.colour = [0.9; 3];
     lathe.band_colour = [0.1; 3];
@@ -323,20 +332,24 @@ fn lathe_bands_lie_on_the_conics_of_their_circles() {
         let mean = all.iter().sum::<f64>() / all.len() as f64;
         let max = all.iter().copied().fold(0.0, f64::max);
         eprintln!(
-            "lathe bands: {} edge points, mean distance {mean:.4} px, max {max:.4} px",
+            "lathe bands, {segments} segments: {} edge points, mean distance {mean:.4} px, max {max:.4} px",
             all.len()
         );
         assert!(all.len() > 100, "too few band edge points: {}", all.len());
         let mut sorted = all.clone();
         sorted.sort_by(f64::total_cmp);
         let median = sorted[sorted.len() / 2];
+        // A level of an 8-bit image with these colours is 1/204 of the ramp: edge points
+        // read off single pixels carry up to ±0.0025 px of rounding. Were the facets'
+        // own points painted (chords 0.2 px inside the circle at 24 segments), or their
+        // one-pixel differences taken as the gradient, the median would be above it.
         assert!(
-            median < 0.05,
-            "median distance of band edges to their conics {median} px"
+            median < 0.0025,
+            "{segments} segments: median distance of band edges to their conics {median} px"
         );
         assert!(
-            mean < 0.1,
-            "mean distance of band edges to their conics {mean} px"
+            mean < 0.01,
+            "{segments} segments: mean distance of band edges to their conics {mean} px"
         );
     }
 }

@@ -393,6 +393,7 @@ impl Renderer {
             d.paint_colour = rgba(lathe.band_colour);
             d.mark_colour = rgba(lathe.mark_colour);
             d.params[2] = lathe.bands.len() as f32;
+            d.params[3] = (1.0 / (std::f64::consts::PI / lathe.segments as f64).cos()) as f32;
             for (slot, b) in d.bands.iter_mut().zip(&lathe.bands) {
                 let max_radius = b.max_radius.min(f32::MAX as f64) as f32;
                 *slot = [b.height as f32, b.half_width as f32, max_radius, 0.0];
