@@ -109,9 +109,10 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
     }
 }
 
-/// Run a rendered coaxial scenario (`None` without a graphics adapter, when allowed):
+/// Run a rendered coaxial scenario (`None` without a graphics adapter, when allowed),
+/// `K̂` within `k_bound` (relative) in every parameter:
 /// it converges, names its adapter, and `K̂` is within 2 % in every parameter.
-fn run_rendered(name: &str) -> Option<servocell::run::RunOutput> {
+fn run_rendered(name: &str, k_bound: f64) -> Option<servocell::run::RunOutput> {
     let s = scenario(name);
     renderer(&s)?;
     let out = run(&s, &RunOptions::default());
@@ -126,7 +127,7 @@ fn run_rendered(name: &str) -> Option<servocell::run::RunOutput> {
     assert_eq!(sm.sensing, "rendered");
     assert!(sm.render.is_some(), "the summary names the adapter");
     for (i, e) in c.k_relative_error.iter().enumerate() {
-        assert!(e.abs() < 0.02, "K̂ parameter {i}: relative error {e}");
+        assert!(e.abs() < k_bound, "K̂ parameter {i}: relative error {e}");
     }
     Some(out)
 }
@@ -135,12 +136,15 @@ fn run_rendered(name: &str) -> Option<servocell::run::RunOutput> {
 /// loop closed on the rims measured in every frame.
 #[test]
 fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
-    let Some(out) = run_rendered("coaxial_rendered.toml") else {
+    // K̂ within 0.10 % (c_y; the others 0.033 %): docs/vision.md, "What limits the
+    // rendered self-calibration".
+    let Some(out) = run_rendered("coaxial_rendered.toml", 0.003) else {
         return;
     };
     let sm = &out.summary;
-    // Issue 6's bounds: the loop stops 0.44 mm / 0.039° from the goal, in an
-    // equilibrium 0.009 px RMS off the goal quadrangle (docs/results.md).
+    // Issue 6's bounds: the loop stops 0.17 mm / 0.015° from the goal, in an
+    // equilibrium a few thousandths of a pixel RMS off the goal quadrangle
+    // (docs/results.md).
     assert!(sm.final_error.translation_norm_mm < 1.0);
     assert!(sm.final_error.rotation_angle_deg < 0.05);
     assert!(sm.image_error_px.max_tracking < 2.0);
@@ -180,7 +184,9 @@ fn a_sweep_of_a_rendered_scenario_is_refused() {
 /// views, then servos on rendered frames through the 100 Hz joint loop.
 #[test]
 fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goal() {
-    let Some(out) = run_rendered("robot_coaxial_rendered.toml") else {
+    // K̂ within 0.43 % (c_x; the others 0.17 %): the same views rolled by 114°, another
+    // draw of the edge points' pixel-grid errors.
+    let Some(out) = run_rendered("robot_coaxial_rendered.toml", 0.006) else {
         return;
     };
     let sm = &out.summary;
