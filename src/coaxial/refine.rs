@@ -166,6 +166,18 @@ impl CoaxialModel {
         Some(c / c.norm())
     }
 
+    /// The images `C₁`, `C₂` of the two circles in view `view` and the image of `P_r`
+    /// (pixels), as the model predicts them: the view de-noised by everything both views
+    /// say. `None` when a camera lies in a rim's plane.
+    pub fn view_image(&self, view: usize) -> Option<([Matrix3<f64>; 2], Vector2<f64>)> {
+        let k = self.intrinsics.matrix();
+        let conics = [self.rim_conic(&k, view, 0)?, self.rim_conic(&k, view, 1)?];
+        let p = self.project(view, &self.quadrangle(0.0)[0]);
+        p.iter()
+            .all(|x| x.is_finite())
+            .then(|| (conics, Vector2::new(p.x, p.y)))
+    }
+
     /// The residuals (px): Sampson distances of the rim points, then the two
     /// coordinates of the reprojection error of `p_r`, view after view. `false` when a
     /// circle's homography is singular (a camera in a rim plane).
@@ -585,9 +597,10 @@ fn focal_restarts(
 /// `ω̂ = (K̂K̂ᵀ)⁻¹` (5.4) and the quadrangles of both views from the refined model, then
 /// (5.6)–(5.7) and the synthetic-view disambiguation on those quadrangles (which the
 /// model makes exactly consistent, so the homography transfers the initial quadrangle
-/// onto the goal one and the planned path ends where the loop converges). Returns the
-/// linear reconstruction unchanged when the refinement does not lower the residual or
-/// its result cannot be decomposed.
+/// onto the goal one and the planned path ends where the loop converges), with the
+/// refinement it comes from. Returns the linear reconstruction unchanged, and no
+/// refinement, when the refinement does not lower the residual or its result cannot be
+/// decomposed.
 pub fn refined_reconstruction(
     linear: &CoaxialReconstruction,
     per_view: [Option<&ImagedTarget>; 2],
@@ -618,11 +631,11 @@ pub fn refined_reconstruction(
         return (linear.clone(), None);
     };
     if r.rms_px.partial_cmp(&r.rms_initial_px) != Some(std::cmp::Ordering::Less) {
-        return (linear.clone(), Some(r));
+        return (linear.clone(), None);
     }
     match from_refined(&linear.calibration, &r, options) {
         Some(rec) => (rec, Some(r)),
-        None => (linear.clone(), Some(r)),
+        None => (linear.clone(), None),
     }
 }
 
@@ -665,17 +678,17 @@ fn from_refined(
 /// the linear `K̂` ([`model_from_views`]), refined (with [`focal_restarts`]), and the
 /// reconstruction of the refined model ([`from_refined`]). On rendered views one pair of
 /// 30 (`tests/coaxial_rendered.rs`) failed that way, its noise-bent quadrangles putting
-/// a point behind the synthetic camera of Fig. 5.3.
+/// a point behind the synthetic camera of Fig. 5.3. Returns the refinement with it.
 pub fn reconstruction_from_views(
     calibration: &SelfCalibration,
     per_view: [Option<&ImagedTarget>; 2],
     data: &[ViewData; 2],
     options: &PlanarOptions,
-) -> Option<CoaxialReconstruction> {
+) -> Option<(CoaxialReconstruction, Refinement)> {
     let k_lin = calibration.intrinsics;
     let start = model_from_views(&k_lin, per_view[0]?, per_view[1]?)?;
     let r = focal_restarts(refine(&start, data), &k_lin, data)?;
-    from_refined(calibration, &r, options)
+    Some((from_refined(calibration, &r, options)?, r))
 }
 
 #[cfg(test)]

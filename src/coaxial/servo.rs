@@ -259,13 +259,13 @@ fn offline(
         [&initial, &goal]
             .map(|m| imaged_target_with_iac(&m.conics[0], &m.conics[1], omega, m.reference_px).ok())
     };
-    let rec = match reconstruct(
+    let (rec, fallback_model) = match reconstruct(
         (&ci, initial.reference_px),
         (&cf, goal.reference_px),
         RANK_TOL,
         &options,
     ) {
-        Ok(rec) => rec,
+        Ok(rec) => (rec, None),
         // The calibration stands but the linear quadrangles have no physical
         // decomposition: the maximum-likelihood model from the two views instead.
         Err(e @ CoaxialError::TwoView(_)) => calibrate(&ci, &cf, RANK_TOL)
@@ -279,13 +279,14 @@ fn offline(
                     &options,
                 )
             })
+            .map(|(rec, r)| (rec, Some(r.model)))
             .ok_or_else(|| (Status::ReconstructionFailed, e.to_string()))?,
         Err(e) => return Err((Status::ReconstructionFailed, e.to_string())),
     };
     // Per-view starts for the refinement: l_∞ from the rounder ellipse and ω̂ of the
     // linear calibration.
     let per_view = views_with(&rec.calibration.omega);
-    let (rec, _) = refined_reconstruction(
+    let (rec, refined) = refined_reconstruction(
         &rec,
         [per_view[0].as_ref(), per_view[1].as_ref()],
         &data,
@@ -316,7 +317,22 @@ fn offline(
         )
         .map(|q| norm(&q))
     };
-    let goal_normalized = seen(&goal).unwrap_or_else(|_| norm(&rec.goal));
+    // The goal image itself is the model's when there is one: its conics and `p_r` are
+    // the goal view de-noised by every rim point of both views and by the solid's shape.
+    // The quadrangle built from the measured goal view alone inherits that view's noise
+    // through (5.1)–(5.2), amplified near a singular plane (a thin `C₁`: `q_r` 1–2 px
+    // off at σ = 0.2 px, docs/sweeps.md), and the loop converges wherever the sensor
+    // sees its reference.
+    let model = refined.map(|r| r.model).or(fallback_model);
+    let goal_model = model.and_then(|m| m.view_image(1)).and_then(|(c, p)| {
+        imaged_target_with_iac(&c[0], &c[1], &rec.calibration.omega, p)
+            .ok()
+            .map(|q| norm(&q))
+    });
+    let goal_normalized = goal_model
+        .map(Ok)
+        .unwrap_or_else(|| seen(&goal))
+        .unwrap_or_else(|_| norm(&rec.goal));
     let initial_seen = seen(&initial).unwrap_or_else(|_| initial_normalized.clone());
     let reconstruction_s = reconstruction.elapsed().as_secs_f64();
     let planning = Instant::now();
