@@ -872,4 +872,55 @@ mod tests {
         }
         assert!(worst < 0.05, "{worst}");
     }
+
+    /// The view image of the true model passes through the exact rim points and `p_r`.
+    /// From noisy views, the goal quadrangle built (with the refined `ω̂`) from the
+    /// refined model's view image is nearer the one built from the exact goal view than
+    /// the one built from the noisy goal view itself (the goal is 3° above `π₁`, where
+    /// `C₁` is thin; σ = 0.5 px, 20 draws: 0.78 px against 1.54 px): the loop converges
+    /// where its sensor sees its reference.
+    #[test]
+    fn the_model_view_image_denoises_the_goal_view() {
+        use crate::coaxial::imaged::imaged_target_with_iac;
+        let (m, _) = truth();
+        let (_, b, refs) = data(&m, 0.0, 1);
+        let (conics, p) = m.view_image(1).unwrap();
+        for (rim, pts) in b.iter().enumerate() {
+            for x in pts {
+                assert!(sampson(&conics[rim], x).abs() < 1e-9);
+            }
+        }
+        assert!((p - refs[1]).norm() < 1e-9);
+        let (mut model_err, mut view_err) = (0.0, 0.0);
+        for seed in 0..20 {
+            let (na, nb, nrefs) = data(&m, 0.5, 100 + seed);
+            let r = refine(&m, &views(&na, &nb, &nrefs)).unwrap();
+            let k = r.model.intrinsics.matrix();
+            let omega = (k * k.transpose()).try_inverse().unwrap();
+            let quad = |c: &[Matrix3<f64>; 2], p: Vector2<f64>| {
+                imaged_target_with_iac(&c[0], &c[1], &omega, p)
+                    .unwrap()
+                    .quadrangle
+                    .map(|x| Vector2::new(x.x / x.z, x.y / x.z))
+            };
+            let truth = quad(&conics, refs[1]);
+            let (c, pm) = r.model.view_image(1).unwrap();
+            let fits = [0, 1].map(|rim| super::super::conic::fit_conic_direct(&nb[rim]).unwrap());
+            let dist = |q: [Vector2<f64>; 4]| {
+                q.iter()
+                    .zip(&truth)
+                    .map(|(x, y)| (x - y).norm())
+                    .sum::<f64>()
+                    / 4.0
+            };
+            model_err += dist(quad(&c, pm));
+            view_err += dist(quad(&fits, nrefs[1]));
+        }
+        let (model_err, view_err) = (model_err / 20.0, view_err / 20.0);
+        eprintln!("goal quadrangle: model {model_err:.3} px, measured view {view_err:.3} px");
+        assert!(
+            model_err < 0.65 * view_err,
+            "model {model_err} px against the measured view's {view_err} px"
+        );
+    }
 }
