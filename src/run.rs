@@ -8,7 +8,7 @@ use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 
 use crate::coaxial::servo::{run_coaxial_on, CoaxialFrame, CoaxialRun, CoaxialTask};
-use crate::control::{ControlError, DepthEstimator, IbvsLaw};
+use crate::control::{ControlError, Convergence, DepthEstimator, IbvsLaw};
 use crate::geometry::{rotation_angle, EulerConvention};
 use crate::observe::{report_step, CameraImage, RunContext, RunObserver};
 use crate::offline::Views;
@@ -609,10 +609,9 @@ impl<'a> Runner<'a> {
         );
         let plan = offline.plan.as_ref().map(|c| &c.plan);
         let t_plan = plan.map(|p| p.duration()).unwrap_or(0.0);
-        let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
+        let mut convergence = Convergence::new(stop, dt);
         let n = sc.points.len();
         let zero = vec![Vector2::zeros(); n];
-        let mut settled = 0u64;
         let mut previous: Option<Isometry3<f64>> = None;
         let mut k: u64 = 0;
         loop {
@@ -711,20 +710,11 @@ impl<'a> Runner<'a> {
                     return;
                 }
             };
-            if t >= t_plan && rms < stop.image_rms_px {
-                settled += 1;
-                if settled >= settle_steps {
-                    self.end(
-                        Status::Converged,
-                        format!(
-                            "image RMS error {rms:.2e} px < {:.1e} px for {:.2} s",
-                            stop.image_rms_px, stop.settle_s
-                        ),
-                    );
-                    return;
-                }
-            } else {
-                settled = 0;
+            let errors: Vec<Vector2<f64>> =
+                px.iter().zip(&planned_px).map(|(a, b)| a - b).collect();
+            if let Some(why) = convergence.observe(t >= t_plan, &errors) {
+                self.end(Status::Converged, why);
+                return;
             }
             if t >= stop.max_time_s {
                 self.end(

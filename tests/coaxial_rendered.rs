@@ -150,6 +150,28 @@ fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
     assert!(sm.image_error_px.max_tracking < 2.0);
 }
 
+/// Camera noise (σ = 1 grey level on every pixel): `K̂` within 0.47 %, and the loop,
+/// whose instantaneous image error stays at the noise's level, is seen to converge by
+/// the error averaged over the settling time (`stop.mean_over_settle`).
+#[test]
+fn rendered_views_with_camera_noise_calibrate_and_converge_by_the_mean_error() {
+    let Some(out) = run_rendered("coaxial_rendered_noise.toml", 0.01) else {
+        return;
+    };
+    let sm = &out.summary;
+    assert!(
+        sm.status_detail.contains("averaged"),
+        "{}",
+        sm.status_detail
+    );
+    assert!(
+        sm.image_error_px.final_rms > 0.05,
+        "the noise is in the image"
+    );
+    assert!(sm.final_error.translation_norm_mm < 1.0);
+    assert!(sm.final_error.rotation_angle_deg < 0.05);
+}
+
 /// The Monte Carlo sweep draws the noise of projected views: a rendered scenario is
 /// refused, naming the sweep file, the field and the reason.
 #[test]

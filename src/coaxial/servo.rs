@@ -20,7 +20,7 @@ use super::refine::{reconstruction_from_views, refined_reconstruction, ViewData}
 use super::rendered::{CoaxialRendering, RenderedCoaxialSensor};
 use super::sensor::{CoaxialLost, CoaxialSensing, CoaxialSensor};
 use super::target::CoaxialTarget;
-use crate::control::{ControlError, DepthEstimator, DepthSettings, IbvsLaw};
+use crate::control::{ControlError, Convergence, DepthEstimator, DepthSettings, IbvsLaw};
 use crate::geometry::{rotation_angle, Camera, EulerConvention, Intrinsics};
 use crate::planning::coaxial_helix::{
     singular_planes, AxisLine, CoaxialPath, HelixAxisChoice, SingularPlanes,
@@ -578,10 +578,9 @@ fn servo(
     let busy_offline = sensor.busy().unwrap_or_default();
     let self_timed = sensor.busy().is_some();
     let t_plan = off.plan.as_ref().map(|p| p.duration()).unwrap_or(0.0);
-    let settle_steps = (stop.settle_s / dt).ceil().max(1.0) as u64;
+    let mut convergence = Convergence::new(stop, dt);
     let zero = vec![Vector2::zeros(); 4];
     let quad3 = task.target.quadrangle();
-    let mut settled = 0u64;
     let mut previous: Option<Isometry3<f64>> = None;
     let mut step: u64 = 0;
     let end = |out: &mut CoaxialRun, status: Status, detail: String| {
@@ -715,20 +714,9 @@ fn servo(
                 return end(out, Status::Diverged, format!("control input became invalid at t = {t:.3} s: {why}"))
             }
         };
-        if t >= t_plan && rms < stop.image_rms_px {
-            settled += 1;
-            if settled >= settle_steps {
-                return end(
-                    out,
-                    Status::Converged,
-                    format!(
-                        "image RMS error {rms:.2e} px < {:.1e} px for {:.2} s",
-                        stop.image_rms_px, stop.settle_s
-                    ),
-                );
-            }
-        } else {
-            settled = 0;
+        let errors: Vec<Vector2<f64>> = px.iter().zip(&planned_px).map(|(a, b)| a - b).collect();
+        if let Some(why) = convergence.observe(t >= t_plan, &errors) {
+            return end(out, Status::Converged, why);
         }
         if t >= stop.max_time_s {
             return end(

@@ -351,6 +351,9 @@ pub struct StopSpec {
     pub image_rms_px: f64,
     /// ... for this long (s).
     pub settle_s: f64,
+    /// Test the RMS of the error averaged over those `settle_s` instead of the
+    /// instantaneous RMS at every step (`control::convergence`): for noisy sensing.
+    pub mean_over_settle: bool,
 }
 
 impl Default for StopSpec {
@@ -359,6 +362,7 @@ impl Default for StopSpec {
             max_time_s: 40.0,
             image_rms_px: 1e-4,
             settle_s: 0.5,
+            mean_over_settle: false,
         }
     }
 }
