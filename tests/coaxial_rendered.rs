@@ -226,6 +226,65 @@ fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goa
     }
 }
 
+/// 30 seeded pairs of views of the target of `coaxial_rendered.toml` (`target_from_camera`):
+/// 0.5–0.8 m from the object's middle, 17–49° above it for the first view and 9–23°
+/// higher or lower for the second (17–57°), 57–149° apart in azimuth, rolled by up to
+/// ±29°.
+fn random_view_pairs() -> Vec<[Isometry3<f64>; 2]> {
+    use nalgebra::UnitQuaternion;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use servocell::render::world::look_at;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let view = |rng: &mut ChaCha8Rng, az: f64, el: f64| {
+        let d: f64 = rng.random_range(0.5..0.8);
+        let at = Point3::new(0.0, 0.0, 0.11);
+        let eye = at + Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * d;
+        let roll: f64 = rng.random_range(-0.5..0.5);
+        look_at(&eye, &at, &Vector3::z()).unwrap()
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll)
+    };
+    (0..30)
+        .map(|_| {
+            let az0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let daz: f64 = rng.random_range(1.0..2.6);
+            let el0: f64 = rng.random_range(0.3..0.85);
+            let del: f64 =
+                rng.random_range(0.15..0.4) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let a = view(&mut rng, az0, el0);
+            [a, view(&mut rng, az0 + daz, (el0 + del).clamp(0.3, 1.0))]
+        })
+        .collect()
+}
+
+/// `p_r` in the 60 views of [`random_view_pairs`], stripes that meet a thin ellipse's
+/// rim almost along its tangent included (two were 5.8 and 6.8 px off before their
+/// cross-sections were allowed a spread of 0.1 px², `vision::coaxial_rims`).
+#[test]
+fn the_reference_point_is_found_in_random_views() {
+    let s = scenario("coaxial_rendered.toml");
+    let target = s.coaxial.unwrap();
+    let Some(mut r) = renderer(&s) else {
+        return;
+    };
+    let scene = r.upload(&scenario_scene(&s)).unwrap();
+    let mut det = CoaxialRimDetector::default();
+    let mut errors = Vec::new();
+    for pose in random_view_pairs().into_iter().flatten() {
+        let rims = det.detect(r.render(&scene, &pose).unwrap()).unwrap();
+        let pr = s
+            .camera
+            .project(&(pose.inverse() * target.reference_point()))
+            .unwrap();
+        errors.push((rims.reference - pr).norm());
+    }
+    errors.sort_by(f64::total_cmp);
+    let (median, max) = (errors[errors.len() / 2], errors[errors.len() - 1]);
+    eprintln!("p_r in 60 random views: median {median:.3} px, max {max:.3} px");
+    assert!(median < 0.05, "median {median} px");
+    assert!(max < 1.0, "max {max} px");
+}
+
 /// Self-calibration from 30 random pairs of rendered views: 0.5–0.8 m from the
 /// object's middle, 17–57° above the horizontal, 57–150° apart in azimuth, their
 /// elevations 9–23° apart (equal ones are the rank-4 orbit of §5.1.2.2), rolled ±29°.
@@ -239,35 +298,18 @@ fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goa
 /// ended in `reconstruction_failed`.
 #[test]
 fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
-    use nalgebra::{Point3, UnitQuaternion};
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
     use servocell::coaxial::servo::{run_coaxial, CoaxialTask};
-    use servocell::render::world::look_at;
 
     let s = scenario("coaxial_rendered.toml");
     if renderer(&s).is_none() {
         return;
     }
     let base = CoaxialTask::from_scenario(&s, true).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let view = |rng: &mut ChaCha8Rng, az: f64, el: f64| {
-        let d: f64 = rng.random_range(0.5..0.8);
-        let at = Point3::new(0.0, 0.0, 0.11);
-        let eye = at + Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin()) * d;
-        let roll: f64 = rng.random_range(-0.5..0.5);
-        look_at(&eye, &at, &Vector3::z()).unwrap()
-            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), roll)
-    };
     let (mut within_1, mut within_5, mut calibrated, mut worst_focal) = (0, 0, 0, 0.0f64);
-    for trial in 0..30 {
-        let az0: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-        let daz: f64 = rng.random_range(1.0..2.6);
-        let el0: f64 = rng.random_range(0.3..0.85);
-        let del: f64 = rng.random_range(0.15..0.4) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    for (trial, [initial, goal]) in random_view_pairs().into_iter().enumerate() {
         let mut t = base.clone();
-        t.target_from_initial = view(&mut rng, az0, el0);
-        t.target_from_goal = view(&mut rng, az0 + daz, (el0 + del).clamp(0.3, 1.0));
+        t.target_from_initial = initial;
+        t.target_from_goal = goal;
         // The off-line stage only: one control step.
         t.stop.max_time_s = 0.02;
         let r = run_coaxial(&t, false);

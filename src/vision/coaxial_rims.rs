@@ -590,13 +590,37 @@ fn stripe_reference(
     };
     let centre = conic.ellipse().ok_or(RimError::Stripe)?.centre;
     let (m, d, half_width) = stripe_axis(image, disc, levels, paint, centre, inside)?;
-    let first = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
-    let g = conic.0 * Vector3::new(first.x, first.y, 1.0);
-    let normal = Vector2::new(g.x, g.y).normalize();
-    let (m, d) = stripe_centre_line(image, disc, paint, m, normal, inside).unwrap_or((m, d));
-    let p = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
+    let mut p = line_meets_conic(conic, m, d).ok_or(RimError::Stripe)?;
+    // The cross-sections are taken parallel to the tangent at the last estimate; a
+    // first estimate far off (the principal axis of a sheared stripe that meets the
+    // rim obliquely: 12 px in one of 60 random views) gets a second pass.
+    for _ in 0..STRIPE_PASSES {
+        let g = conic.0 * Vector3::new(p.x, p.y, 1.0);
+        let normal = Vector2::new(g.x, g.y).normalize();
+        let Some((m2, d2)) = stripe_centre_line(image, disc, paint, m, normal, inside) else {
+            break;
+        };
+        let Some(next) = line_meets_conic(conic, m2, d2) else {
+            break;
+        };
+        let moved = (next - p).norm();
+        p = next;
+        if moved < 0.01 {
+            break;
+        }
+    }
     Ok((p, half_width))
 }
+
+/// Passes of the cross-section line of [`stripe_reference`] (each about the last `p_r`).
+const STRIPE_PASSES: usize = 3;
+
+/// The least variance (px²) of the stripe's pixels along the rim's normal for a
+/// cross-section line: a stripe that meets a thin ellipse's rim almost along its
+/// tangent spans little of the normal. At 1 px² such stripes kept the sheared
+/// principal axis, 5.8 and 6.8 px off in two of 60 random views; at 0.1 px² their
+/// cross-sections take `p_r` to 0.2 and 0.4 px, and no view moves the other way.
+const STRIPE_MIN_SPREAD_PX2: f64 = 0.1;
 
 /// The point where the line through `m` along `d` meets `conic`, nearer to `m`.
 fn line_meets_conic(conic: &Conic, m: Vector2<f64>, d: Vector2<f64>) -> Option<Vector2<f64>> {
@@ -637,7 +661,7 @@ fn stripe_centre_line(
         svu += w * v * u;
     }
     let var = svv / sw - (sv / sw).powi(2);
-    if !(sw > 0.0 && var > 1.0) {
+    if !(sw > 0.0 && var > STRIPE_MIN_SPREAD_PX2) {
         return None;
     }
     let slope = (svu / sw - sv * su / (sw * sw)) / var;
