@@ -142,7 +142,7 @@ fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
         return;
     };
     let sm = &out.summary;
-    // Issue 6's bounds: the loop stops 0.17 mm / 0.015° from the goal, in an
+    // Issue 6's bounds: the loop stops 0.20 mm / 0.019° from the goal, in an
     // equilibrium a few thousandths of a pixel RMS off the goal quadrangle
     // (docs/results.md).
     assert!(sm.final_error.translation_norm_mm < 1.0);
