@@ -520,7 +520,7 @@ pub const RESTART_FOCAL_SCALES: [f64; 5] = [0.5, 2.0, 4.0, 8.0, 16.0];
 
 /// A refined model whose residual exceeds this many times the rims' own ellipse fits'
 /// is tried again from other focal lengths.
-pub const RESTART_RESIDUAL_RATIO: f64 = 2.0;
+pub const RESTART_RESIDUAL_RATIO: f64 = 1.2;
 
 /// RMS Sampson distance (px) of every rim point to its own rim's direct ellipse fit:
 /// the residual a model that explains the data can reach.
@@ -545,18 +545,94 @@ fn own_fit_rms(data: &[ViewData; 2]) -> Option<f64> {
 /// `K̂` came out 83–90 % short in focal length with a refined residual 3–190 times the
 /// edges' own, and the restart from 4–8 times that focal length reached the edges' own
 /// residual with `K̂` within 1–3 % (`tests/coaxial_rendered.rs`).
+///
+/// A model that contradicts what the views see ([`consistent_with_views`])
+/// is not kept while another start gives one that does not: at σ = 0.3 px, goal views
+/// 5° above `π₁` were refined to a camera 4.5° below it with a focal length 42–46 %
+/// short and a residual 1.5 times the edges' own, and the plan then crossed `π₁`.
 fn focal_restarts(
     best: Option<Refinement>,
     k_lin: &Intrinsics,
     data: &[ViewData; 2],
 ) -> Option<Refinement> {
     let own = own_fit_rms(data)?;
-    if best
+    let consistent = best
         .as_ref()
-        .is_some_and(|r| r.rms_px <= RESTART_RESIDUAL_RATIO * own)
+        .is_some_and(|r| consistent_with_views(&r.model, data));
+    if consistent
+        && best
+            .as_ref()
+            .is_some_and(|r| r.rms_px <= RESTART_RESIDUAL_RATIO * own)
     {
         return best;
     }
+    let all: Vec<Refinement> = best.into_iter().chain(restarts(k_lin, data)).collect();
+    choose(&all, data)
+}
+
+/// The lowest residual among the refinements consistent with what the views see
+/// ([`consistent_with_views`]), else the lowest of all.
+fn choose(all: &[Refinement], data: &[ViewData; 2]) -> Option<Refinement> {
+    let lowest = |it: &mut dyn Iterator<Item = &Refinement>| {
+        it.min_by(|a, b| a.rms_px.total_cmp(&b.rms_px)).copied()
+    };
+    lowest(&mut all.iter().filter(|r| consistent_with_views(&r.model, data)))
+        .or_else(|| lowest(&mut all.iter()))
+}
+
+/// Largest gap (radians) between the rim points of a view, about their moment ellipse,
+/// for the whole rim to count as seen.
+pub const WHOLE_RIM_MAX_GAP_RAD: f64 = std::f64::consts::FRAC_PI_2;
+
+/// Whether `rim`'s points go all around their ellipse: no gap wider than
+/// [`WHOLE_RIM_MAX_GAP_RAD`] in their parametric angles on the rim's direct ellipse fit
+/// (the affine frame in which the ellipse is a circle, so that a thin ellipse's ends do
+/// not read as gaps). The solid hides about half of a rim seen from the solid's side of
+/// its plane.
+pub fn sees_whole_rim(rim: &[Vector2<f64>]) -> bool {
+    if rim.len() < 8 {
+        return false;
+    }
+    let Some(e) = super::conic::fit_conic_direct(rim)
+        .ok()
+        .and_then(|c| crate::vision::Conic::from_matrix(c).ellipse())
+    else {
+        return false;
+    };
+    if !(e.semi_minor > 0.0) {
+        return false;
+    }
+    let (sn, cs) = e.angle.sin_cos();
+    let mut angles: Vec<f64> = rim
+        .iter()
+        .map(|p| {
+            let d = p - e.centre;
+            let (u, v) = (cs * d.x + sn * d.y, -sn * d.x + cs * d.y);
+            (v / e.semi_minor).atan2(u / e.semi_major)
+        })
+        .collect();
+    angles.sort_by(f64::total_cmp);
+    let wrap = std::f64::consts::TAU - (angles[angles.len() - 1] - angles[0]);
+    let gap = angles.windows(2).map(|w| w[1] - w[0]).fold(wrap, f64::max);
+    gap < WHOLE_RIM_MAX_GAP_RAD
+}
+
+/// Whether the model puts each camera on the side of a rim's plane from which it can see
+/// the whole rim, where the view does ([`sees_whole_rim`]): the solid lies between
+/// `z = 0` (`C₂`) and `z = h` (`C₁`) of `T'` and hides the far half of a rim from a
+/// camera on its side of the rim's plane, so a view of the whole of `C₁` is from
+/// `z > h`, of the whole of `C₂` from `z < 0`.
+pub fn consistent_with_views(model: &CoaxialModel, data: &[ViewData; 2]) -> bool {
+    data.iter().enumerate().all(|(v, view)| {
+        let z = model.camera_from_target[v].inverse().translation.vector.z;
+        (!sees_whole_rim(view.rims[0]) || z > model.height)
+            && (!sees_whole_rim(view.rims[1]) || z < 0.0)
+    })
+}
+
+/// The refinements started from the linear `K̂` with its focal lengths (and skew) scaled
+/// by [`RESTART_FOCAL_SCALES`] (see [`focal_restarts`]).
+fn restarts(k_lin: &Intrinsics, data: &[ViewData; 2]) -> Vec<Refinement> {
     let conics: Option<Vec<[Matrix3<f64>; 2]>> = data
         .iter()
         .map(|v| {
@@ -567,30 +643,30 @@ fn focal_restarts(
         })
         .collect();
     let Some(conics) = conics else {
-        return best;
+        return Vec::new();
     };
-    let restarts = RESTART_FOCAL_SCALES.iter().filter_map(|&scale| {
-        let mut k = *k_lin;
-        k.fx *= scale;
-        k.fy *= scale;
-        k.skew *= scale;
-        let km = k.matrix();
-        let omega = (km * km.transpose()).try_inverse()?;
-        let view = |i: usize| {
-            super::imaged::imaged_target_with_iac(
-                &conics[i][0],
-                &conics[i][1],
-                &omega,
-                data[i].reference,
-            )
-            .ok()
-        };
-        let start = model_from_views(&k, &view(0)?, &view(1)?)?;
-        refine(&start, data)
-    });
-    best.into_iter()
-        .chain(restarts)
-        .min_by(|a, b| a.rms_px.total_cmp(&b.rms_px))
+    RESTART_FOCAL_SCALES
+        .iter()
+        .filter_map(|&scale| {
+            let mut k = *k_lin;
+            k.fx *= scale;
+            k.fy *= scale;
+            k.skew *= scale;
+            let km = k.matrix();
+            let omega = (km * km.transpose()).try_inverse()?;
+            let view = |i: usize| {
+                super::imaged::imaged_target_with_iac(
+                    &conics[i][0],
+                    &conics[i][1],
+                    &omega,
+                    data[i].reference,
+                )
+                .ok()
+            };
+            let start = model_from_views(&k, &view(0)?, &view(1)?)?;
+            refine(&start, data)
+        })
+        .collect()
 }
 
 /// The off-line reconstruction of [`super::reconstruct`] refined by [`refine`]: `K̂`,
@@ -621,12 +697,14 @@ pub fn refined_reconstruction(
             _ => None,
         },
     ];
-    // Both starts are refined; the lower maximum-likelihood cost wins.
-    let best = starts
+    // Both starts are refined; the lower maximum-likelihood cost wins (among the models
+    // consistent with the views, when there is one).
+    let refined: Vec<Refinement> = starts
         .iter()
         .flatten()
         .filter_map(|m| refine(m, data))
-        .min_by(|a, b| a.rms_px.total_cmp(&b.rms_px));
+        .collect();
+    let best = choose(&refined, data);
     let Some(r) = focal_restarts(best, &k_lin, data) else {
         return (linear.clone(), None);
     };
@@ -922,5 +1000,48 @@ mod tests {
             model_err < 0.65 * view_err,
             "model {model_err} px against the measured view's {view_err} px"
         );
+    }
+
+    /// A whole ellipse, thin or not, is seen whole; the front half of one is not. A model
+    /// with the goal camera below `π₁` contradicts a goal view of the whole of `C₁`.
+    #[test]
+    fn a_view_of_a_whole_rim_puts_the_camera_on_its_open_side() {
+        let ellipse = |a: f64, b: f64, from: f64, to: f64| -> Vec<Vector2<f64>> {
+            (0..100)
+                .map(|j| {
+                    let t = from + (to - from) * j as f64 / 100.0;
+                    Vector2::new(300.0 + a * t.cos(), 200.0 + b * t.sin())
+                })
+                .collect()
+        };
+        let tau = std::f64::consts::TAU;
+        assert!(sees_whole_rim(&ellipse(60.0, 40.0, 0.0, tau)));
+        assert!(sees_whole_rim(&ellipse(60.0, 3.0, 0.0, tau)));
+        assert!(!sees_whole_rim(&ellipse(60.0, 40.0, 0.0, 0.5 * tau)));
+        assert!(!sees_whole_rim(&ellipse(60.0, 3.0, 0.2, 0.6 * tau)));
+        let (m, _) = truth();
+        let (a, b, refs) = data(&m, 0.0, 1);
+        // The base rim of each view seen on its front half only, as the solid leaves it.
+        let half = |pts: &[Vector2<f64>]| pts[..50].to_vec();
+        let (a1, b1) = (half(&a[1]), half(&b[1]));
+        let d = [
+            ViewData {
+                rims: [&a[0], &a1],
+                reference: refs[0],
+            },
+            ViewData {
+                rims: [&b[0], &b1],
+                reference: refs[1],
+            },
+        ];
+        assert!(consistent_with_views(&m, &d));
+        // The goal camera reflected through π₁ (3° above it in the truth).
+        let mut below = m;
+        let tfc = m.camera_from_target[1].inverse();
+        let mut c = tfc.translation.vector;
+        c.z = 2.0 * m.height - c.z;
+        below.camera_from_target[1] =
+            Isometry3::from_parts(Translation3::from(c), tfc.rotation).inverse();
+        assert!(!consistent_with_views(&below, &d));
     }
 }
