@@ -599,7 +599,7 @@ pub fn sees_whole_rim(rim: &[Vector2<f64>]) -> bool {
     else {
         return false;
     };
-    if !(e.semi_minor > 0.0) {
+    if e.semi_minor.is_nan() || e.semi_minor <= 0.0 {
         return false;
     }
     let (sn, cs) = e.angle.sin_cos();
