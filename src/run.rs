@@ -656,11 +656,9 @@ impl<'a> Runner<'a> {
             // Image error in pixels (ideal pixels of the normalized points).
             let planned_px: Vec<Vector2<f64>> =
                 x_d.iter().map(|m| camera.normalized_to_pixel(*m)).collect();
-            let dist: Vec<f64> = px
-                .iter()
-                .zip(&planned_px)
-                .map(|(a, b)| (a - b).norm())
-                .collect();
+            let errors: Vec<Vector2<f64>> =
+                px.iter().zip(&planned_px).map(|(a, b)| a - b).collect();
+            let dist: Vec<f64> = errors.iter().map(|e| e.norm()).collect();
             let worst = dist.iter().copied().fold(0.0, f64::max);
             let rms = (dist.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
             self.max_tracking_px = self.max_tracking_px.max(worst);
@@ -710,8 +708,6 @@ impl<'a> Runner<'a> {
                     return;
                 }
             };
-            let errors: Vec<Vector2<f64>> =
-                px.iter().zip(&planned_px).map(|(a, b)| a - b).collect();
             if let Some(why) = convergence.observe(t >= t_plan, &errors) {
                 self.end(Status::Converged, why);
                 return;

@@ -556,9 +556,10 @@ fn focal_restarts(
     data: &[ViewData; 2],
 ) -> Option<Refinement> {
     let own = own_fit_rms(data)?;
+    let whole = whole_rims(data);
     let consistent = best
         .as_ref()
-        .is_some_and(|r| consistent_with_views(&r.model, data));
+        .is_some_and(|r| consistent_with_views(&r.model, &whole));
     if consistent
         && best
             .as_ref()
@@ -567,17 +568,21 @@ fn focal_restarts(
         return best;
     }
     let all: Vec<Refinement> = best.into_iter().chain(restarts(k_lin, data)).collect();
-    choose(&all, data)
+    choose(&all, &whole)
 }
 
 /// The lowest residual among the refinements consistent with what the views see
 /// ([`consistent_with_views`]), else the lowest of all.
-fn choose(all: &[Refinement], data: &[ViewData; 2]) -> Option<Refinement> {
+fn choose(all: &[Refinement], whole: &WholeRims) -> Option<Refinement> {
     let lowest = |it: &mut dyn Iterator<Item = &Refinement>| {
         it.min_by(|a, b| a.rms_px.total_cmp(&b.rms_px)).copied()
     };
-    lowest(&mut all.iter().filter(|r| consistent_with_views(&r.model, data)))
-        .or_else(|| lowest(&mut all.iter()))
+    lowest(
+        &mut all
+            .iter()
+            .filter(|r| consistent_with_views(&r.model, whole)),
+    )
+    .or_else(|| lowest(&mut all.iter()))
 }
 
 /// Largest gap (radians) between the rim points of a view, about their moment ellipse,
@@ -622,12 +627,19 @@ pub fn sees_whole_rim(rim: &[Vector2<f64>]) -> bool {
 /// `z = 0` (`C₂`) and `z = h` (`C₁`) of `T'` and hides the far half of a rim from a
 /// camera on its side of the rim's plane, so a view of the whole of `C₁` is from
 /// `z > h`, of the whole of `C₂` from `z < 0`.
-pub fn consistent_with_views(model: &CoaxialModel, data: &[ViewData; 2]) -> bool {
-    data.iter().enumerate().all(|(v, view)| {
+pub fn consistent_with_views(model: &CoaxialModel, whole: &WholeRims) -> bool {
+    whole.iter().enumerate().all(|(v, [c1, c2])| {
         let z = model.camera_from_target[v].inverse().translation.vector.z;
-        (!sees_whole_rim(view.rims[0]) || z > model.height)
-            && (!sees_whole_rim(view.rims[1]) || z < 0.0)
+        (!c1 || z > model.height) && (!c2 || z < 0.0)
     })
+}
+
+/// Per view, whether it sees `C₁` and `C₂` whole ([`sees_whole_rim`]).
+pub type WholeRims = [[bool; 2]; 2];
+
+/// [`WholeRims`] of the two views' data.
+pub fn whole_rims(data: &[ViewData; 2]) -> WholeRims {
+    data.map(|view| view.rims.map(sees_whole_rim))
 }
 
 /// The refinements started from the linear `K̂` with its focal lengths (and skew) scaled
@@ -704,7 +716,7 @@ pub fn refined_reconstruction(
         .flatten()
         .filter_map(|m| refine(m, data))
         .collect();
-    let best = choose(&refined, data);
+    let best = choose(&refined, &whole_rims(data));
     let Some(r) = focal_restarts(best, &k_lin, data) else {
         return (linear.clone(), None);
     };
@@ -1034,7 +1046,7 @@ mod tests {
                 reference: refs[1],
             },
         ];
-        assert!(consistent_with_views(&m, &d));
+        assert!(consistent_with_views(&m, &whole_rims(&d)));
         // The goal camera reflected through π₁ (3° above it in the truth).
         let mut below = m;
         let tfc = m.camera_from_target[1].inverse();
@@ -1042,6 +1054,6 @@ mod tests {
         c.z = 2.0 * m.height - c.z;
         below.camera_from_target[1] =
             Isometry3::from_parts(Translation3::from(c), tfc.rotation).inverse();
-        assert!(!consistent_with_views(&below, &d));
+        assert!(!consistent_with_views(&below, &whole_rims(&d)));
     }
 }

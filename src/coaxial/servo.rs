@@ -667,11 +667,8 @@ fn servo(
             .map(|p| Vector2::new(p.x / p.z, p.y / p.z))
             .collect();
         let planned_px: Vec<Vector2<f64>> = x_d.iter().map(|m| k.normalized_to_pixel(*m)).collect();
-        let dist: Vec<f64> = px
-            .iter()
-            .zip(&planned_px)
-            .map(|(a, b)| (a - b).norm())
-            .collect();
+        let errors: Vec<Vector2<f64>> = px.iter().zip(&planned_px).map(|(a, b)| a - b).collect();
+        let dist: Vec<f64> = errors.iter().map(|e| e.norm()).collect();
         let worst = dist.iter().copied().fold(0.0, f64::max);
         let rms = (dist.iter().map(|d| d * d).sum::<f64>() / 4.0).sqrt();
         out.max_tracking_px = out.max_tracking_px.max(worst);
@@ -714,7 +711,6 @@ fn servo(
                 return end(out, Status::Diverged, format!("control input became invalid at t = {t:.3} s: {why}"))
             }
         };
-        let errors: Vec<Vector2<f64>> = px.iter().zip(&planned_px).map(|(a, b)| a - b).collect();
         if let Some(why) = convergence.observe(t >= t_plan, &errors) {
             return end(out, Status::Converged, why);
         }

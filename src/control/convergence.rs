@@ -78,14 +78,20 @@ impl Convergence {
         for (s, e) in self.sum.iter_mut().zip(error) {
             *s += e;
         }
-        self.recent.push_back(error.to_vec());
-        if self.recent.len() > self.window {
-            if let Some(old) = self.recent.pop_front() {
-                for (s, e) in self.sum.iter_mut().zip(&old) {
-                    *s -= e;
-                }
+        // The oldest step leaves the window; its buffer takes the new one (no allocation
+        // per step once the window is full).
+        let mut slot = if self.recent.len() == self.window {
+            let mut old = self.recent.pop_front().unwrap_or_default();
+            for (s, e) in self.sum.iter_mut().zip(&old) {
+                *s -= e;
             }
-        }
+            old.clear();
+            old
+        } else {
+            Vec::with_capacity(error.len())
+        };
+        slot.extend_from_slice(error);
+        self.recent.push_back(slot);
         if self.recent.len() < self.window {
             return None;
         }
