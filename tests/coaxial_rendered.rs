@@ -41,12 +41,10 @@ fn renderer(s: &Scenario) -> Option<Renderer> {
 
 #[test]
 fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measured() {
-    let s = scenario("coaxial_rendered.toml");
-    let target = s.coaxial.unwrap();
-    let Some(mut r) = renderer(&s) else {
+    let Some((s, mut r, scene)) = shipped_scene() else {
         return;
     };
-    let scene = r.upload(&scenario_scene(&s)).unwrap();
+    let target = s.coaxial.unwrap();
     let k = s.camera.intrinsics.matrix();
     let mut det = CoaxialRimDetector::default();
     for (view, pose) in [
@@ -107,6 +105,15 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
         eprintln!("{view} p_r: {e:.4} px from its projection");
         assert!(e < 0.5, "{view}: p_r {e} px from its projection");
     }
+}
+
+/// `coaxial_rendered.toml`, a renderer and its scene uploaded (`None` without a
+/// graphics adapter, when allowed).
+fn shipped_scene() -> Option<(Scenario, Renderer, servocell::render::GpuScene)> {
+    let s = scenario("coaxial_rendered.toml");
+    let r = renderer(&s)?;
+    let scene = r.upload(&scenario_scene(&s)).unwrap();
+    Some((s, r, scene))
 }
 
 /// Run a rendered coaxial scenario (`None` without a graphics adapter, when allowed),
@@ -262,12 +269,10 @@ fn random_view_pairs() -> Vec<[Isometry3<f64>; 2]> {
 /// cross-sections were allowed a spread of 0.1 px², `vision::coaxial_rims`).
 #[test]
 fn the_reference_point_is_found_in_random_views() {
-    let s = scenario("coaxial_rendered.toml");
-    let target = s.coaxial.unwrap();
-    let Some(mut r) = renderer(&s) else {
+    let Some((s, mut r, scene)) = shipped_scene() else {
         return;
     };
-    let scene = r.upload(&scenario_scene(&s)).unwrap();
+    let target = s.coaxial.unwrap();
     let mut det = CoaxialRimDetector::default();
     let mut errors = Vec::new();
     for pose in random_view_pairs().into_iter().flatten() {
