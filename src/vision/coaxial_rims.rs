@@ -327,16 +327,21 @@ fn on_ramps(
         out.extend(points);
         return None;
     };
+    // Every ray's ramp pixels in one buffer, each ray holding its range of it.
+    let mut pixels: Vec<(f64, f64)> = Vec::with_capacity(8 * points.len());
     let rays: Vec<RayRamp> = points
         .iter()
         .map(|&(k, p)| {
             let nrm = conic_normal(&conic, p);
-            let mut px = Vec::new();
-            r.samples(image, &conic, p, nrm, |d, c| px.push((d, c)));
-            (k, p, nrm, px)
+            let start = pixels.len();
+            r.samples(image, &conic, p, nrm, |d, c| pixels.push((d, c)));
+            (k, p, nrm, start..pixels.len())
         })
         .collect();
-    let slopes: Vec<Option<f64>> = rays.iter().map(|(_, _, _, px)| ray_slope(px)).collect();
+    let slopes: Vec<Option<f64>> = rays
+        .iter()
+        .map(|(_, _, _, range)| ray_slope(&pixels[range.clone()]))
+        .collect();
     let mut known: Vec<f64> = slopes.iter().flatten().copied().collect();
     known.sort_by(f64::total_cmp);
     let slope = known.get(known.len() / 2).copied().unwrap_or(0.0);
@@ -344,7 +349,8 @@ fn on_ramps(
         out.extend(points);
         return Some(r);
     }
-    for ((k, p, nrm, px), own) in rays.into_iter().zip(slopes) {
+    for ((k, p, nrm, range), own) in rays.into_iter().zip(slopes) {
+        let px = &pixels[range];
         if px.is_empty() || own.is_some_and(|o| (o / slope - 1.0).abs() > RAMP_SLOPE_TOLERANCE) {
             continue;
         }
@@ -362,8 +368,9 @@ const STRIPE_FLOOR: f64 = 3.0;
 /// Edge points with the index of the ray that found each.
 type RimPoints = Vec<(usize, Vector2<f64>)>;
 
-/// A ray's index, its point, the normal there and its ramp pixels `(s, c)`.
-type RayRamp = (usize, Vector2<f64>, Vector2<f64>, Vec<(f64, f64)>);
+/// A ray's index, its point, the normal there and the range of its ramp pixels `(s, c)`
+/// in the pass's buffer.
+type RayRamp = (usize, Vector2<f64>, Vector2<f64>, std::ops::Range<usize>);
 
 /// A ray's own ramp slope may differ from the common one by this share.
 const RAMP_SLOPE_TOLERANCE: f64 = 0.3;
