@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::coaxial::refine::PrincipalPointPrior;
 use crate::coaxial::servo::{run_coaxial, CoaxialTask};
 use crate::run::stream_seed;
 use crate::scenario::Scenario;
@@ -53,6 +54,10 @@ pub struct SweepFile {
     pub seed: u64,
     #[serde(default)]
     pub noise: NoiseTarget,
+    /// Overrides the base scenario's `self_calibration.principal_point_prior_px`: the
+    /// standard deviation (px) of the refinement's prior on the principal point about
+    /// the image centre (`coaxial::refine::PrincipalPointPrior`).
+    pub principal_point_prior_px: Option<f64>,
 }
 
 /// A loaded, checked sweep.
@@ -109,6 +114,8 @@ pub struct TrialResult {
     pub skew_rel_error: f64,
     pub cx_rel_error: f64,
     pub cy_rel_error: f64,
+    /// Why the run ended as it did (the run's `detail`; empty for a plain convergence).
+    pub detail: String,
 }
 
 /// Statistics of one noise level.
@@ -168,9 +175,17 @@ impl Sweep {
                 "field `sigmas_px`: {s} is not a noise level (finite, ≥ 0)"
             )));
         }
+        if let Some(s) = file
+            .principal_point_prior_px
+            .filter(|s| !(s.is_finite() && *s > 0.0))
+        {
+            return Err(bad(format!(
+                "field `principal_point_prior_px`: {s} is not a standard deviation in pixels (finite, > 0)"
+            )));
+        }
         let scenario_path = path.parent().unwrap_or(Path::new(".")).join(&file.scenario);
         let sc = Scenario::load(&scenario_path)?;
-        let base = CoaxialTask::from_scenario(&sc, false).ok_or_else(|| {
+        let mut base = CoaxialTask::from_scenario(&sc, false).ok_or_else(|| {
             bad(format!(
                 "field `scenario`: {} is not a coaxial-target scenario (this build sweeps coaxial targets only)",
                 scenario_path.display()
@@ -181,6 +196,13 @@ impl Sweep {
                 "field `scenario`: {} has `sensing.kind = \"rendered\"`; the sweep draws the pixel noise of projected views (σ is its variable): use a projected scenario",
                 scenario_path.display()
             )));
+        }
+        if let Some(sigma) = file.principal_point_prior_px {
+            base.principal_point_prior = Some(PrincipalPointPrior::image_centre(
+                base.camera.width,
+                base.camera.height,
+                sigma,
+            ));
         }
         Ok(Self {
             source: path.to_owned(),
@@ -242,6 +264,7 @@ impl Sweep {
             skew_rel_error: ke[2],
             cx_rel_error: ke[3],
             cy_rel_error: ke[4],
+            detail: r.detail,
         }
     }
 
@@ -265,7 +288,26 @@ impl Sweep {
     }
 }
 
-const HEADER: &str = "index,sigma_px,trial,seed,status,translation_error_mm,rotation_error_deg,translation_error_percent,rotation_error_percent,fx_rel_error,fy_rel_error,skew_rel_error,cx_rel_error,cy_rel_error";
+const HEADER: &str = "index,sigma_px,trial,seed,status,translation_error_mm,rotation_error_deg,translation_error_percent,rotation_error_percent,fx_rel_error,fy_rel_error,skew_rel_error,cx_rel_error,cy_rel_error,detail";
+
+/// Columns of a row; the last, `detail`, is free text in CSV quotes (RFC 4180).
+const COLUMNS: usize = 15;
+
+/// `text` as one CSV field: in double quotes, inner quotes doubled, line breaks as spaces.
+fn quoted(text: &str) -> String {
+    format!(
+        "\"{}\"",
+        text.replace('"', "\"\"").replace(['\n', '\r'], " ")
+    )
+}
+
+/// The inverse of [`quoted`]: `None` when `field` is not one quoted CSV field.
+fn unquoted(field: &str) -> Option<String> {
+    let inner = field.strip_prefix('"')?.strip_suffix('"')?;
+    let text = inner.replace("\"\"", "\"");
+    // A lone quote left inside means the field was not one quoted field.
+    (text.matches('"').count() * 2 == inner.matches('"').count()).then_some(text)
+}
 
 /// Write per-trial rows.
 pub fn write_trials(path: &Path, rows: &[TrialResult]) -> std::io::Result<()> {
@@ -274,7 +316,7 @@ pub fn write_trials(path: &Path, rows: &[TrialResult]) -> std::io::Result<()> {
     for r in rows {
         writeln!(
             f,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.index,
             r.sigma_px,
             r.trial,
@@ -288,7 +330,8 @@ pub fn write_trials(path: &Path, rows: &[TrialResult]) -> std::io::Result<()> {
             r.fy_rel_error,
             r.skew_rel_error,
             r.cx_rel_error,
-            r.cy_rel_error
+            r.cy_rel_error,
+            quoted(&r.detail)
         )?;
     }
     f.flush()
@@ -307,10 +350,24 @@ pub fn read_trials(path: &Path) -> Result<Vec<TrialResult>, SweepError> {
     }
     let mut out = Vec::new();
     for (n, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let c: Vec<&str> = line.split(',').collect();
-        if c.len() != 14 {
-            return Err(bad(n + 2, format!("{} columns, expected 14", c.len())));
+        // The numeric columns hold no commas; the last one is the quoted detail.
+        let c: Vec<&str> = line.splitn(COLUMNS, ',').collect();
+        if c.len() != COLUMNS {
+            return Err(bad(
+                n + 2,
+                format!("{} columns, expected {COLUMNS}", c.len()),
+            ));
         }
+        let detail = unquoted(c[COLUMNS - 1]).ok_or_else(|| {
+            bad(
+                n + 2,
+                format!(
+                    "column {}: `{}` is not a quoted text field",
+                    COLUMNS - 1,
+                    c[COLUMNS - 1]
+                ),
+            )
+        })?;
         let f = |i: usize| {
             c[i].parse::<f64>()
                 .map_err(|_| bad(n + 2, format!("column {i}: `{}` is not a number", c[i])))
@@ -334,6 +391,7 @@ pub fn read_trials(path: &Path) -> Result<Vec<TrialResult>, SweepError> {
             skew_rel_error: f(11)?,
             cx_rel_error: f(12)?,
             cy_rel_error: f(13)?,
+            detail,
         });
     }
     Ok(out)
@@ -534,6 +592,7 @@ mod tests {
             skew_rel_error: 0.0,
             cx_rel_error: 0.0,
             cy_rel_error: 0.0,
+            detail: String::new(),
         };
         let rows = vec![
             row(0.1, 1.0, "converged"),
@@ -547,6 +606,52 @@ mod tests {
         assert_eq!((a[1].trials, a[1].converged, a[1].failed), (3, 1, 1));
         assert!((a[1].translation_percent_mean - 2.0).abs() < 1e-15);
         assert!((a[1].translation_percent_std - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn trial_rows_read_back_as_written_whatever_their_detail() {
+        let path =
+            std::env::temp_dir().join(format!("servocell-trials-{}.csv", std::process::id()));
+        let row = |index: usize, detail: &str| TrialResult {
+            index,
+            sigma_px: 0.3,
+            trial: index,
+            seed: 17 + index as u64,
+            status: "features_lost".into(),
+            translation_error_mm: f64::NAN,
+            rotation_error_deg: 1.5,
+            translation_error_percent: 2.25,
+            rotation_error_percent: -0.125,
+            fx_rel_error: 1e-3,
+            fy_rel_error: -2e-3,
+            skew_rel_error: 0.0,
+            cx_rel_error: 3e-4,
+            cy_rel_error: -4e-4,
+            detail: detail.into(),
+        };
+        let rows = vec![
+            row(0, ""),
+            row(
+                1,
+                "frame 12 (t = 0.120 s): rim 2: only 3 of its sample points, 7 hidden",
+            ),
+            row(2, "a \"quoted\" word, and \"\" two quotes"),
+        ];
+        write_trials(&path, &rows).unwrap();
+        let back = read_trials(&path).unwrap();
+        assert_eq!(back.len(), 3);
+        for (a, b) in rows.iter().zip(&back) {
+            assert_eq!(a.detail, b.detail);
+            assert_eq!(a.seed, b.seed);
+            assert!(b.translation_error_mm.is_nan());
+            assert_eq!(a.cy_rel_error, b.cy_rel_error);
+        }
+        // A detail that is not one quoted field is refused, by line and column.
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replace("\"a \"\"quoted", "\"a \"quoted")).unwrap();
+        let e = read_trials(&path).unwrap_err().to_string();
+        assert!(e.contains("line 4") && e.contains("column 14"), "{e}");
+        std::fs::remove_file(&path).ok();
     }
 
     #[test]

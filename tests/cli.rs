@@ -230,6 +230,12 @@ fn bad_inputs_name_file_field_and_reason() {
             "points = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.1, 0.1, 0.05], [0.0, 0.1, 0.0]]",
             &["target.points[2]", "z = 0"][..],
         ),
+        (
+            "self_calibration_planar",
+            "[camera]",
+            "[self_calibration]\nprincipal_point_prior_px = 20.0\n\n[camera]",
+            &["self_calibration", "coaxial targets only"][..],
+        ),
     ];
     for (tag, from, to, needles) in cases {
         let path = variant_of_sim1(tag, from, to);
@@ -409,4 +415,131 @@ fn detect_measures_a_rendered_coaxial_target() {
         text.contains("upper circle") && text.contains("reference point p_r"),
         "{text}"
     );
+}
+
+/// `servocell sweep` on two shards, then `sweep merge`, gives the files of one unsharded
+/// sweep byte for byte; every row names its status and, for a failure, why.
+#[test]
+fn sweep_shards_merge_into_the_unsharded_files() {
+    let sweep =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps/coaxial_noise_ci.toml");
+    let sweep = sweep.to_str().unwrap();
+    let (whole, shards) = (tmpdir("sweep-whole"), tmpdir("sweep-shards"));
+    let o = servocell(&[
+        "sweep",
+        sweep,
+        "--trials",
+        "2",
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for k in ["0/2", "1/2"] {
+        let o = servocell(&[
+            "sweep",
+            sweep,
+            "--trials",
+            "2",
+            "--shard",
+            k,
+            "--out",
+            shards.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert!(shards.join("trials-0-of-2.csv").exists() && shards.join("trials-1-of-2.csv").exists());
+    // One shard alone is incomplete: merge names what is missing.
+    let lone = tmpdir("sweep-lone");
+    std::fs::copy(
+        shards.join("trials-1-of-2.csv"),
+        lone.join("trials-1-of-2.csv"),
+    )
+    .unwrap();
+    let o = servocell(&["sweep", "merge", lone.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("incomplete"), "{}", stderr(&o));
+    let o = servocell(&["sweep", "merge", shards.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["trials.csv", "aggregate.csv", "aggregate.json"] {
+        let (a, b) = (
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(shards.join(f)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{f} differs between the unsharded and the merged sweep"
+        );
+    }
+    for f in ["monte_carlo.svg", "monte_carlo.png"] {
+        assert!(shards.join(f).exists(), "merge wrote no {f}");
+    }
+    let trials = std::fs::read_to_string(whole.join("trials.csv")).unwrap();
+    let mut lines = trials.lines();
+    assert!(lines.next().unwrap().ends_with(",status,translation_error_mm,rotation_error_deg,translation_error_percent,rotation_error_percent,fx_rel_error,fy_rel_error,skew_rel_error,cx_rel_error,cy_rel_error,detail"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 6, "3 noise levels × 2 trials");
+    for r in rows {
+        let c: Vec<&str> = r.splitn(15, ',').collect();
+        assert!(["converged", "timeout"].contains(&c[4]), "{r}");
+        // The run's own account of how it ended, in CSV quotes.
+        assert!(
+            c[14].len() > 2 && c[14].starts_with('"') && c[14].ends_with('"'),
+            "{r}"
+        );
+    }
+    for d in [whole, shards, lone] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
+/// `self_calibration.principal_point_prior_px` and a sweep file's override of it are
+/// standard deviations: anything else is refused by field, not run.
+#[test]
+fn the_principal_point_prior_must_be_a_standard_deviation() {
+    let dir = tmpdir("pp-prior");
+    let text = std::fs::read_to_string(scenario("coaxial_online_noise.toml")).unwrap();
+    let bad = dir.join("bad_prior.toml");
+    std::fs::write(
+        &bad,
+        format!("{text}\n[self_calibration]\nprincipal_point_prior_px = -3.0\n"),
+    )
+    .unwrap();
+    let o = servocell(&["validate", bad.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("self_calibration.principal_point_prior_px") && err.contains("-3"),
+        "{err}"
+    );
+    let good = dir.join("good_prior.toml");
+    std::fs::write(
+        &good,
+        format!("{text}\n[self_calibration]\nprincipal_point_prior_px = 20.0\n"),
+    )
+    .unwrap();
+    let o = servocell(&["validate", good.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let sweep = dir.join("sweep.toml");
+    let base = scenario("coaxial_online_noise.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "scenario = {:?}\nsigmas_px = [0.2]\ntrials = 1\nprincipal_point_prior_px = 0.0\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let o = servocell(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("principal_point_prior_px") && err.contains(sweep.to_str().unwrap()),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

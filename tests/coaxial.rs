@@ -235,3 +235,45 @@ fn half_pixel_noise_monte_carlo_mostly_reaches_the_goal() {
     assert!(failed <= 10, "{failed} of 40 failed");
     assert!(near >= 24, "only {near} of 40 within 10 %");
 }
+
+/// The prior on the principal point (`scenarios/sweeps/coaxial_noise_prior.toml`,
+/// σ_pp = 20 px) at σ = 1 px, 60 seeded trials: without it 16 trials lose the features or
+/// diverge (the goal view is 5.4° above `π₁`, and two views fix `ĉ_y` poorly: most of
+/// those trials had it 50 % off), with it 3 do, and 57 end within 20 % of the camera
+/// displacement (42 without).
+#[test]
+fn the_principal_point_prior_keeps_one_pixel_trials_on_their_way() {
+    let count = |sw: &Sweep| {
+        let rows = sw.run(None, &|| {});
+        let failed = rows
+            .iter()
+            .filter(|r| !(r.status == "converged" || r.status == "timeout"))
+            .count();
+        let near = rows
+            .iter()
+            .filter(|r| r.translation_error_percent < 20.0 && r.rotation_error_percent < 20.0)
+            .count();
+        (failed, near)
+    };
+    let mut with = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_prior.toml")).unwrap();
+    assert!(with.base.principal_point_prior.is_some());
+    with.file.sigmas_px = vec![1.0];
+    with.file.trials = 60;
+    with.file.seed = 11;
+    let mut without = with.clone();
+    without.base.principal_point_prior = None;
+    let (failed, near) = count(&with);
+    let (failed_plain, near_plain) = count(&without);
+    assert!(
+        failed_plain >= 10,
+        "without the prior only {failed_plain} of 60 failed"
+    );
+    assert!(
+        failed <= 5,
+        "{failed} of 60 failed with the prior ({failed_plain} without)"
+    );
+    assert!(
+        near >= 54,
+        "{near} of 60 within 20 % with the prior ({near_plain} without)"
+    );
+}

@@ -46,6 +46,66 @@ pub struct ViewData<'a> {
     pub reference: Vector2<f64>,
 }
 
+/// A Gaussian prior on the principal point `(c_x, c_y)` of `K̂` (an addition to the
+/// thesis, whose (5.3)–(5.5) take all five parameters from the two views alone). Two
+/// views of a solid of revolution fix the principal point poorly along the image
+/// direction of the axis: near a singular plane (the shipped goal view is 5.4° above
+/// `π₁`), at σ = 1 px, 83 of the 84 of 300 Fig. 6.18 trials that lost the features or
+/// diverged had `ĉ_y` more than 20 % off, half of them more than 53 % (`docs/sweeps.md`,
+/// "A prior on the principal point"). The prior says what is known of any camera
+/// before calibration: its principal point lies near the image centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrincipalPointPrior {
+    /// The prior mean (px): the image centre.
+    pub centre: Vector2<f64>,
+    /// Its standard deviation (px).
+    pub sigma_px: f64,
+}
+
+impl PrincipalPointPrior {
+    /// The prior centred on the centre of a `width × height` image (pixel centres at
+    /// integer coordinates, DESIGN.md).
+    pub fn image_centre(width: u32, height: u32, sigma_px: f64) -> Self {
+        Self {
+            centre: Vector2::new(0.5 * (width as f64 - 1.0), 0.5 * (height as f64 - 1.0)),
+            sigma_px,
+        }
+    }
+}
+
+/// What the refinement fits: the two views' measurements and, optionally, the prior on
+/// the principal point.
+#[derive(Debug, Clone, Copy)]
+pub struct Observations<'a> {
+    pub views: [ViewData<'a>; 2],
+    /// The prior's centre and the weight `σ̂ / σ_pp` of its two residuals, `σ̂` the
+    /// pixel noise as the rims' own ellipse fits show it ([`noise_estimate`]): the
+    /// residuals are unweighted pixels, so the maximum a posteriori cost
+    /// `Σ rᵢ² / σ² + ‖c − c₀‖² / σ_pp²` is `σ²` times `Σ rᵢ² + (σ / σ_pp)² ‖c − c₀‖²`.
+    /// Noise-free views give a zero weight: the prior cannot bias an exact `K̂`.
+    prior: Option<(Vector2<f64>, f64)>,
+}
+
+impl<'a> Observations<'a> {
+    pub fn new(views: [ViewData<'a>; 2], prior: Option<PrincipalPointPrior>) -> Self {
+        let prior = prior.and_then(|p| {
+            let weight = noise_estimate(&views)? / p.sigma_px;
+            weight.is_finite().then_some((p.centre, weight))
+        });
+        Self { views, prior }
+    }
+
+    /// Number of residuals.
+    fn len(&self) -> usize {
+        let rims: usize = self
+            .views
+            .iter()
+            .map(|d| d.rims[0].len() + d.rims[1].len() + 2)
+            .sum();
+        rims + if self.prior.is_some() { 2 } else { 0 }
+    }
+}
+
 /// The two-view model of the target: `K`, the shape in the frame `T'` (axis `z`, `O₂`
 /// at the origin, `P_r` on the `x` axis) up to scale, and the camera poses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,7 +123,7 @@ pub struct CoaxialModel {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Refinement {
     pub model: CoaxialModel,
-    /// RMS of the residuals (px) before and after.
+    /// RMS of the residuals (px; with the prior's two when there is one) before and after.
     pub rms_initial_px: f64,
     pub rms_px: f64,
     pub iterations: usize,
@@ -179,13 +239,14 @@ impl CoaxialModel {
     }
 
     /// The residuals (px): Sampson distances of the rim points, then the two
-    /// coordinates of the reprojection error of `p_r`, view after view. `false` when a
-    /// circle's homography is singular (a camera in a rim plane).
-    fn residuals(&self, data: &[ViewData; 2], out: &mut Vec<f64>) -> bool {
+    /// coordinates of the reprojection error of `p_r`, view after view, then the two of
+    /// the prior on the principal point when there is one. `false` when a circle's
+    /// homography is singular (a camera in a rim plane).
+    fn residuals(&self, data: &Observations, out: &mut Vec<f64>) -> bool {
         out.clear();
         let k = self.intrinsics.matrix();
         let pr = self.quadrangle(0.0)[0];
-        for (v, d) in data.iter().enumerate() {
+        for (v, d) in data.views.iter().enumerate() {
             for (rim, pts) in d.rims.iter().enumerate() {
                 let Some(c) = self.rim_conic(&k, v, rim) else {
                     return false;
@@ -195,6 +256,10 @@ impl CoaxialModel {
             let p = self.project(v, &pr);
             out.push(p.x - d.reference.x);
             out.push(p.y - d.reference.y);
+        }
+        if let Some((c0, w)) = data.prior {
+            out.push(w * (self.intrinsics.cx - c0.x));
+            out.push(w * (self.intrinsics.cy - c0.y));
         }
         out.iter().all(|x| x.is_finite())
     }
@@ -264,7 +329,7 @@ impl CoaxialModel {
     /// `D (Σ w wᵀ) Dᵀ` and `D Σ rᵢ w` (`D` its conic's 19 × 6 derivatives).
     fn normal_equations(
         &self,
-        data: &[ViewData; 2],
+        data: &Observations,
         r: &[f64],
         h: &Params,
         free: usize,
@@ -273,7 +338,7 @@ impl CoaxialModel {
         let mut jtj = SMatrix::<f64, NP, NP>::zeros();
         let mut jtr = Params::zeros();
         let mut ri = r.iter();
-        for (v, view) in data.iter().enumerate() {
+        for (v, view) in data.views.iter().enumerate() {
             for (rim, pts) in view.rims.iter().enumerate() {
                 let mut s = SMatrix::<f64, 6, 6>::zeros();
                 let mut b = SVector::<f64, 6>::zeros();
@@ -289,6 +354,16 @@ impl CoaxialModel {
             for g in &d.reference[v] {
                 jtj.ger(1.0, g, g, 1.0);
                 jtr.axpy(*ri.next()?, g, 1.0);
+            }
+        }
+        // The prior's residuals `w (c − c₀)`: derivative `w` in `c_x`, `c_y` (unknowns 3, 4).
+        if let Some((_, w)) = data.prior {
+            for i in [3, 4] {
+                let ri = *ri.next()?;
+                if i >= free {
+                    jtj[(i, i)] += w * w;
+                    jtr[i] += w * ri;
+                }
             }
         }
         let ok = jtj.iter().chain(jtr.iter()).all(|x| x.is_finite());
@@ -364,7 +439,7 @@ fn steps(m: &CoaxialModel) -> Params {
 /// reconstruction can be far from consistent with its own `K̂`: its goal pose comes
 /// from the noisy quadrangle), then all 19 unknowns. `None` when the residuals cannot
 /// be evaluated at `start`.
-pub fn refine(start: &CoaxialModel, data: &[ViewData; 2]) -> Option<Refinement> {
+pub fn refine(start: &CoaxialModel, data: &Observations) -> Option<Refinement> {
     let first = lm(start, data, 5)?;
     let second = lm(&first.model, data, 0)?;
     Some(Refinement {
@@ -375,11 +450,8 @@ pub fn refine(start: &CoaxialModel, data: &[ViewData; 2]) -> Option<Refinement> 
 }
 
 /// Levenberg–Marquardt on the unknowns `free..19`.
-fn lm(start: &CoaxialModel, data: &[ViewData; 2], free: usize) -> Option<Refinement> {
-    let n: usize = data
-        .iter()
-        .map(|d| d.rims[0].len() + d.rims[1].len() + 2)
-        .sum();
+fn lm(start: &CoaxialModel, data: &Observations, free: usize) -> Option<Refinement> {
+    let n = data.len();
     let mut r = Vec::with_capacity(n);
     let mut r_try = Vec::with_capacity(n);
     if !start.residuals(data, &mut r) {
@@ -536,6 +608,24 @@ fn own_fit_rms(data: &[ViewData; 2]) -> Option<f64> {
     (n > 0).then(|| (ss / n as f64).sqrt())
 }
 
+/// The pixel noise σ̂ of the views: the median of the four rims' RMS Sampson distances
+/// to their own direct ellipse fits (the mean of the middle two). Not their pooled RMS
+/// ([`own_fit_rms`]): the direct fit of a rim seen a few degrees from its plane is
+/// biased at σ = 1 px, and its RMS reached 1.4–2.9 px where the other three read
+/// 0.9–1.3 px (the shipped goal view, 5.4° above `π₁`).
+fn noise_estimate(views: &[ViewData; 2]) -> Option<f64> {
+    let mut rms = Vec::with_capacity(4);
+    for view in views {
+        for rim in view.rims {
+            let c = super::conic::fit_conic_direct(rim).ok()?;
+            let ss: f64 = rim.iter().map(|p| sampson(&c, p).powi(2)).sum();
+            rms.push((ss / rim.len().max(1) as f64).sqrt());
+        }
+    }
+    rms.sort_by(f64::total_cmp);
+    Some(0.5 * (rms[1] + rms[2]))
+}
+
 /// When the refined model fits the rims clearly worse than their own ellipse fits do
 /// ([`RESTART_RESIDUAL_RATIO`]), the refinement is started again from the linear `K̂`
 /// with its focal lengths (and skew) scaled by [`RESTART_FOCAL_SCALES`], the models
@@ -553,10 +643,10 @@ fn own_fit_rms(data: &[ViewData; 2]) -> Option<f64> {
 fn focal_restarts(
     best: Option<Refinement>,
     k_lin: &Intrinsics,
-    data: &[ViewData; 2],
+    data: &Observations,
 ) -> Option<Refinement> {
-    let own = own_fit_rms(data)?;
-    let whole = whole_rims(data);
+    let own = own_fit_rms(&data.views)?;
+    let whole = whole_rims(&data.views);
     let consistent = best
         .as_ref()
         .is_some_and(|r| consistent_with_views(&r.model, &whole));
@@ -644,8 +734,9 @@ pub fn whole_rims(data: &[ViewData; 2]) -> WholeRims {
 
 /// The refinements started from the linear `K̂` with its focal lengths (and skew) scaled
 /// by [`RESTART_FOCAL_SCALES`] (see [`focal_restarts`]).
-fn restarts(k_lin: &Intrinsics, data: &[ViewData; 2]) -> Vec<Refinement> {
+fn restarts(k_lin: &Intrinsics, data: &Observations) -> Vec<Refinement> {
     let conics: Option<Vec<[Matrix3<f64>; 2]>> = data
+        .views
         .iter()
         .map(|v| {
             Some([
@@ -671,7 +762,7 @@ fn restarts(k_lin: &Intrinsics, data: &[ViewData; 2]) -> Vec<Refinement> {
                     &conics[i][0],
                     &conics[i][1],
                     &omega,
-                    data[i].reference,
+                    data.views[i].reference,
                 )
                 .ok()
             };
@@ -692,7 +783,7 @@ fn restarts(k_lin: &Intrinsics, data: &[ViewData; 2]) -> Vec<Refinement> {
 pub fn refined_reconstruction(
     linear: &CoaxialReconstruction,
     per_view: [Option<&ImagedTarget>; 2],
-    data: &[ViewData; 2],
+    data: &Observations,
     options: &PlanarOptions,
 ) -> (CoaxialReconstruction, Option<Refinement>) {
     let sol = linear.planar.solution;
@@ -716,7 +807,7 @@ pub fn refined_reconstruction(
         .flatten()
         .filter_map(|m| refine(m, data))
         .collect();
-    let best = choose(&refined, &whole_rims(data));
+    let best = choose(&refined, &whole_rims(&data.views));
     let Some(r) = focal_restarts(best, &k_lin, data) else {
         return (linear.clone(), None);
     };
@@ -772,7 +863,7 @@ fn from_refined(
 pub fn reconstruction_from_views(
     calibration: &SelfCalibration,
     per_view: [Option<&ImagedTarget>; 2],
-    data: &[ViewData; 2],
+    data: &Observations,
     options: &PlanarOptions,
 ) -> Option<(CoaxialReconstruction, Refinement)> {
     let k_lin = calibration.intrinsics;
@@ -827,17 +918,20 @@ mod tests {
         a: &'a [Vec<Vector2<f64>>; 2],
         b: &'a [Vec<Vector2<f64>>; 2],
         refs: &[Vector2<f64>; 2],
-    ) -> [ViewData<'a>; 2] {
-        [
-            ViewData {
-                rims: [&a[0], &a[1]],
-                reference: refs[0],
-            },
-            ViewData {
-                rims: [&b[0], &b[1]],
-                reference: refs[1],
-            },
-        ]
+    ) -> Observations<'a> {
+        Observations::new(
+            [
+                ViewData {
+                    rims: [&a[0], &a[1]],
+                    reference: refs[0],
+                },
+                ViewData {
+                    rims: [&b[0], &b[1]],
+                    reference: refs[1],
+                },
+            ],
+            None,
+        )
     }
 
     fn data(m: &CoaxialModel, sigma: f64, seed: u64) -> Data {
@@ -880,7 +974,7 @@ mod tests {
         assert!(start.residuals(&d, &mut r));
         let der = start.derivatives(&h, 0).unwrap();
         let mut jac = Vec::new();
-        for (v, view) in d.iter().enumerate() {
+        for (v, view) in d.views.iter().enumerate() {
             for (rim, pts) in view.rims.iter().enumerate() {
                 for p in pts.iter() {
                     jac.push(der.conic[v][rim] * sampson_gradient(&der.base[v][rim], p));
@@ -1012,6 +1106,45 @@ mod tests {
             model_err < 0.65 * view_err,
             "model {model_err} px against the measured view's {view_err} px"
         );
+    }
+
+    /// The prior on the principal point weighs by the noise the rims show: exact views
+    /// keep `K̂` exact although the prior's centre (319.5, 239.5) is 10 px from the true
+    /// (310, 230) in both coordinates; at σ = 1 px, with the goal 3° above `π₁`, it holds
+    /// `ĉ_y` nearer the truth.
+    #[test]
+    fn the_principal_point_prior_weighs_by_the_noise() {
+        let (m, _) = truth();
+        let prior = Some(PrincipalPointPrior::image_centre(640, 480, 20.0));
+        let (a, b, refs) = data(&m, 0.0, 1);
+        let exact = Observations::new(views(&a, &b, &refs).views, prior);
+        // The start of `exact_data_is_a_fixed_point_and_a_perturbed_start_returns_to_it`.
+        let mut start = m;
+        start.intrinsics.fx *= 1.02;
+        start.intrinsics.cy -= 5.0;
+        start.radii[0] *= 0.97;
+        start.height *= 1.03;
+        start.camera_from_target[1].translation.vector.y += 0.01;
+        let k = refine(&start, &exact).unwrap().model.intrinsics;
+        assert!(
+            (k.cx - 310.0).abs() < 1e-4 && (k.cy - 230.0).abs() < 1e-4,
+            "{k:?}"
+        );
+        let (mut with, mut without) = (0.0, 0.0);
+        for seed in 0..20 {
+            let (a, b, refs) = data(&m, 1.0, 200 + seed);
+            let plain = views(&a, &b, &refs);
+            let held = Observations::new(plain.views, prior);
+            let cy_err =
+                |d: &Observations| (refine(&m, d).unwrap().model.intrinsics.cy - 230.0).powi(2);
+            with += cy_err(&held);
+            without += cy_err(&plain);
+        }
+        let (with, without) = ((with / 20.0).sqrt(), (without / 20.0).sqrt());
+        eprintln!(
+            "ĉ_y RMS error at σ = 1 px: {with:.2} px with the prior, {without:.2} px without"
+        );
+        assert!(with < 0.5 * without, "{with} px against {without} px");
     }
 
     /// A whole ellipse, thin or not, is seen whole; the front half of one is not. A model

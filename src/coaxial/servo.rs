@@ -16,7 +16,9 @@ use super::imaged::{axis_candidates, imaged_target_with_iac, ImagedTarget};
 use super::reconstruction::{
     back_projected_plane_normal, reconstruct, CoaxialError, CoaxialReconstruction,
 };
-use super::refine::{reconstruction_from_views, refined_reconstruction, ViewData};
+use super::refine::{
+    reconstruction_from_views, refined_reconstruction, Observations, PrincipalPointPrior, ViewData,
+};
 use super::rendered::{CoaxialRendering, RenderedCoaxialSensor};
 use super::sensor::{CoaxialLost, CoaxialSensing, CoaxialSensor};
 use super::target::CoaxialTarget;
@@ -51,6 +53,9 @@ pub struct CoaxialTask {
     pub duration_s: f64,
     pub axis: HelixAxisChoice,
     pub fov_margin_px: f64,
+    /// `self_calibration.principal_point_prior_px`: the prior of the refinement on the
+    /// principal point (none: all five parameters from the views alone, as the thesis).
+    pub principal_point_prior: Option<PrincipalPointPrior>,
     pub control: ControlSpec,
     pub depth: DepthSettings,
     pub stop: StopSpec,
@@ -82,6 +87,11 @@ impl CoaxialTask {
             duration_s: planner.duration_s,
             axis: planner.helix_axis,
             fov_margin_px: planner.fov_margin_px,
+            principal_point_prior: sc.file.self_calibration.as_ref().and_then(|c| {
+                c.principal_point_prior_px.map(|sigma| {
+                    PrincipalPointPrior::image_centre(sc.camera.width, sc.camera.height, sigma)
+                })
+            }),
             control: sc.control().clone(),
             depth: *sc.depth(),
             stop: sc.stop().clone(),
@@ -245,16 +255,19 @@ fn offline(
         pure_translation_tol_rad: if noisy { 1e-3 } else { 1e-6 },
         min_normal_margin_rad: if noisy { 0.0 } else { 1e-6 },
     };
-    let data = [
-        ViewData {
-            rims: [&initial_pts[0], &initial_pts[1]],
-            reference: initial.reference_px,
-        },
-        ViewData {
-            rims: [&goal_pts[0], &goal_pts[1]],
-            reference: goal.reference_px,
-        },
-    ];
+    let data = Observations::new(
+        [
+            ViewData {
+                rims: [&initial_pts[0], &initial_pts[1]],
+                reference: initial.reference_px,
+            },
+            ViewData {
+                rims: [&goal_pts[0], &goal_pts[1]],
+                reference: goal.reference_px,
+            },
+        ],
+        task.principal_point_prior,
+    );
     let views_with = |omega: &nalgebra::Matrix3<f64>| {
         [&initial, &goal]
             .map(|m| imaged_target_with_iac(&m.conics[0], &m.conics[1], omega, m.reference_px).ok())

@@ -45,6 +45,19 @@ pub struct ScenarioFile {
     pub robot: Option<RobotSpec>,
     /// `[occluder]`: a sphere crossing the view during the run (a fault).
     pub occluder: Option<crate::sensing::Occluder>,
+    /// `[self_calibration]`: how `K̂` is estimated from the views of a coaxial target.
+    pub self_calibration: Option<SelfCalibrationSpec>,
+}
+
+/// `[self_calibration]` (coaxial targets).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SelfCalibrationSpec {
+    /// Standard deviation (px) of a Gaussian prior of the principal point about the
+    /// image centre, in the maximum-likelihood refinement of the two views
+    /// (`coaxial::refine::PrincipalPointPrior`). Absent: all five parameters of `K̂`
+    /// from the views alone, as the thesis.
+    pub principal_point_prior_px: Option<f64>,
 }
 
 /// `[render]`: the rendered scene and image effects. Colours are linear RGB in [0, 1].

@@ -182,6 +182,22 @@ impl Scenario {
                 ));
             }
         }
+        if let Some(c) = &file.self_calibration {
+            if file.target.kind != TargetKind::Coaxial {
+                errs.push(fe(
+                    "self_calibration",
+                    "the camera is self-calibrated for coaxial targets only (planar targets use `camera` or `camera.controller_intrinsics`)".into(),
+                ));
+            }
+            if let Some(s) = c.principal_point_prior_px {
+                if !(s.is_finite() && s > 0.0) {
+                    errs.push(fe(
+                        "self_calibration.principal_point_prior_px",
+                        format!("must be a standard deviation in pixels (finite, > 0), got {s}"),
+                    ));
+                }
+            }
+        }
         if file.sensing.kind == SensingKind::Rendered {
             if let Some(t) = &coaxial {
                 if t.circles[0].height < t.circles[1].height {
