@@ -519,6 +519,21 @@ fn the_principal_point_prior_must_be_a_standard_deviation() {
     .unwrap();
     let o = servocell(&["validate", good.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // The summary says which prior the run used.
+    let run_dir = dir.join("run");
+    let o = servocell(&[
+        "run",
+        good.to_str().unwrap(),
+        "--out",
+        run_dir.to_str().unwrap(),
+        "--no-mcap",
+        "--no-plots",
+    ]);
+    assert!(o.status.code().is_some_and(|c| c != 2), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["coaxial"]["principal_point_prior_px"], 20.0);
     let sweep = dir.join("sweep.toml");
     let base = scenario("coaxial_online_noise.toml");
     std::fs::write(

@@ -114,6 +114,9 @@ pub struct CoaxialSummary {
     pub k_relative_error: [f64; 5],
     pub calibration_residual: f64,
     pub calibration_conditioning: f64,
+    /// σ (px) of the refinement's prior on the principal point about the image centre
+    /// (`self_calibration.principal_point_prior_px`); `null`: none.
+    pub principal_point_prior_px: Option<f64>,
     /// Translational / rotational positioning error in % of the camera displacement
     /// (thesis §6.1.2.2, Fig. 6.18).
     pub translation_error_percent: f64,
@@ -537,6 +540,7 @@ fn summary(task: &CoaxialTask, off: &Offline, reached: &Isometry3<f64>) -> Coaxi
         k_relative_error: relative_errors(&k, &task.camera.intrinsics),
         calibration_residual: off.rec.calibration.residual,
         calibration_conditioning: off.rec.calibration.conditioning,
+        principal_point_prior_px: task.principal_point_prior.map(|p| p.sigma_px),
         translation_error_percent: 100.0 * e_t / displacement_m,
         rotation_error_percent: 100.0 * e_r / displacement,
         displacement_m,
