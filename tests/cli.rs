@@ -498,12 +498,16 @@ fn sweep_shards_merge_into_the_unsharded_files() {
 fn the_principal_point_prior_must_be_a_standard_deviation() {
     let dir = tmpdir("pp-prior");
     let text = std::fs::read_to_string(scenario("coaxial_online_noise.toml")).unwrap();
-    let bad = dir.join("bad_prior.toml");
-    std::fs::write(
-        &bad,
-        format!("{text}\n[self_calibration]\nprincipal_point_prior_px = -3.0\n"),
-    )
-    .unwrap();
+    let with_prior = |name: &str, sigma: &str| {
+        let path = dir.join(name);
+        std::fs::write(
+            &path,
+            format!("{text}\n[self_calibration]\nprincipal_point_prior_px = {sigma}\n"),
+        )
+        .unwrap();
+        path
+    };
+    let bad = with_prior("bad_prior.toml", "-3.0");
     let o = servocell(&["validate", bad.to_str().unwrap()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
@@ -511,12 +515,7 @@ fn the_principal_point_prior_must_be_a_standard_deviation() {
         err.contains("self_calibration.principal_point_prior_px") && err.contains("-3"),
         "{err}"
     );
-    let good = dir.join("good_prior.toml");
-    std::fs::write(
-        &good,
-        format!("{text}\n[self_calibration]\nprincipal_point_prior_px = 20.0\n"),
-    )
-    .unwrap();
+    let good = with_prior("good_prior.toml", "20.0");
     let o = servocell(&["validate", good.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     // The summary says which prior the run used.

@@ -1018,18 +1018,24 @@ mod tests {
         }
     }
 
-    #[test]
-    fn exact_data_is_a_fixed_point_and_a_perturbed_start_returns_to_it() {
-        let (m, _) = truth();
-        let (a, b, refs) = data(&m, 0.0, 1);
-        let d = views(&a, &b, &refs);
-        let mut start = m;
+    /// `m` with `f_x` 2 % long, `c_y` 5 px short, `r₁` and `h` 3 % off and the goal
+    /// camera moved 1 cm.
+    fn perturbed(m: &CoaxialModel) -> CoaxialModel {
+        let mut start = *m;
         start.intrinsics.fx *= 1.02;
         start.intrinsics.cy -= 5.0;
         start.radii[0] *= 0.97;
         start.height *= 1.03;
         start.camera_from_target[1].translation.vector.y += 0.01;
-        let r = refine(&start, &d).unwrap();
+        start
+    }
+
+    #[test]
+    fn exact_data_is_a_fixed_point_and_a_perturbed_start_returns_to_it() {
+        let (m, _) = truth();
+        let (a, b, refs) = data(&m, 0.0, 1);
+        let d = views(&a, &b, &refs);
+        let r = refine(&perturbed(&m), &d).unwrap();
         assert!(r.rms_initial_px > 1.0, "{}", r.rms_initial_px);
         assert!(r.rms_px < 1e-6, "{r:?}");
         let k = r.model.intrinsics;
@@ -1118,14 +1124,7 @@ mod tests {
         let prior = Some(PrincipalPointPrior::image_centre(640, 480, 20.0));
         let (a, b, refs) = data(&m, 0.0, 1);
         let exact = Observations::new(views(&a, &b, &refs).views, prior);
-        // The start of `exact_data_is_a_fixed_point_and_a_perturbed_start_returns_to_it`.
-        let mut start = m;
-        start.intrinsics.fx *= 1.02;
-        start.intrinsics.cy -= 5.0;
-        start.radii[0] *= 0.97;
-        start.height *= 1.03;
-        start.camera_from_target[1].translation.vector.y += 0.01;
-        let k = refine(&start, &exact).unwrap().model.intrinsics;
+        let k = refine(&perturbed(&m), &exact).unwrap().model.intrinsics;
         assert!(
             (k.cx - 310.0).abs() < 1e-4 && (k.cy - 230.0).abs() < 1e-4,
             "{k:?}"
