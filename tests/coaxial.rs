@@ -237,10 +237,10 @@ fn half_pixel_noise_monte_carlo_mostly_reaches_the_goal() {
 }
 
 /// The prior on the principal point (`scenarios/sweeps/coaxial_noise_prior.toml`,
-/// σ_pp = 20 px) at σ = 1 px, 60 seeded trials: without it 16 trials lose the features or
+/// σ_pp = 20 px) at σ = 1 px, 60 seeded trials: without it 13 trials lose the features or
 /// diverge (the goal view is 5.4° above `π₁`, and two views fix `ĉ_y` poorly: most of
-/// those trials had it 50 % off), with it 3 do, and 57 end within 20 % of the camera
-/// displacement (42 without).
+/// those trials had it 50 % off), with it none does, and 59 end within 20 % of the
+/// camera displacement (46 without).
 #[test]
 fn the_principal_point_prior_keeps_one_pixel_trials_on_their_way() {
     let count = |sw: &Sweep| {
@@ -265,15 +265,15 @@ fn the_principal_point_prior_keeps_one_pixel_trials_on_their_way() {
     let (failed, near) = count(&with);
     let (failed_plain, near_plain) = count(&without);
     assert!(
-        failed_plain >= 10,
+        failed_plain >= 8,
         "without the prior only {failed_plain} of 60 failed"
     );
     assert!(
-        failed <= 5,
+        failed <= 3,
         "{failed} of 60 failed with the prior ({failed_plain} without)"
     );
     assert!(
-        near >= 54,
+        near >= 55,
         "{near} of 60 within 20 % with the prior ({near_plain} without)"
     );
 }

@@ -36,8 +36,16 @@ use crate::twoview::PlanarOptions;
 const NP: usize = 19;
 type Params = SVector<f64, NP>;
 
-/// Iteration cap of each stage of Levenberg–Marquardt.
-pub const MAX_ITERATIONS: usize = 60;
+/// Iteration cap of each stage of Levenberg–Marquardt. Two views leave the likelihood
+/// flat along the focal length and the principal point, and a noisy refinement can creep
+/// along that valley for long: at 60 (the first cap) the Fig. 6.18 sweep lost 273 of
+/// the 1000 trials at σ = 1 px, at 200 it loses 229 (8 instead of 25 with the prior on
+/// the principal point), for 10 % more time (docs/sweeps.md).
+pub const MAX_ITERATIONS: usize = 200;
+
+/// Levenberg–Marquardt stops when a step lowers the cost by less than this fraction of
+/// it (was 1e-10: with the cap of 200 that took the sweep 30 % longer for nothing seen).
+pub const MIN_RELATIVE_GAIN: f64 = 1e-8;
 
 /// The measurements of one view: the rim points of `C₁`, `C₂` and `p_r` (pixels).
 #[derive(Debug, Clone, Copy)]
@@ -488,7 +496,7 @@ fn lm(start: &CoaxialModel, data: &Observations, free: usize) -> Option<Refineme
                     std::mem::swap(&mut r, &mut r_try);
                     cost = c;
                     lambda = (lambda * 0.1).max(1e-12);
-                    improved = gain > 1e-10;
+                    improved = gain > MIN_RELATIVE_GAIN;
                     break;
                 }
             }
