@@ -114,7 +114,7 @@ pub struct TrialResult {
     pub skew_rel_error: f64,
     pub cx_rel_error: f64,
     pub cy_rel_error: f64,
-    /// Why the run ended as it did (the run's `detail`; empty for a plain convergence).
+    /// How the run ended, in words (the run's `detail`).
     pub detail: String,
 }
 

@@ -40,7 +40,7 @@ type Params = SVector<f64, NP>;
 /// flat along the focal length and the principal point, and a noisy refinement can creep
 /// along that valley for long: at 60 (the first cap) the Fig. 6.18 sweep lost 273 of
 /// the 1000 trials at σ = 1 px, at 200 it loses 229 (8 instead of 25 with the prior on
-/// the principal point), for 10 % more time (docs/sweeps.md).
+/// the principal point), for 12 % more time (docs/sweeps.md).
 pub const MAX_ITERATIONS: usize = 200;
 
 /// Levenberg–Marquardt stops when a step lowers the cost by less than this fraction of
@@ -602,17 +602,23 @@ pub const RESTART_FOCAL_SCALES: [f64; 5] = [0.5, 2.0, 4.0, 8.0, 16.0];
 /// is tried again from other focal lengths.
 pub const RESTART_RESIDUAL_RATIO: f64 = 1.2;
 
+/// Per rim (`C₁`, `C₂` of the initial view, then of the goal view): the sum of the
+/// squared Sampson distances of its points to its own direct ellipse fit, and their
+/// number. `None` when a rim cannot be fitted.
+fn own_fits(data: &[ViewData; 2]) -> Option<[(f64, usize); 4]> {
+    let mut out = [(0.0, 0); 4];
+    for (slot, rim) in out.iter_mut().zip(data.iter().flat_map(|v| v.rims)) {
+        let c = super::conic::fit_conic_direct(rim).ok()?;
+        *slot = (rim.iter().map(|p| sampson(&c, p).powi(2)).sum(), rim.len());
+    }
+    Some(out)
+}
+
 /// RMS Sampson distance (px) of every rim point to its own rim's direct ellipse fit:
 /// the residual a model that explains the data can reach.
 fn own_fit_rms(data: &[ViewData; 2]) -> Option<f64> {
-    let (mut ss, mut n) = (0.0, 0usize);
-    for view in data {
-        for rim in view.rims {
-            let c = super::conic::fit_conic_direct(rim).ok()?;
-            ss += rim.iter().map(|p| sampson(&c, p).powi(2)).sum::<f64>();
-            n += rim.len();
-        }
-    }
+    let fits = own_fits(data)?;
+    let (ss, n) = fits.iter().fold((0.0, 0), |(s, n), f| (s + f.0, n + f.1));
     (n > 0).then(|| (ss / n as f64).sqrt())
 }
 
@@ -622,14 +628,7 @@ fn own_fit_rms(data: &[ViewData; 2]) -> Option<f64> {
 /// biased at σ = 1 px, and its RMS reached 1.4–2.9 px where the other three read
 /// 0.9–1.3 px (the shipped goal view, 5.4° above `π₁`).
 fn noise_estimate(views: &[ViewData; 2]) -> Option<f64> {
-    let mut rms = Vec::with_capacity(4);
-    for view in views {
-        for rim in view.rims {
-            let c = super::conic::fit_conic_direct(rim).ok()?;
-            let ss: f64 = rim.iter().map(|p| sampson(&c, p).powi(2)).sum();
-            rms.push((ss / rim.len().max(1) as f64).sqrt());
-        }
-    }
+    let mut rms = own_fits(views)?.map(|(ss, n)| (ss / n.max(1) as f64).sqrt());
     rms.sort_by(f64::total_cmp);
     Some(0.5 * (rms[1] + rms[2]))
 }
