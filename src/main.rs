@@ -212,6 +212,20 @@ enum TargetArg {
     Coaxial,
 }
 
+/// One noise level of a sweep, as `servocell sweep` and `sweep merge` print it.
+fn level_line(a: &servocell::sweep::LevelAggregate) -> String {
+    format!(
+        "σ = {:.2} px: {} trials ({} failed), translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %",
+        a.sigma_px,
+        a.trials,
+        a.failed,
+        a.translation_percent_mean,
+        a.translation_percent_std,
+        a.rotation_percent_mean,
+        a.rotation_percent_std
+    )
+}
+
 /// Print a line to stdout; a closed pipe (`servocell run … | head`) is not an error.
 macro_rules! say {
     ($($arg:tt)*) => {{
@@ -547,7 +561,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                     dir.context("`servocell sweep merge DIR`: give the folder of the shard files")?;
                 let agg = sweep::merge(&dir, None)?;
                 for a in &agg {
-                    say!("σ = {:.2} px: {} trials, translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %", a.sigma_px, a.trials, a.translation_percent_mean, a.translation_percent_std, a.rotation_percent_mean, a.rotation_percent_std);
+                    say!("{}", level_line(a));
                 }
                 say!("wrote {}", dir.join("trials.csv").display());
                 return Ok(ExitCode::SUCCESS);
@@ -587,7 +601,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                         format!("{}: cannot write the aggregate", dir.display())
                     })?;
                     for a in &agg {
-                        say!("σ = {:.2} px: {} trials ({} failed), translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %", a.sigma_px, a.trials, a.failed, a.translation_percent_mean, a.translation_percent_std, a.rotation_percent_mean, a.rotation_percent_std);
+                        say!("{}", level_line(a));
                     }
                     say!("wrote {}", dir.display());
                 }

@@ -425,7 +425,7 @@ fn sweep_shards_merge_into_the_unsharded_files() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps/coaxial_noise_ci.toml");
     let sweep = sweep.to_str().unwrap();
     let (whole, shards) = (tmpdir("sweep-whole"), tmpdir("sweep-shards"));
-    let o = servocell(&[
+    let unsharded = servocell(&[
         "sweep",
         sweep,
         "--trials",
@@ -433,7 +433,7 @@ fn sweep_shards_merge_into_the_unsharded_files() {
         "--out",
         whole.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(unsharded.status.success(), "{}", stderr(&unsharded));
     for k in ["0/2", "1/2"] {
         let o = servocell(&[
             "sweep",
@@ -458,8 +458,18 @@ fn sweep_shards_merge_into_the_unsharded_files() {
     let o = servocell(&["sweep", "merge", lone.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("incomplete"), "{}", stderr(&o));
-    let o = servocell(&["sweep", "merge", shards.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let merged = servocell(&["sweep", "merge", shards.to_str().unwrap()]);
+    assert!(merged.status.success(), "{}", stderr(&merged));
+    // Both print the same line per noise level.
+    let levels = |o: &Output| -> Vec<String> {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter(|l| l.starts_with("σ = "))
+            .map(str::to_owned)
+            .collect()
+    };
+    assert_eq!(levels(&merged).len(), 3);
+    assert_eq!(levels(&merged), levels(&unsharded));
     for f in ["trials.csv", "aggregate.csv", "aggregate.json"] {
         let (a, b) = (
             std::fs::read(whole.join(f)).unwrap(),
