@@ -95,9 +95,11 @@ impl Convergence {
         if self.recent.len() < self.window {
             return None;
         }
+        // RMS of the window's mean error, from the running sum (no buffer per step).
         let n = self.window as f64;
-        let mean: Vec<Vector2<f64>> = self.sum.iter().map(|s| s / n).collect();
-        let r = rms(&mean);
+        let r = (self.sum.iter().map(|s| (s / n).norm_squared()).sum::<f64>()
+            / self.sum.len().max(1) as f64)
+            .sqrt();
         (r < self.bound_px).then(|| {
             format!(
                 "image error averaged over the last {:.2} s: RMS {r:.2e} px < {:.1e} px",
