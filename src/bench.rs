@@ -10,9 +10,11 @@ use nalgebra::Isometry3;
 use serde::Serialize;
 
 use crate::geometry::{twist_exp, twist_log};
-use crate::render::{scenario_scene, scenario_settings, BackendChoice, RenderError, Renderer};
-use crate::run::{run, RunOptions, RunTiming, Status};
+use crate::outcome::{RunTiming, Status};
+use crate::render::{BackendChoice, RenderError, Renderer};
 use crate::scenario::Scenario;
+use crate::scenario::{scenario_scene, scenario_settings};
+use crate::servo::{run, RunOptions};
 use crate::vision::colour::{has_colour, mark_colour_markers, MIN_MARKER_EXCESS};
 use crate::vision::perspective::corrected_centres;
 use crate::vision::tracking::Prior;
@@ -105,7 +107,7 @@ pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> Run
             sim_time_s: out.summary.sim_time_s,
             timing: out.timing,
             repeats: repeats.max(1),
-            offline_views: if scenario.coaxial.is_some() { 2 } else { 3 },
+            offline_views: crate::servo::front_end(scenario, options).views().len(),
         };
         if best
             .as_ref()

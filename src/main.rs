@@ -6,15 +6,15 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
-use servocell::offline::prepare;
-use servocell::record::{record_run, write_frames, write_plan, OutputOptions};
+use servocell::outcome::Status;
+use servocell::record::write_frames;
 use servocell::render::world::{add_camera, observer};
-use servocell::render::{
-    bench::bench_render, scenario_scene, scenario_settings, BackendChoice, Renderer,
-};
-use servocell::run::{acquisition_sensor, RunOptions, Status};
+use servocell::render::{bench::bench_render, BackendChoice, Renderer};
 use servocell::scenario::Scenario;
+use servocell::scenario::{scenario_scene, scenario_settings};
 use servocell::sensing::SensingKind;
+use servocell::servo::RunOptions;
+use servocell::session::{record_run, OutputOptions};
 use servocell::vision::detection::{detect_image, TargetKind};
 
 #[derive(Parser)]
@@ -347,6 +347,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                 &RunOptions {
                     no_plan,
                     backend: backend.map(Into::into),
+                    keep_trace: true,
                 },
                 &outputs,
             )?;
@@ -536,8 +537,8 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             } => {
                 let s = load(&scenario, sensing)?;
                 let options = RunOptions {
-                    no_plan: false,
                     backend: backend.map(Into::into),
+                    ..RunOptions::default()
                 };
                 let b = servocell::bench::bench_run(&s, &options, repeat);
                 if json {
@@ -610,33 +611,9 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
         }
         Command::Plan { scenario, out } => {
             let s = load(&scenario, None)?;
-            anyhow::ensure!(
-                s.coaxial.is_none(),
-                "{}: `servocell plan` handles planar targets only in this build; `servocell run` plans and runs coaxial targets (the plan is in summary.json)",
-                scenario.display()
-            );
-            let mut sensor = acquisition_sensor(&s);
-            let task = prepare(&s, &mut sensor, true)
-                .with_context(|| format!("{}: off-line stage failed", scenario.display()))?;
-            let choice = task.plan.as_ref().expect("planning requested");
-            write_plan(
-                &out,
-                &task,
-                choice,
-                &s.camera,
-                s.planner().variant.to_string(),
-            )
-            .with_context(|| format!("{}: cannot write the plan", out.display()))?;
-            let c = choice.chosen();
-            say!(
-                "{}: variant {} (min margin {:.1} px, {}) — wrote {}",
-                s.name,
-                c.variant.name(),
-                c.min_margin_px,
-                if c.feasible { "feasible" } else { "INFEASIBLE" },
-                out.display()
-            );
-            say!("{}", choice.reason);
+            let line = servocell::servo::plan(&s, &RunOptions::default(), &out)
+                .with_context(|| format!("{}: no plan", scenario.display()))?;
+            say!("{}: {line} — wrote {}", s.name, out.display());
             Ok(ExitCode::SUCCESS)
         }
     }
@@ -647,7 +624,7 @@ fn render_frames(
     s: &Scenario,
     backend: Option<BackendArg>,
     dir: &Path,
-    trace: &[servocell::record::StepRecord],
+    trace: &[servocell::outcome::StepRecord],
 ) -> Result<(usize, servocell::render::RenderInfo)> {
     let settings = scenario_settings(s, backend.map(Into::into))?;
     let mut renderer = Renderer::new(&s.camera, &settings)?;

@@ -9,27 +9,23 @@
 //!   world → base → links → flange → camera ([`FrameLink`]);
 //! - a vision pipeline passes the ellipses it fitted ([`ImageEllipse`]).
 
-use image::{GrayImage, RgbImage};
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector2};
 
-use crate::offline::OfflineTask;
-use crate::record::foxglove::SceneEntity;
-use crate::record::{StepRecord, Summary};
+use crate::foxglove::SceneEntity;
+use crate::outcome::{StepRecord, Summary};
+pub use crate::platform::{FrameLink, JointStates, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME};
 use crate::scenario::Scenario;
-
-/// Name of the world frame (robot base frame W of `DESIGN.md`).
-pub const WORLD_FRAME: &str = "world";
-/// Name of the target frame T.
-pub const TARGET_FRAME: &str = "target";
-/// Name of the camera's optical frame (OpenCV convention: x right, y down, z forward).
-pub const CAMERA_FRAME: &str = "camera_optical";
+pub use crate::sensing::{CameraImage, ImageEllipse};
 
 /// What a run is about, given to observers before the first step.
 #[derive(Debug, Clone)]
 pub struct RunContext<'a> {
     pub scenario: &'a Scenario,
-    /// The off-line stage; `None` when it failed (the run then has no step).
-    pub offline: Option<&'a OfflineTask>,
+    /// The plan; `None` without planning or when the off-line stage failed.
+    pub plan: Option<&'a dyn PlannedPaths>,
+    /// The pixels of the off-line initial and goal views; `None` when the off-line stage
+    /// failed (the run then has no step).
+    pub views: Option<[&'a [Vector2<f64>]; 2]>,
     /// Control period (s).
     pub dt: f64,
     /// Pose of the target in the world frame (identity for the free camera, whose
@@ -39,71 +35,28 @@ pub struct RunContext<'a> {
     pub scene: Vec<SceneEntity>,
 }
 
-/// A camera image of one step, as rendered.
-#[derive(Debug, Clone, Copy)]
-pub enum CameraImage<'a> {
-    Gray(&'a GrayImage),
-    Rgb(&'a RgbImage),
+/// The plan of a run as the recorders draw it: the planned image paths and the
+/// planned camera path.
+pub trait PlannedPaths {
+    /// The planned duration `t_f` (s).
+    fn duration(&self) -> f64;
+    /// Number of planned features.
+    fn point_count(&self) -> usize;
+    /// The planned pixels `p_d(t)` of every feature (the controller's camera model).
+    fn pixels(&self, t: f64) -> Vec<Vector2<f64>>;
+    /// The planned camera at `s ∈ [0, 1]` in the target frame, its scaled path drawn at
+    /// the true `d_i` (thesis Figs. 6.2, 6.73).
+    fn target_from_planned_camera(&self, s: f64) -> Isometry3<f64>;
 }
 
-impl CameraImage<'_> {
-    pub fn dimensions(&self) -> (u32, u32) {
-        match self {
-            CameraImage::Gray(i) => i.dimensions(),
-            CameraImage::Rgb(i) => i.dimensions(),
-        }
-    }
-
-    /// As an RGB image (copied).
-    pub fn to_rgb(&self) -> RgbImage {
-        match self {
-            CameraImage::Gray(i) => image::DynamicImage::ImageLuma8((*i).clone()).to_rgb8(),
-            CameraImage::Rgb(i) => (*i).clone(),
-        }
-    }
-}
-
-/// Joint states of a robot at one step (radians, rad, N·m; one entry per joint).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct JointStates {
-    pub names: Vec<String>,
-    pub position: Vec<f64>,
-    /// Position references sent to the joint controllers.
-    pub reference: Vec<f64>,
-    pub torque: Vec<f64>,
-}
-
-/// One link of the frame chain: the pose of `child` in `parent`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FrameLink {
-    pub parent: String,
-    pub child: String,
-    pub parent_from_child: Isometry3<f64>,
-}
-
-/// An ellipse fitted in the image (pixels; `angle_rad` of the first semi-axis from the
-/// image u axis, towards v).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ImageEllipse {
-    pub center: [f64; 2],
-    pub semi_axes: [f64; 2],
-    pub angle_rad: f64,
-}
-
-impl ImageEllipse {
-    /// `n` points on the ellipse.
-    pub fn outline(&self, n: usize) -> Vec<[f64; 2]> {
-        let (c, s) = (self.angle_rad.cos(), self.angle_rad.sin());
-        (0..n)
-            .map(|i| {
-                let a = std::f64::consts::TAU * i as f64 / n as f64;
-                let (x, y) = (self.semi_axes[0] * a.cos(), self.semi_axes[1] * a.sin());
-                [
-                    self.center[0] + c * x - s * y,
-                    self.center[1] + s * x + c * y,
-                ]
-            })
-            .collect()
+impl std::fmt::Debug for dyn PlannedPaths + '_ {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "PlannedPaths({} features, {} s)",
+            self.point_count(),
+            self.duration()
+        )
     }
 }
 
@@ -128,6 +81,11 @@ pub trait RunObserver {
     /// Whether `on_step` uses the [`StepExtras`] (the loop skips gathering the frame
     /// chain, joint states and ellipses every step when no observer does).
     fn wants_extras(&self) -> bool {
+        true
+    }
+    /// Whether `on_step` is wanted at all (the loop skips building the step records
+    /// when nobody reads them and the run keeps no trace).
+    fn wants_steps(&self) -> bool {
         true
     }
     /// Once, with the summary.
@@ -165,6 +123,9 @@ impl RunObserver for () {
     fn wants_extras(&self) -> bool {
         false
     }
+    fn wants_steps(&self) -> bool {
+        false
+    }
 }
 
 /// Several observers, called in order.
@@ -187,25 +148,7 @@ impl RunObserver for Vec<&mut dyn RunObserver> {
     fn wants_extras(&self) -> bool {
         self.iter().any(|o| o.wants_extras())
     }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ellipse_outline_lies_on_the_rotated_ellipse() {
-        let e = ImageEllipse {
-            center: [100.0, 50.0],
-            semi_axes: [20.0, 5.0],
-            angle_rad: 0.5,
-        };
-        for p in e.outline(17) {
-            let (dx, dy) = (p[0] - 100.0, p[1] - 50.0);
-            let (c, s) = (0.5f64.cos(), 0.5f64.sin());
-            let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
-            let r = (x / 20.0).powi(2) + (y / 5.0).powi(2);
-            assert!((r - 1.0).abs() < 1e-12, "{r}");
-        }
+    fn wants_steps(&self) -> bool {
+        self.iter().any(|o| o.wants_steps())
     }
 }

@@ -5,7 +5,7 @@
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::observe::{RunContext, RunObserver, StepExtras};
-use crate::record::{StepRecord, Summary};
+use crate::outcome::{StepRecord, Summary};
 
 fn target(quiet: bool) -> ProgressDrawTarget {
     if quiet {

@@ -25,10 +25,10 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::coaxial::refine::PrincipalPointPrior;
-use crate::coaxial::servo::{run_coaxial, CoaxialTask};
-use crate::run::stream_seed;
-use crate::scenario::Scenario;
+use crate::outcome::stream_seed;
+use crate::scenario::{Scenario, SelfCalibrationSpec};
+use crate::sensing::SensingKind;
+use crate::servo::{run, RunOptions};
 
 /// Which measurements the swept σ applies to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
@@ -65,7 +65,8 @@ pub struct SweepFile {
 pub struct Sweep {
     pub source: PathBuf,
     pub file: SweepFile,
-    pub base: CoaxialTask,
+    /// The base scenario, with the sweep file's overrides.
+    pub base: Scenario,
 }
 
 /// A `K/N` shard: this process runs the trials whose index `i` has `i mod N = K`
@@ -185,24 +186,23 @@ impl Sweep {
         }
         let scenario_path = path.parent().unwrap_or(Path::new(".")).join(&file.scenario);
         let sc = Scenario::load(&scenario_path)?;
-        let mut base = CoaxialTask::from_scenario(&sc, false).ok_or_else(|| {
-            bad(format!(
+        let mut base = sc;
+        if base.coaxial.is_none() {
+            return Err(bad(format!(
                 "field `scenario`: {} is not a coaxial-target scenario (this build sweeps coaxial targets only)",
                 scenario_path.display()
-            ))
-        })?;
-        if base.rendering.is_some() {
+            )));
+        }
+        if base.sensing().kind == SensingKind::Rendered {
             return Err(bad(format!(
                 "field `scenario`: {} has `sensing.kind = \"rendered\"`; the sweep draws the pixel noise of projected views (σ is its variable): use a projected scenario",
                 scenario_path.display()
             )));
         }
         if let Some(sigma) = file.principal_point_prior_px {
-            base.principal_point_prior = Some(PrincipalPointPrior::image_centre(
-                base.camera.width,
-                base.camera.height,
-                sigma,
-            ));
+            base.file.self_calibration = Some(SelfCalibrationSpec {
+                principal_point_prior_px: Some(sigma),
+            });
         }
         Ok(Self {
             source: path.to_owned(),
@@ -220,27 +220,32 @@ impl Sweep {
         self.len() == 0
     }
 
-    /// The task of trial `index`.
-    pub fn task(&self, index: usize) -> (f64, usize, CoaxialTask) {
+    /// The scenario of trial `index`: the base with the trial's seed and the level's
+    /// noise; with the level σ and the trial's number within its level.
+    pub fn trial_scenario(&self, index: usize) -> (f64, usize, Scenario) {
         let level = index / self.file.trials;
         let trial = index % self.file.trials;
         let sigma = self.file.sigmas_px[level];
-        let mut task = self.base.clone();
-        task.seed = stream_seed(self.file.seed, index as u64);
+        let mut sc = self.base.clone();
+        sc.file.seed = stream_seed(self.file.seed, index as u64);
         let (off, on) = match self.file.noise {
             NoiseTarget::Both => (sigma, sigma),
             NoiseTarget::Offline => (sigma, 0.0),
             NoiseTarget::Online => (0.0, sigma),
         };
-        task.offline_noise_px = off;
-        task.online_noise_px = on;
-        (sigma, trial, task)
+        sc.file.sensing.offline_pixel_noise_px = Some(off);
+        sc.file.sensing.pixel_noise_px = on;
+        (sigma, trial, sc)
     }
 
     /// Run trial `index`.
     pub fn run_trial(&self, index: usize) -> TrialResult {
-        let (sigma, trial, task) = self.task(index);
-        let r = run_coaxial(&task, false);
+        let (sigma, trial, sc) = self.trial_scenario(index);
+        let options = RunOptions {
+            keep_trace: false,
+            ..RunOptions::default()
+        };
+        let r = run(&sc, &options).summary;
         let (tp, rp, ke) = match &r.coaxial {
             Some(c) => (
                 c.translation_error_percent,
@@ -253,7 +258,7 @@ impl Sweep {
             index,
             sigma_px: sigma,
             trial,
-            seed: task.seed,
+            seed: sc.file.seed,
             status: r.status.name().to_owned(),
             translation_error_mm: r.final_error.translation_norm_mm,
             rotation_error_deg: r.final_error.rotation_angle_deg,
@@ -264,7 +269,7 @@ impl Sweep {
             skew_rel_error: ke[2],
             cx_rel_error: ke[3],
             cy_rel_error: ke[4],
-            detail: r.detail,
+            detail: r.status_detail,
         }
     }
 

@@ -123,6 +123,51 @@ fn plan_writes_trajectories_and_fov_report() {
     assert!((last[1] - 1.0).abs() < 1e-12, "s(t_f) = 1");
 }
 
+/// `servocell plan` on a solid of revolution: the quadrangle's planned trajectories start
+/// at the initial view's quadrangle and end at the goal's, the helix path ends at the
+/// goal pose (scaled), and fov.json reports the margin and the singular planes.
+#[test]
+fn plan_writes_the_coaxial_helix_and_its_fov_report() {
+    let dir = tmpdir("plan-coaxial");
+    let o = servocell(&[
+        "plan",
+        scenario("coaxial_axis_target.toml").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fov: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fov.json")).unwrap()).unwrap();
+    assert_eq!(fov["chosen"], "coaxial_helix_target");
+    assert!(fov["min_margin_px"].as_f64().unwrap() > fov["required_margin_px"].as_f64().unwrap());
+    assert_eq!(fov["feasible"], true);
+    assert!(fov["singular_planes"].is_object(), "{fov}");
+    let traj = std::fs::read_to_string(dir.join("trajectories.csv")).unwrap();
+    assert_eq!(traj.lines().count(), 1 + 601 * 4);
+    let rows: Vec<Vec<f64>> = traj
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    // x_d(t_f) is the goal quadrangle the loop servos to: s = 1, ẋ_d = 0.
+    for r in &rows[rows.len() - 4..] {
+        assert!((r[1] - 1.0).abs() < 1e-12);
+        assert!(r[7].abs() < 1e-9 && r[8].abs() < 1e-9, "{r:?}");
+    }
+    let path = std::fs::read_to_string(dir.join("camera_path.csv")).unwrap();
+    let first: Vec<f64> = path
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|c| c.parse().unwrap())
+        .collect();
+    assert!(
+        first[2..5].iter().all(|x| x.abs() < 1e-12),
+        "starts at C_i: {first:?}"
+    );
+}
+
 #[test]
 fn validate_accepts_shipped_scenarios() {
     for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")).unwrap()

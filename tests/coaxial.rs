@@ -4,8 +4,9 @@
 
 use std::path::Path;
 
-use servocell::run::{run, RunOptions, RunOutput, Status};
+use servocell::outcome::Status;
 use servocell::scenario::Scenario;
+use servocell::servo::{run, RunOptions, RunOutput};
 use servocell::sweep::{aggregate, NoiseTarget, Shard, Sweep, TrialResult};
 
 fn root() -> &'static Path {
@@ -256,12 +257,17 @@ fn the_principal_point_prior_keeps_one_pixel_trials_on_their_way() {
         (failed, near)
     };
     let mut with = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_prior.toml")).unwrap();
-    assert!(with.base.principal_point_prior.is_some());
+    assert!(with
+        .base
+        .file
+        .self_calibration
+        .as_ref()
+        .is_some_and(|c| c.principal_point_prior_px.is_some()));
     with.file.sigmas_px = vec![1.0];
     with.file.trials = 60;
     with.file.seed = 11;
     let mut without = with.clone();
-    without.base.principal_point_prior = None;
+    without.base.file.self_calibration = None;
     let (failed, near) = count(&with);
     let (failed_plain, near_plain) = count(&without);
     assert!(

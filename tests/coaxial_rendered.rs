@@ -8,9 +8,11 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use servocell::coaxial::project_circle;
-use servocell::render::{scenario_scene, scenario_settings, Renderer};
-use servocell::run::{run, RunOptions, Status};
+use servocell::outcome::Status;
+use servocell::render::Renderer;
 use servocell::scenario::Scenario;
+use servocell::scenario::{scenario_scene, scenario_settings};
+use servocell::servo::{run, RunOptions};
 use servocell::vision::coaxial_rims::CoaxialRimDetector;
 use servocell::vision::ellipse::Conic;
 
@@ -119,7 +121,7 @@ fn shipped_scene() -> Option<(Scenario, Renderer, servocell::render::GpuScene)> 
 /// Run a rendered coaxial scenario (`None` without a graphics adapter, when allowed),
 /// `K̂` within `k_bound` (relative) in every parameter:
 /// it converges, names its adapter, and `K̂` is within 2 % in every parameter.
-fn run_rendered(name: &str, k_bound: f64) -> Option<servocell::run::RunOutput> {
+fn run_rendered(name: &str, k_bound: f64) -> Option<servocell::servo::RunOutput> {
     let s = scenario(name);
     renderer(&s)?;
     let out = run(&s, &RunOptions::default());
@@ -303,21 +305,23 @@ fn the_reference_point_is_found_in_random_views() {
 /// ended in `reconstruction_failed`.
 #[test]
 fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
-    use servocell::coaxial::servo::{run_coaxial, CoaxialTask};
-
     let s = scenario("coaxial_rendered.toml");
     if renderer(&s).is_none() {
         return;
     }
-    let base = CoaxialTask::from_scenario(&s, true).unwrap();
+    let options = RunOptions {
+        no_plan: true,
+        keep_trace: false,
+        ..RunOptions::default()
+    };
     let (mut within_1, mut within_5, mut calibrated, mut worst_focal) = (0, 0, 0, 0.0f64);
     for (trial, [initial, goal]) in random_view_pairs().into_iter().enumerate() {
-        let mut t = base.clone();
+        let mut t = s.clone();
         t.target_from_initial = initial;
         t.target_from_goal = goal;
         // The off-line stage only: one control step.
-        t.stop.max_time_s = 0.02;
-        let r = run_coaxial(&t, false);
+        t.file.stop.max_time_s = 0.02;
+        let r = run(&t, &options).summary;
         match &r.coaxial {
             Some(c) => {
                 let e = c.k_relative_error;
@@ -331,7 +335,7 @@ fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
                     within_1 += 1;
                 }
             }
-            None => eprintln!("pair {trial:2}: {:?} {}", r.status, r.detail),
+            None => eprintln!("pair {trial:2}: {:?} {}", r.status, r.status_detail),
         }
     }
     eprintln!(

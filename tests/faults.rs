@@ -4,10 +4,11 @@
 
 use std::path::Path;
 
-use servocell::record::{record_run, OutputOptions};
-use servocell::run::{RunOptions, Status};
+use servocell::outcome::Status;
 use servocell::scenario::Scenario;
 use servocell::sensing::{LossReason, SensingKind};
+use servocell::servo::RunOptions;
+use servocell::session::{record_run, OutputOptions};
 
 /// sim1 with a 0.3 m sphere sweeping across the target's front between t = 2 s and 6 s.
 fn sim1_with_occluder(sensing: SensingKind) -> Scenario {

@@ -5,14 +5,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
+use servocell::foxglove::{base64_decode, nanos};
 use servocell::observe::{RunContext, RunObserver, StepExtras};
-use servocell::record::foxglove::{base64_decode, nanos};
+use servocell::outcome::Status;
 use servocell::record::mcap_recorder::topics;
-use servocell::record::{
-    record_run, write_monte_carlo_plot, McapRecorder, MonteCarloPoint, OutputOptions, RunFiles,
-};
-use servocell::run::{run, RunOptions, RunOutput, Status};
+use servocell::record::{write_monte_carlo_plot, McapRecorder, MonteCarloPoint};
 use servocell::scenario::Scenario;
+use servocell::servo::{run, RunOptions, RunOutput};
+use servocell::session::{record_run, OutputOptions, RunFiles};
 
 fn scenario_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -368,13 +368,53 @@ fn a_failed_offline_stage_still_gives_a_readable_mcap_and_plots() {
     );
     let (output, files, dir) = record(&s, "offline", false);
     assert_ne!(output.summary.status, Status::Converged);
-    assert!(output.offline.is_none(), "{:?}", output.summary.status);
+    assert!(output.reference.is_none(), "{:?}", output.summary.status);
     {
         let log = read_mcap(&files.mcap.unwrap().0);
         assert_eq!(log[topics::SCENE].messages.len(), 1);
         assert!(!log.contains_key(topics::TWIST) || log[topics::TWIST].messages.is_empty());
     }
     assert!(dir.join("plots/image_trajectories.svg").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A coaxial run gives the recorders its plan: the MCAP has the planned camera path,
+/// ending at the goal pose, and the planned quadrangle paths among the annotations.
+#[test]
+fn a_coaxial_run_records_its_planned_paths() {
+    use servocell::record::mcap_recorder::ANNOTATION_PATH_SAMPLES;
+    let s = Scenario::load(&scenario_path("coaxial_axis_target.toml")).unwrap();
+    let (output, files, dir) = record(&s, "coaxial-plan", false);
+    assert_eq!(output.summary.status, Status::Converged);
+    assert!(output.reference.as_ref().is_some_and(|r| r.is_planned()));
+    let log = read_mcap(&files.mcap.unwrap().0);
+    assert_eq!(log[topics::PLANNED_PATH].messages.len(), 1);
+    let planned = log[topics::PLANNED_PATH].messages[0]["poses"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let start = &planned[0]["position"];
+    let end = &planned.last().unwrap()["position"];
+    let initial = s.target_from_initial.translation.vector;
+    let goal = s.target_from_goal.translation.vector;
+    for (i, k) in ["x", "y", "z"].iter().enumerate() {
+        assert!((start[k].as_f64().unwrap() - initial[i]).abs() < 1e-9);
+        // The plan is built with the self-calibrated K̂ and the reference plane's true
+        // distance: it ends at the goal within the calibration's error.
+        assert!(
+            (end[k].as_f64().unwrap() - goal[i]).abs() < 5e-3,
+            "planned end {end} vs goal {goal}"
+        );
+    }
+    // One polyline of the planned image path per quadrangle vertex.
+    let annotations = &log[topics::ANNOTATIONS].messages[0];
+    let paths = annotations["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["points"].as_array().unwrap().len() == ANNOTATION_PATH_SAMPLES)
+        .count();
+    assert_eq!(paths, 4, "{annotations}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -388,7 +428,8 @@ fn dropping_the_recorder_mid_run_finalizes_the_file() {
         let mut rec = McapRecorder::create(&path).unwrap();
         rec.on_start(&RunContext {
             scenario: &s,
-            offline: output.offline.as_ref(),
+            plan: output.reference.as_ref().and_then(|r| r.planned_paths()),
+            views: None,
             dt: 1.0 / 60.0,
             world_from_target: nalgebra::Isometry3::identity(),
             scene: Vec::new(),

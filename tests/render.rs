@@ -500,11 +500,11 @@ fn coaxial_scenarios_render_their_solid_of_revolution() {
         .join("coaxial_rendered.toml");
     let s = servocell::scenario::Scenario::load(&path).unwrap();
     let target = s.coaxial.expect("a coaxial scenario");
-    let settings = servocell::render::scenario_settings(&s, None).unwrap();
+    let settings = servocell::scenario::scenario_settings(&s, None).unwrap();
     let Some(mut r) = renderer(&s.camera, settings) else {
         return;
     };
-    let scene = r.upload(&servocell::render::scenario_scene(&s)).unwrap();
+    let scene = r.upload(&servocell::scenario::scenario_scene(&s)).unwrap();
     let pose = s.target_from_initial;
     let img = r.render_rgb(&scene, &pose).unwrap().clone();
     let camera_from_target = pose.inverse();

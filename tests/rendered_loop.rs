@@ -4,9 +4,10 @@
 
 use std::path::Path;
 
-use servocell::run::{run, RunOptions, RunOutput, Status};
+use servocell::outcome::Status;
 use servocell::scenario::Scenario;
 use servocell::sensing::{LossReason, SensingKind};
+use servocell::servo::{run, RunOptions, RunOutput};
 
 fn scenario_text(name: &str) -> (String, std::path::PathBuf) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -108,7 +109,7 @@ struct ImageWatcher {
 impl servocell::observe::RunObserver for ImageWatcher {
     fn on_step(
         &mut self,
-        _step: &servocell::record::StepRecord,
+        _step: &servocell::outcome::StepRecord,
         extras: &servocell::observe::StepExtras<'_>,
     ) {
         self.steps += 1;
@@ -126,7 +127,7 @@ fn region_readout_measures_as_whole_frames() {
     let s = rendered(&text, &path);
     let regions = run(&s, &RunOptions::default());
     let mut watcher = ImageWatcher::default();
-    let whole = servocell::run::run_observed(&s, &RunOptions::default(), &mut watcher);
+    let whole = servocell::servo::run_observed(&s, &RunOptions::default(), &mut watcher);
     assert_eq!(
         watcher.images, watcher.steps,
         "every step has its whole image"

@@ -4,8 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use servocell::run::{run, RunOptions, Status};
+use servocell::outcome::Status;
 use servocell::scenario::Scenario;
+use servocell::servo::{run, RunOptions};
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"))

@@ -3,8 +3,9 @@
 
 use std::path::Path;
 
-use servocell::run::{run, RunOptions, RunOutput, Status};
+use servocell::outcome::Status;
 use servocell::scenario::Scenario;
+use servocell::servo::{run, RunOptions, RunOutput};
 
 fn load(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -113,7 +114,7 @@ fn rotation_of_180_degrees_about_the_optical_axis() {
     let last = plain.trace.last().expect("at least one step");
     if sum.status != Status::FeaturesLost {
         // The run stopped where it measured last: the summary's error is that pose's.
-        let err = servocell::run::final_error(
+        let err = servocell::outcome::final_error(
             &s.target_from_goal,
             &last.target_from_camera,
             s.goal_euler,

@@ -9,9 +9,9 @@
 //! - [`refine`]: maximum-likelihood refinement of `K`, shape and poses from both views;
 //! - [`sensor`]: the projected measurement of the rims (points, noise, fit);
 //! - [`rendered`]: the rendered measurement (the renderer's views, the vision's rims);
-//! - [`servo`]: the free-camera loop on the quadrangle vertices (§5.1.3.1, (5.8)–(5.11)).
 //!
-//! The planner of §5.1.3.2 is [`crate::planning::coaxial_helix`].
+//! The planner of §5.1.3.2 is [`crate::planning::coaxial_helix`]; the loop's front-end
+//! (§5.1.3.1, (5.8)–(5.11)) is [`crate::feature::coaxial`].
 
 pub mod calibration;
 pub mod conic;
@@ -20,7 +20,6 @@ pub mod reconstruction;
 pub mod refine;
 pub mod rendered;
 pub mod sensor;
-pub mod servo;
 pub mod target;
 
 pub use calibration::{

@@ -72,7 +72,7 @@ pub struct PrincipalPointPrior {
 
 impl PrincipalPointPrior {
     /// The prior centred on the centre of a `width × height` image (pixel centres at
-    /// integer coordinates, DESIGN.md).
+    /// integer coordinates, ARCHITECTURE.md).
     pub fn image_centre(width: u32, height: u32, sigma_px: f64) -> Self {
         Self {
             centre: Vector2::new(0.5 * (width as f64 - 1.0), 0.5 * (height as f64 - 1.0)),

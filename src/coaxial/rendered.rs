@@ -1,5 +1,5 @@
 //! Rendered sensing of a coaxial target: each view is drawn by the renderer
-//! ([`crate::render::coaxial_lathe`]: the dark disc on the lid, the dark strip above
+//! ([`crate::scenario::coaxial_lathe`]: the dark disc on the lid, the dark strip above
 //! the base, the reference stripe) and measured from its pixels by
 //! [`crate::vision::coaxial_rims`] (its ellipses are direct fits of the edge points,
 //! weighted towards the arcs' ends so that they follow the motion smoothly); the edge
@@ -78,7 +78,7 @@ impl CoaxialSensing for RenderedCoaxialSensor {
         let image = self
             .renderer
             .render(&self.scene, target_from_camera)
-            .map_err(|e| CoaxialLost::Image(e.to_string()))?;
+            .map_err(|e| CoaxialLost::Render(e.to_string()))?;
         let rendered = Instant::now();
         self.busy.render_s += (rendered - started).as_secs_f64();
         self.busy.frames += 1;

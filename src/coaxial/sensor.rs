@@ -32,8 +32,12 @@ pub enum CoaxialLost {
     Reference,
     #[error("rim {rim}: ellipse fit failed: {reason}")]
     Fit { rim: usize, reason: String },
+    /// The rims or the reference point were not found in the rendered image.
     #[error("rendered view: {0}")]
     Image(String),
+    /// The camera image could not be rendered.
+    #[error("rendering the camera image failed: {0}")]
+    Render(String),
 }
 
 /// A sensor of a coaxial target: the ellipses and `p_r` of the view from a pose.

@@ -14,7 +14,34 @@ use std::collections::VecDeque;
 
 use nalgebra::Vector2;
 
-use crate::scenario::file::StopSpec;
+use serde::{Deserialize, Serialize};
+
+/// `[stop]`: when a run ends.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StopSpec {
+    /// The run ends as `timeout` at this simulated time (s).
+    pub max_time_s: f64,
+    /// Converged when, after the planned duration, the RMS image error stays below this
+    /// (pixels) ...
+    pub image_rms_px: f64,
+    /// ... for this long (s).
+    pub settle_s: f64,
+    /// Test the RMS of the error averaged over those `settle_s` instead of the
+    /// instantaneous RMS at every step (`control::convergence`): for noisy sensing.
+    pub mean_over_settle: bool,
+}
+
+impl Default for StopSpec {
+    fn default() -> Self {
+        Self {
+            max_time_s: 40.0,
+            image_rms_px: 1e-4,
+            settle_s: 0.5,
+            mean_over_settle: false,
+        }
+    }
+}
 
 /// The convergence test of one run (see the module documentation).
 #[derive(Debug, Clone)]

@@ -6,7 +6,7 @@ pub mod depth;
 pub mod ibvs;
 pub mod interaction;
 
-pub use convergence::Convergence;
+pub use convergence::{Convergence, StopSpec};
 pub use depth::{DepthEstimator, DepthSettings};
 pub use ibvs::{ControlError, IbvsLaw};
 pub use interaction::{point_interaction, stacked_interaction};

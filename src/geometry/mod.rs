@@ -1,7 +1,7 @@
 //! Geometry shared by every stage: rigid motions, Euler conventions, the camera model
 //! with its lens distortion, real eigenpairs of general 3×3 matrices.
 //!
-//! Frames follow `DESIGN.md`: camera frames use the OpenCV optical convention
+//! Frames follow ARCHITECTURE.md ("Frames and naming"): camera frames use the OpenCV optical convention
 //! (x right, y down, z forward); poses are `Isometry3<f64>` named `a_from_b`.
 
 pub mod camera;

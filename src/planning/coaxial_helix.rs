@@ -234,6 +234,10 @@ impl HomographyPath for CoaxialPath {
         dr.transpose() * (Matrix3::identity() - self.helix.at(s) * self.normal.transpose())
             - r.transpose() * self.helix.derivative(s) * self.normal.transpose()
     }
+
+    fn scaled_pose(&self, s: f64) -> Isometry3<f64> {
+        CoaxialPath::scaled_pose(self, s)
+    }
 }
 
 /// The planned camera centre against the singular planes of Fig. 5.5: `π_r` (the

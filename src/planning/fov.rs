@@ -6,8 +6,8 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
 
 use super::{
-    HelixParameters, HelixVariant, ImagePlan, PlanningError, QuinticTimeLaw, ReferencePath,
-    ThesisRule, VariantChoice,
+    HelixParameters, HelixVariant, HomographyPath, ImagePlan, PlanningError, QuinticTimeLaw,
+    ReferencePath, ThesisRule, VariantChoice,
 };
 use crate::geometry::{homogeneous, Camera};
 
@@ -52,26 +52,48 @@ pub struct FovReport {
     pub helix: HelixParameters,
 }
 
-/// Predict where the planned points go: sample `t` uniformly over `[0, t_f]` (`samples`
-/// times, at least 2), project each planned point with `camera.normalized_to_pixel`
-/// (through the lens distortion when there is one) and record the smallest border margin.
-/// A point with depth ratio ≤ 0 is behind the planned camera: the plan is infeasible and
-/// its margin is [`BEHIND_CAMERA_MARGIN_PX`]. With no points the margin is `+∞`.
-pub fn predict_fov(plan: &ImagePlan, camera: &Camera, samples: usize, margin_px: f64) -> FovReport {
+/// The smallest border margin of a plan's image trajectories: where and when it is
+/// reached, and the smallest depth ratio `Z_d / Z_i`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedMargin {
+    /// Minimum over time samples and points of `camera.border_margin(pixel)` (positive
+    /// inside the image); [`BEHIND_CAMERA_MARGIN_PX`] if a point goes behind the camera.
+    pub min_margin_px: f64,
+    /// Index of the point reaching the minimum margin.
+    pub worst_point: usize,
+    /// Time (s from the start of the plan) of the minimum margin.
+    pub worst_time_s: f64,
+    /// Minimum over samples and points of `Z_d / Z_i`; ≤ 0 means behind the camera.
+    pub min_depth_ratio: f64,
+}
+
+/// Sample `t` uniformly over `[0, t_f]` (`samples` times, at least 2), project each
+/// planned point with `camera.normalized_to_pixel` (through the lens distortion when
+/// there is one) and find the smallest border margin. A point with depth ratio ≤ 0 is
+/// behind the planned camera: its margin is [`BEHIND_CAMERA_MARGIN_PX`]. With no points
+/// the margin is `+∞`. Any path of the features' plane: the §4.3 helix or the §5.1.3.2
+/// coaxial helix.
+pub fn planned_margin<P: HomographyPath>(
+    plan: &ImagePlan<P>,
+    camera: &Camera,
+    samples: usize,
+) -> PlannedMargin {
     let samples = samples.max(2);
     let tf = plan.duration();
-    let mut min_margin = f64::INFINITY;
-    let mut worst_point = 0;
-    let mut worst_time = 0.0;
-    let mut min_depth = f64::INFINITY;
+    let mut m = PlannedMargin {
+        min_margin_px: f64::INFINITY,
+        worst_point: 0,
+        worst_time_s: 0.0,
+        min_depth_ratio: f64::INFINITY,
+    };
     for k in 0..samples {
         let t = tf * k as f64 / (samples - 1) as f64;
         let depths = plan.depth_ratios(t);
         let features = plan.features(t);
-        for (j, (depth, m)) in depths.iter().zip(&features).enumerate() {
-            min_depth = min_depth.min(*depth);
+        for (j, (depth, p)) in depths.iter().zip(&features).enumerate() {
+            m.min_depth_ratio = m.min_depth_ratio.min(*depth);
             let margin = if *depth > 0.0 {
-                camera.border_margin(camera.normalized_to_pixel(*m))
+                camera.border_margin(camera.normalized_to_pixel(*p))
             } else {
                 BEHIND_CAMERA_MARGIN_PX
             };
@@ -80,23 +102,31 @@ pub fn predict_fov(plan: &ImagePlan, camera: &Camera, samples: usize, margin_px:
             } else {
                 margin
             };
-            if margin < min_margin {
-                min_margin = margin;
-                worst_point = j;
-                worst_time = t;
+            if margin < m.min_margin_px {
+                m.min_margin_px = margin;
+                m.worst_point = j;
+                m.worst_time_s = t;
             }
         }
     }
+    m
+}
+
+/// Predict where the planned points of a §4.3 helix variant go ([`planned_margin`]);
+/// feasible when every point stays in front of the camera and `margin_px` inside the
+/// image.
+pub fn predict_fov(plan: &ImagePlan, camera: &Camera, samples: usize, margin_px: f64) -> FovReport {
+    let m = planned_margin(plan, camera, samples);
     FovReport {
         variant: plan.path.variant(),
-        min_margin_px: min_margin,
-        worst_point,
-        worst_time_s: worst_time,
-        min_depth_ratio: min_depth,
-        feasible: min_depth > 0.0 && min_margin >= margin_px,
+        min_margin_px: m.min_margin_px,
+        worst_point: m.worst_point,
+        worst_time_s: m.worst_time_s,
+        min_depth_ratio: m.min_depth_ratio,
+        feasible: m.min_depth_ratio > 0.0 && m.min_margin_px >= margin_px,
         path_length_scaled: plan.path.path_length_scaled(),
         required_margin_px: margin_px,
-        samples,
+        samples: samples.max(2),
         helix: plan.path.parameters(),
     }
 }

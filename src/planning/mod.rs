@@ -5,7 +5,7 @@
 //! `x_d(t)`, `ẋ_d(t)` (4.42)–(4.43) and a field-of-view prediction that chooses among the
 //! helix variants by image margin.
 //!
-//! Inputs come from the two-view reconstruction, in the notation of `DESIGN.md`:
+//! Inputs come from the two-view reconstruction, in the notation of ARCHITECTURE.md ("Frames and naming"):
 //! `R_f^i` (rotation of `C_f` w.r.t. `C_i`, `initial_from_goal`), `ts_f^i = t_f^i / d_i`
 //! (origin of `C_f` in `C_i` over the distance `d_i` of `C_i` from the target plane) and
 //! `n_i` (unit plane normal in `C_i`, `n_iᵀP = d_i > 0` on the plane). Translations here
@@ -31,7 +31,10 @@ pub mod variant;
 mod fixtures;
 
 pub use error::PlanningError;
-pub use fov::{choose_plan, predict_fov, FovReport, PlanChoice, BEHIND_CAMERA_MARGIN_PX};
+pub use fov::{
+    choose_plan, planned_margin, predict_fov, FovReport, PlanChoice, PlannedMargin,
+    BEHIND_CAMERA_MARGIN_PX,
+};
 pub use helix::{HelixCase, HelixParameters, ReferenceTranslation, SUBCASE_TOL};
 pub use reference::ReferencePath;
 pub use rotation::ReferenceRotation;

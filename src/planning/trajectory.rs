@@ -1,6 +1,6 @@
 //! The planned image trajectories of §4.3, (4.42)–(4.43), and their time derivatives.
 
-use nalgebra::{DVector, Vector2, Vector3};
+use nalgebra::{DVector, Isometry3, Vector2, Vector3};
 
 use nalgebra::Matrix3;
 
@@ -16,6 +16,9 @@ pub trait HomographyPath {
     fn homography(&self, s: f64) -> Matrix3<f64>;
     /// `dH_d/ds`.
     fn homography_derivative(&self, s: f64) -> Matrix3<f64>;
+    /// The planned camera pose at `s` as `initial_from_planned`, its translation in
+    /// units of `d_i` (the distance of the initial camera from the features' plane).
+    fn scaled_pose(&self, s: f64) -> Isometry3<f64>;
 }
 
 impl HomographyPath for ReferencePath {
@@ -24,6 +27,9 @@ impl HomographyPath for ReferencePath {
     }
     fn homography_derivative(&self, s: f64) -> Matrix3<f64> {
         ReferencePath::homography_derivative(self, s)
+    }
+    fn scaled_pose(&self, s: f64) -> Isometry3<f64> {
+        ReferencePath::scaled_pose(self, s)
     }
 }
 

@@ -1,10 +1,11 @@
 //! What carries the camera: `platform = free_camera` (an ideal velocity-controlled
-//! camera, thesis §6.1) or, in later builds, `platform = robot` (a rapier arm). The
+//! camera, thesis §6.1) or `platform = robot` (the rapier arm of [`crate::robot`]). The
 //! control loop sends camera twists; the platform reports its camera pose (ground truth,
 //! for the summary and the sensor) and its own odometry (the displacement over a step,
 //! which the depth estimator uses).
 
 pub mod free_camera;
+pub mod joints;
 
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
@@ -12,6 +13,9 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::Twist;
 
 pub use free_camera::FreeCamera;
+pub use joints::{
+    FrameLink, JointSample, JointStates, TrackingSummary, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
+};
 
 /// Which platform a run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -43,11 +47,11 @@ pub trait Platform {
     /// Bring the camera to rest (end of run, fault).
     fn stop(&mut self);
     /// The last joint-loop sample (robots only).
-    fn joint_sample(&self) -> Option<crate::robot::JointSample> {
+    fn joint_sample(&self) -> Option<JointSample> {
         None
     }
     /// Joint tracking statistics of the run (robots only).
-    fn tracking(&self) -> Option<crate::robot::TrackingSummary> {
+    fn tracking(&self) -> Option<TrackingSummary> {
         None
     }
     /// The end-effector pose in W (robots only).
@@ -61,15 +65,15 @@ pub trait Platform {
     }
     /// The frame chain world → … → camera at the current state, for recordings
     /// (empty: the camera pose is recorded directly).
-    fn frame_chain(&self) -> Vec<crate::observe::FrameLink> {
+    fn frame_chain(&self) -> Vec<FrameLink> {
         Vec::new()
     }
     /// The joint states of the last sample, named (robots only).
-    fn joint_states(&self) -> Option<crate::observe::JointStates> {
+    fn joint_states(&self) -> Option<JointStates> {
         None
     }
     /// The platform's own geometry for a recording's 3D scene (a robot's links).
-    fn scene(&self) -> Vec<crate::record::foxglove::SceneEntity> {
+    fn scene(&self) -> Vec<crate::foxglove::SceneEntity> {
         Vec::new()
     }
 }

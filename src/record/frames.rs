@@ -31,7 +31,7 @@ pub fn frame_path(dir: &Path, k: usize) -> PathBuf {
 
 /// Render the camera at each `(pose, time)` and write `dir/000000.png …` (grey, linear
 /// 8-bit); an `occluder` (the scene's first extra mesh, as
-/// [`crate::render::scenario_scene`] places it) is moved to where it is at that time.
+/// [`crate::scenario::scenario_scene`] places it) is moved to where it is at that time.
 /// Returns how many frames were written.
 pub fn write_frames<'a>(
     dir: &Path,

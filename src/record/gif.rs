@@ -13,8 +13,8 @@ use image::{Delay, Frame, RgbaImage};
 
 use super::camera_view::{draw_overlay, synthetic_view, Overlay};
 use super::mcap_recorder::RecordError;
-use super::{StepRecord, Summary};
 use crate::observe::{RunContext, RunObserver, StepExtras};
+use crate::outcome::{StepRecord, Summary};
 
 /// Default frame rate (frames per simulated second).
 pub const GIF_FPS: f64 = 10.0;
@@ -96,13 +96,12 @@ impl RunObserver for GifRecorder {
     fn on_start(&mut self, ctx: &RunContext<'_>) {
         let cam = &ctx.scenario.camera;
         self.size = (cam.width, cam.height);
-        if let Some(plan) = ctx.offline.and_then(|o| o.plan.as_ref()).map(|c| &c.plan) {
+        if let Some(plan) = ctx.plan {
             let tf = plan.duration();
             self.planned_paths = vec![Vec::with_capacity(PATH_SAMPLES); plan.point_count()];
             for i in 0..PATH_SAMPLES {
                 let t = tf * i as f64 / (PATH_SAMPLES - 1) as f64;
-                for (j, m) in plan.features(t).iter().enumerate() {
-                    let p = cam.normalized_to_pixel(*m);
+                for (j, p) in plan.pixels(t).iter().enumerate() {
                     self.planned_paths[j].push([p.x, p.y]);
                 }
             }

@@ -32,12 +32,12 @@ use serde::Serialize;
 use serde_json::{json, Value};
 
 use super::camera_view::{encode_png_gray, encode_png_rgb, synthetic_view};
-use super::foxglove::{self as fg, nanos, Color, Point2, Pose, Timestamp};
-use super::{StepRecord, Summary};
+use crate::foxglove::{self as fg, nanos, Color, Point2, Pose, Timestamp};
 use crate::geometry::Camera;
 use crate::observe::{
     CameraImage, RunContext, RunObserver, StepExtras, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
 };
+use crate::outcome::{StepRecord, Summary};
 
 /// A time-series channel: topic, schema name and the schema's properties.
 type SeriesChannel<'a> = (&'static str, &'a str, Vec<(&'a str, Value)>);
@@ -367,26 +367,24 @@ impl RunObserver for McapRecorder {
         let ts = Timestamp::from_nanos(0);
         let p = &mut self.prepared;
         p.world_from_target = ctx.world_from_target;
-        if let Some(plan) = ctx.offline.and_then(|o| o.plan.as_ref()).map(|c| &c.plan) {
+        if let Some(plan) = ctx.plan {
             let tf = plan.duration();
             p.planned_paths = (0..plan.point_count())
                 .map(|_| Vec::with_capacity(ANNOTATION_PATH_SAMPLES))
                 .collect();
             for i in 0..ANNOTATION_PATH_SAMPLES {
                 let t = tf * i as f64 / (ANNOTATION_PATH_SAMPLES - 1) as f64;
-                for (j, m) in plan.features(t).iter().enumerate() {
-                    p.planned_paths[j].push(Point2::from_vector(&camera.normalized_to_pixel(*m)));
+                for (j, px) in plan.pixels(t).iter().enumerate() {
+                    p.planned_paths[j].push(Point2::from_vector(px));
                 }
             }
             // Fig. 6.2: the planned path scaled by the true d_i.
-            let (_, d_i) = sc.true_initial_plane();
-            let world_from_initial = ctx.world_from_target * sc.target_from_initial;
             let poses: Vec<Pose> = (0..PLANNED_PATH_SAMPLES)
                 .map(|i| {
                     let s = i as f64 / (PLANNED_PATH_SAMPLES - 1) as f64;
-                    let mut q = plan.path.scaled_pose(s);
-                    q.translation.vector *= d_i;
-                    Pose::from_isometry(&(world_from_initial * q))
+                    Pose::from_isometry(
+                        &(ctx.world_from_target * plan.target_from_planned_camera(s)),
+                    )
                 })
                 .collect();
             let msg = fg::PosesInFrame {

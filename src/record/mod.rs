@@ -6,24 +6,14 @@
 pub mod camera_view;
 pub mod canvas;
 pub mod figure;
-pub mod foxglove;
 pub mod frames;
 pub mod gif;
 pub mod mcap_recorder;
-pub mod outputs;
-pub mod plan_files;
 pub mod plots;
-pub mod summary;
 pub mod trace;
 
 pub use frames::{frame_path, write_frames, FrameError};
 pub use gif::GifRecorder;
 pub use mcap_recorder::{McapRecorder, McapStats, RecordError};
-pub use outputs::{record_run, OutputOptions, RunFiles};
-pub use plan_files::write_plan;
 pub use plots::{write_monte_carlo_plot, write_run_plots, JointLog, MonteCarloPoint, RunPlotInput};
-pub use summary::{
-    DepthSummary, FinalError, ImageErrorSummary, LostFeature, PlanSummary, ReconstructionSummary,
-    Summary,
-};
-pub use trace::{write_trace_csv, StepRecord};
+pub use trace::write_trace_csv;

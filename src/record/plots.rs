@@ -15,9 +15,9 @@ use std::path::{Path, PathBuf};
 use plotters::style::RGBColor;
 
 use super::figure::{Figure, Panel, Panel3, PanelKind, Series, Series3, Style, PALETTE};
-use super::StepRecord;
 use crate::observe::JointStates;
-use crate::offline::OfflineTask;
+use crate::observe::PlannedPaths;
+use crate::outcome::StepRecord;
 use crate::scenario::Scenario;
 
 const PLANNED: RGBColor = RGBColor(31, 119, 180);
@@ -31,7 +31,10 @@ const SAMPLES: usize = 301;
 pub struct RunPlotInput<'a> {
     pub scenario: &'a Scenario,
     pub trace: &'a [StepRecord],
-    pub offline: Option<&'a OfflineTask>,
+    /// The plan, when the run had one.
+    pub plan: Option<&'a dyn PlannedPaths>,
+    /// The pixels of the off-line initial and goal views.
+    pub views: Option<[&'a [nalgebra::Vector2<f64>]; 2]>,
     /// `(t, joint states)` per step, when the platform has joints.
     pub joints: &'a [(f64, JointStates)],
 }
@@ -95,16 +98,20 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
         Style::Line,
         GREY,
     )];
-    let n = input.scenario.points.len();
+    let n = input
+        .trace
+        .first()
+        .map(|r| r.measured_px.len())
+        .or(input.plan.map(|p| p.point_count()))
+        .unwrap_or(0);
     // Drawn after the executed trajectories, so that the dashes stay visible on top.
     let mut planned = Vec::new();
-    if let Some(plan) = input.offline.and_then(|o| o.plan.as_ref()).map(|c| &c.plan) {
+    if let Some(plan) = input.plan {
         let tf = plan.duration();
         let mut paths = vec![Vec::with_capacity(SAMPLES); n];
         for i in 0..SAMPLES {
             let t = tf * i as f64 / (SAMPLES - 1) as f64;
-            for (j, m) in plan.features(t).iter().enumerate() {
-                let p = cam.normalized_to_pixel(*m);
+            for (j, p) in plan.pixels(t).iter().enumerate() {
                 paths[j].push((p.x, p.y));
             }
         }
@@ -131,17 +138,17 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
         ));
     }
     series.extend(planned);
-    if let Some(o) = input.offline {
+    if let Some([initial, goal]) = input.views {
         let pts = |v: &[nalgebra::Vector2<f64>]| v.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();
         series.push(Series::new(
             "initial view",
-            pts(&o.views.initial),
+            pts(initial),
             Style::Markers(5),
             RGBColor(0, 0, 0),
         ));
         series.push(Series::new(
             "goal view",
-            pts(&o.views.goal),
+            pts(goal),
             Style::Crosses(6),
             RGBColor(0, 150, 0),
         ));
@@ -242,13 +249,11 @@ fn depth_error(trace: &[StepRecord]) -> Figure {
 fn camera_path(input: &RunPlotInput<'_>) -> Figure {
     let sc = input.scenario;
     let mut series = Vec::new();
-    if let Some(plan) = input.offline.and_then(|o| o.plan.as_ref()).map(|c| &c.plan) {
-        let (_, d_i) = sc.true_initial_plane();
+    if let Some(plan) = input.plan {
         let pts = (0..SAMPLES)
             .map(|i| {
                 let s = i as f64 / (SAMPLES - 1) as f64;
-                let p = sc.target_from_initial
-                    * nalgebra::Point3::from(plan.path.scaled_pose(s).translation.vector * d_i);
+                let p = plan.target_from_planned_camera(s).translation.vector;
                 (p.x, p.y, p.z)
             })
             .collect();

@@ -3,29 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use nalgebra::Isometry3;
-
-use crate::geometry::Twist;
-
-/// One control step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepRecord {
-    pub time_s: f64,
-    /// Planner progress `s(t)` (1 without planning).
-    pub s: f64,
-    /// Measured pixels of every point.
-    pub measured_px: Vec<[f64; 2]>,
-    /// Planned pixels of every point.
-    pub planned_px: Vec<[f64; 2]>,
-    /// The commanded camera twist.
-    pub twist: Twist,
-    pub depth_estimates: Vec<f64>,
-    pub depth_true: Vec<f64>,
-    /// True camera pose.
-    pub target_from_camera: Isometry3<f64>,
-    /// The robot's joint loop at this step (`platform = robot`).
-    pub joints: Option<crate::robot::JointSample>,
-}
+use crate::outcome::StepRecord;
 
 /// Write the trace: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy, qz`.
 pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()> {

@@ -13,7 +13,6 @@ pub mod mesh;
 pub mod projection;
 pub mod renderer;
 pub mod scene;
-pub mod setup;
 pub mod target;
 pub mod world;
 
@@ -22,4 +21,3 @@ pub use mesh::{Mesh, Topology};
 pub use projection::clip_from_camera;
 pub use renderer::{GpuScene, RenderSettings, Renderer};
 pub use scene::{Band, Board, Dot, Lathe, Light, Mark, PosedMesh, Rgb, Scene};
-pub use setup::{coaxial_lathe, scenario_scene, scenario_settings};

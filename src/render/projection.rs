@@ -4,7 +4,7 @@
 //!
 //! wgpu's conventions: normalized device coordinates x right in `[-1, 1]`, **y up**,
 //! depth in `[0, 1]`; framebuffer coordinates have the centre of the top-left pixel at
-//! `(0.5, 0.5)`. With pixel centres at integer `(u, v)` (DESIGN.md):
+//! `(0.5, 0.5)`. With pixel centres at integer `(u, v)` (ARCHITECTURE.md):
 //! `x_ndc = 2(u + ½)/W − 1`, `y_ndc = 1 − 2(v + ½)/H`. Substituting (2.27),
 //! `u = (fx X + s Y + cx Z)/Z`, `v = (fy Y + cy Z)/Z`, and taking `w_clip = Z`:
 //!

@@ -17,5 +17,5 @@ pub use ik::{solve_ik, Unreachable};
 pub use kinematics::{jacobian_of, pose_error, ChainPoses, JointVector, Kinematics};
 pub use model::{RobotModel, UrdfError};
 pub use pd::{pd_torques, DynamicsModel, PdGains, PdOutput};
-pub use platform::{JointSample, RobotConfig, RobotPlatform, TrackingSummary};
+pub use platform::{RobotConfig, RobotPlatform};
 pub use world::{RobotWorld, WorldError};

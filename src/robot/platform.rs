@@ -6,7 +6,6 @@
 //! stepped at ≥ 1 kHz.
 
 use nalgebra::{Isometry3, Vector3, Vector6};
-use serde::Serialize;
 
 use super::dls::{dls_solve, DlsSettings};
 use super::kinematics::{JointVector, Kinematics};
@@ -14,7 +13,7 @@ use super::model::RobotModel;
 use super::pd::{pd_torques, DynamicsModel, PdGains};
 use super::world::{RobotWorld, WorldError};
 use crate::geometry::Twist;
-use crate::platform::{Platform, PlatformFault};
+use crate::platform::{JointSample, Platform, PlatformFault, TrackingSummary};
 
 /// Everything that defines the robot of a run.
 #[derive(Debug, Clone)]
@@ -44,42 +43,6 @@ pub struct RobotConfig {
     pub torque_saturation_s: f64,
     /// Time given to the PD loop to settle after each acquisition move (s).
     pub settle_s: f64,
-}
-
-/// One sample of the joint loop, recorded at each visual step (plain data for the trace,
-/// MCAP and plots).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct JointSample {
-    pub time_s: f64,
-    /// Measured joint positions (rad).
-    pub q: [f64; 6],
-    /// Joint references (rad).
-    pub q_ref: [f64; 6],
-    /// Measured joint velocities (rad/s).
-    pub qd: [f64; 6],
-    /// Joint velocity references (rad/s).
-    pub qd_ref: [f64; 6],
-    /// Held torques (N m).
-    pub torque: [f64; 6],
-    /// `q_ref − q` (rad).
-    pub tracking_error: [f64; 6],
-    /// Smallest singular value of J at this step.
-    pub sigma_min: f64,
-}
-
-/// Joint tracking statistics over a run.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct TrackingSummary {
-    /// Largest `|q_ref − q|` per joint (deg), sampled at every PD update.
-    pub max_error_deg: [f64; 6],
-    /// RMS of `q_ref − q` per joint (deg).
-    pub rms_error_deg: [f64; 6],
-    /// Largest `|τ|` per joint (N m).
-    pub max_torque_nm: [f64; 6],
-    /// Smallest σ_min(J) seen.
-    pub min_singular_value: f64,
-    pub pd_samples: u64,
-    pub physics_steps: u64,
 }
 
 /// The arm carrying the camera.
@@ -371,7 +334,7 @@ impl Platform for RobotPlatform {
         self.cfg.world_from_target
     }
 
-    fn frame_chain(&self) -> Vec<crate::observe::FrameLink> {
+    fn frame_chain(&self) -> Vec<crate::platform::FrameLink> {
         super::recording::frame_chain(
             &self.cfg.model,
             &self.world.link_poses(),
@@ -379,11 +342,11 @@ impl Platform for RobotPlatform {
         )
     }
 
-    fn joint_states(&self) -> Option<crate::observe::JointStates> {
+    fn joint_states(&self) -> Option<crate::platform::JointStates> {
         Some(match self.samples.last() {
             Some(s) => super::recording::joint_states(&self.cfg.model, s),
             // Before the first control step: the state the arm rests in.
-            None => crate::observe::JointStates {
+            None => crate::platform::JointStates {
                 names: self
                     .cfg
                     .model
@@ -398,7 +361,7 @@ impl Platform for RobotPlatform {
         })
     }
 
-    fn scene(&self) -> Vec<crate::record::foxglove::SceneEntity> {
+    fn scene(&self) -> Vec<crate::foxglove::SceneEntity> {
         super::recording::link_entities(&self.cfg.model)
     }
 }

@@ -1,4 +1,4 @@
-//! What a robot run shows in a recording (issue 7): the frame chain W → links →
+//! What a robot run shows in a recording: the frame chain W → links →
 //! camera for `foxglove.FrameTransform`, the joint states of every step, and the
 //! links' visual geometry from the URDF as `foxglove.SceneUpdate` entities locked to
 //! the links' frames (so a 3D panel shows the arm moving).
@@ -8,9 +8,8 @@ use rapier3d_urdf::urdf_rs;
 use serde_json::json;
 
 use super::model::{urdf_pose, RobotModel};
-use super::platform::JointSample;
-use crate::observe::{FrameLink, JointStates, CAMERA_FRAME, WORLD_FRAME};
-use crate::record::foxglove::{self as fg, Color, Pose, Timestamp};
+use crate::foxglove::{self as fg, Color, Pose, Timestamp};
+use crate::platform::{FrameLink, JointSample, JointStates, CAMERA_FRAME, WORLD_FRAME};
 
 /// The name of the frame W in recordings: the base link when it is the URDF's `world`
 /// link, else a `world` frame above it (identity).

@@ -353,32 +353,7 @@ impl Default for ControlSpec {
     }
 }
 
-/// `[stop]`: when a run ends.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct StopSpec {
-    /// The run ends as `timeout` at this simulated time (s).
-    pub max_time_s: f64,
-    /// Converged when, after the planned duration, the RMS image error stays below this
-    /// (pixels) ...
-    pub image_rms_px: f64,
-    /// ... for this long (s).
-    pub settle_s: f64,
-    /// Test the RMS of the error averaged over those `settle_s` instead of the
-    /// instantaneous RMS at every step (`control::convergence`): for noisy sensing.
-    pub mean_over_settle: bool,
-}
-
-impl Default for StopSpec {
-    fn default() -> Self {
-        Self {
-            max_time_s: 40.0,
-            image_rms_px: 1e-4,
-            settle_s: 0.5,
-            mean_over_settle: false,
-        }
-    }
-}
+pub use crate::control::StopSpec;
 
 /// `[expect]`: what a regression test checks (see [`ExpectSpec::check`]).
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -396,7 +371,7 @@ pub struct ExpectSpec {
 
 impl ExpectSpec {
     /// Compare a run's summary with the expectations; one message per failed check.
-    pub fn check(&self, summary: &crate::record::Summary) -> Result<(), Vec<String>> {
+    pub fn check(&self, summary: &crate::outcome::Summary) -> Result<(), Vec<String>> {
         let mut failures = Vec::new();
         let status = self.status.as_deref().unwrap_or("converged");
         if summary.status.name() != status {

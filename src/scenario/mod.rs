@@ -3,8 +3,10 @@
 
 pub mod file;
 pub mod robot;
+pub mod scene;
 
 pub use robot::RobotScenario;
+pub use scene::{coaxial_lathe, rendered_sensor, scenario_scene, scenario_settings};
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -18,7 +20,7 @@ use crate::sensing::{ProjectedSensor, SensingKind};
 
 pub use file::{
     CameraSpec, ControlSpec, ExpectSpec, IntrinsicsSpec, PlannerSpec, PoseSpec, RenderSpec,
-    RobotSpec, ScenarioFile, SensingSpec, StopSpec, TargetKind, TargetSpec,
+    RobotSpec, ScenarioFile, SelfCalibrationSpec, SensingSpec, StopSpec, TargetKind, TargetSpec,
 };
 
 /// One problem with one field.
@@ -656,12 +658,12 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
     }
     if let Some(e) = &f.expect {
         if let Some(s) = &e.status {
-            if !crate::run::Status::NAMES.contains(&s.as_str()) {
+            if !crate::outcome::Status::NAMES.contains(&s.as_str()) {
                 errs.push(fe(
                     "expect.status",
                     format!(
                         "unknown status `{s}`; one of {}",
-                        crate::run::Status::NAMES.join(", ")
+                        crate::outcome::Status::NAMES.join(", ")
                     ),
                 ));
             }

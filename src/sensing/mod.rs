@@ -4,6 +4,7 @@
 //! pixel coordinates of the target's features in a fixed order, or say which feature
 //! was lost and why.
 
+pub mod camera_image;
 pub mod occluder;
 pub mod projected;
 pub mod rendered;
@@ -15,7 +16,8 @@ pub use occluder::Occluder;
 pub use projected::ProjectedSensor;
 pub use rendered::{RenderedSensor, VisionSettings};
 
-use crate::observe::CameraImage;
+pub use crate::vision::{FeatureLost, LossReason};
+pub use camera_image::{CameraImage, ImageEllipse};
 
 /// Which sensing chain a run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -35,41 +37,6 @@ impl SensingKind {
             SensingKind::Rendered => "rendered",
         }
     }
-}
-
-/// Why a feature could not be measured.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LossReason {
-    /// The point projects outside the image.
-    OutOfView,
-    /// The point is behind the camera (or on its focal plane).
-    BehindCamera,
-    /// The feature was not found where it was predicted (hidden, or too faint or too
-    /// small to be detected).
-    Occluded,
-    /// The feature's image merged with another feature's.
-    Merged,
-}
-
-impl LossReason {
-    /// What happened to the feature, in words ("point 2 left the image").
-    pub fn describe(self) -> &'static str {
-        match self {
-            LossReason::OutOfView => "left the image",
-            LossReason::BehindCamera => "went behind the camera",
-            LossReason::Occluded => "was occluded (not found in its search window)",
-            LossReason::Merged => "merged with another feature",
-        }
-    }
-}
-
-/// A feature that could not be measured in a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("feature point {feature} lost ({reason:?})")]
-pub struct FeatureLost {
-    pub feature: usize,
-    pub reason: LossReason,
 }
 
 /// Why a sensor gave no measurement.
@@ -119,7 +86,7 @@ pub trait Sensor {
 
     /// The ellipses fitted in the last image (the dots' image ellipses), for the
     /// recordings' annotations.
-    fn ellipses(&self) -> Vec<crate::observe::ImageEllipse> {
+    fn ellipses(&self) -> Vec<ImageEllipse> {
         Vec::new()
     }
 

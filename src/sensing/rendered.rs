@@ -25,8 +25,8 @@ use nalgebra::{Isometry3, Vector2};
 
 use std::time::Instant;
 
+use super::CameraImage;
 use super::{SensingError, Sensor, SensorBusy};
-use crate::observe::CameraImage;
 use crate::render::effects::luminance;
 use crate::render::{GpuScene, RenderError, RenderInfo, Renderer};
 use crate::vision::colour::{has_colour, mark_colour_markers};
@@ -120,20 +120,9 @@ impl RenderedSensor {
         }
     }
 
-    /// The sensor of a planar scenario: its `[render]` scene and settings (`backend`
-    /// from the command line overrides the scenario's), its marker point.
-    pub fn from_scenario(
-        s: &crate::scenario::Scenario,
-        backend: Option<crate::render::BackendChoice>,
-    ) -> Result<Self, RenderError> {
-        let settings = crate::render::scenario_settings(s, backend)?;
-        let renderer = Renderer::new(&s.camera, &settings)?;
-        let scene = renderer.upload(&crate::render::scenario_scene(s))?;
-        let layout = PlanarLayout::new(&s.points, s.file.render.marker_point)
-            .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?;
-        let mut sensor = Self::new(renderer, scene, layout, VisionSettings::default());
-        sensor.occluder = s.file.occluder;
-        Ok(sensor)
+    /// Move `occluder` through the rendered view at the loop's times.
+    pub fn set_occluder(&mut self, occluder: Option<super::Occluder>) {
+        self.occluder = occluder;
     }
 
     /// The adapter and backend the frames are rendered with.
@@ -324,12 +313,12 @@ impl Sensor for RenderedSensor {
         self.busy
     }
 
-    fn ellipses(&self) -> Vec<crate::observe::ImageEllipse> {
+    fn ellipses(&self) -> Vec<super::ImageEllipse> {
         self.dots()
             .iter()
             .map(|d| {
                 let e = d.moment_ellipse();
-                crate::observe::ImageEllipse {
+                super::ImageEllipse {
                     center: [e.centre.x, e.centre.y],
                     semi_axes: [e.semi_major, e.semi_minor],
                     angle_rad: e.angle,
@@ -360,7 +349,7 @@ mod tests {
     fn views_of_the_shipped_scenarios_are_measured_at_the_projections() {
         for path in ["scenarios/sim1_planar.toml", "scenarios/sim2_planar.toml"] {
             let s = scenario(path);
-            let mut sensor = RenderedSensor::from_scenario(&s, None).expect("a renderer");
+            let mut sensor = crate::scenario::rendered_sensor(&s, None).expect("a renderer");
             let exact = ProjectedSensor::new(s.camera.clone(), s.points.clone(), 0.0, 0);
             let views = [
                 ("initial", s.target_from_initial),
@@ -390,7 +379,7 @@ mod tests {
     #[test]
     fn a_new_view_is_detected_afresh_and_then_tracked() {
         let s = scenario("scenarios/sim1_planar.toml");
-        let mut sensor = RenderedSensor::from_scenario(&s, None).expect("a renderer");
+        let mut sensor = crate::scenario::rendered_sensor(&s, None).expect("a renderer");
         let exact = ProjectedSensor::new(s.camera.clone(), s.points.clone(), 0.0, 0);
         sensor.measure(&s.target_from_initial).unwrap();
         sensor.new_view();

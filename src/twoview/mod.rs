@@ -3,7 +3,7 @@
 //! choice of the true solution (§3.3.3), for planar targets (DLT + auxiliary view) and
 //! for general 3D targets (virtual planes).
 //!
-//! Notation (`DESIGN.md`): `H_i^f` maps the normalized homogeneous points `m̃_i` of the
+//! Notation (ARCHITECTURE.md, "Frames and naming"): `H_i^f` maps the normalized homogeneous points `m̃_i` of the
 //! initial view to those of the goal view, `m̃_f ∝ H_i^f m̃_i`, with
 //! `H_i^f = R_i^f + ts_i^f n_iᵀ` (3.14), (3.52); `R_i^f` is `goal_from_initial`,
 //! `ts_i^f = t_i^f / d_i`, and `n_i` is the unit plane normal in C_i pointing away from

@@ -1,7 +1,7 @@
 //! Synthetic two-view scenes for the tests: camera poses around a target, projection
 //! with the thesis' K of §6.1, and the ground-truth decomposition of a plane.
 //!
-//! Frames follow `DESIGN.md`: poses are `target_from_camera`, the camera looks along
+//! Frames follow ARCHITECTURE.md ("Frames and naming"): poses are `target_from_camera`, the camera looks along
 //! +z of the target, planar targets lie in z = 0 of T.
 
 use nalgebra::{

@@ -1,5 +1,5 @@
 //! The two circles and the reference point of a rendered coaxial target (thesis §5.1.1,
-//! drawn by [`crate::render::coaxial_lathe`]): the upper circle is the edge of a dark
+//! drawn by [`crate::scenario::coaxial_lathe`]): the upper circle is the edge of a dark
 //! disc on a light lid, seen whole from above; the lower circle is the lower edge of a
 //! dark strip on the lateral surface, seen along its arc facing the camera; `P_r` is
 //! the outer end of a lighter stripe on the disc, along the radius through it.

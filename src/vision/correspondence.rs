@@ -9,7 +9,7 @@
 //! 1. the convex hull of the dot centres is taken, in the image and in the target
 //!    plane (x, y of T). A homography that keeps all the points in front of the camera
 //!    maps the hull to the hull, and for a camera on the −z side of T (it looks along
-//!    +z, DESIGN.md) it preserves orientation: `det H = det K · (r₃ · t) > 0` for the
+//!    +z, ARCHITECTURE.md) it preserves orientation: `det H = det K · (r₃ · t) > 0` for the
 //!    plane → image homography `H = K [r₁ r₂ t]`. So the cyclic order of the hull's
 //!    vertices, started at the marker, labels them in every view;
 //! 2. at most one point may lie inside the hull (the non-convex quadrangle of thesis

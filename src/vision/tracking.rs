@@ -23,8 +23,8 @@ use nalgebra::{Vector2, Vector3};
 
 use super::components::Window;
 use super::dots::{Dot, DotDetector, DotSettings};
+use super::loss::{FeatureLost, LossReason};
 use super::perspective::imaged_circle_centre;
-use crate::sensing::{FeatureLost, LossReason};
 
 /// Settings of the tracker.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,14 +4,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::{
+use crate::observe::RunObserver;
+use crate::progress::RunProgress;
+use crate::record::{
     write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats, RecordError,
     RunPlotInput,
 };
-use crate::observe::RunObserver;
-use crate::progress::RunProgress;
-use crate::run::{run_observed, RunOptions, RunOutput};
 use crate::scenario::Scenario;
+use crate::servo::{run_observed, RunOptions, RunOutput};
 
 /// What to write besides `summary.json` and `trace.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,7 +39,7 @@ impl OutputOptions {
             dir: dir.to_owned(),
             mcap: Some(dir.join("run.mcap")),
             gif: None,
-            gif_fps: super::gif::GIF_FPS,
+            gif_fps: crate::record::gif::GIF_FPS,
             plots: true,
             quiet: false,
             reproducible: false,
@@ -119,7 +119,11 @@ pub fn record_run(
         let input = RunPlotInput {
             scenario,
             trace: &output.trace,
-            offline: output.offline.as_ref(),
+            plan: output.reference.as_ref().and_then(|r| r.planned_paths()),
+            views: output
+                .views
+                .as_ref()
+                .map(|[i, g]| [i.as_slice(), g.as_slice()]),
             joints: &joints.0,
         };
         files.plots = write_run_plots(&dir, &input).map_err(|e| io_error(&dir, e))?;

@@ -3,15 +3,17 @@
 
 use nalgebra::Vector3;
 
-use super::device::{BackendChoice, RenderError};
-use super::renderer::RenderSettings;
+use crate::render::{BackendChoice, RenderError};
+use crate::render::{RenderSettings, Renderer};
+use crate::sensing::{RenderedSensor, VisionSettings};
+use crate::vision::PlanarLayout;
 use nalgebra::Isometry3;
 
-use super::mesh::Mesh;
-use super::scene::{Band, Board, Lathe, Light, Mark, PosedMesh, Scene};
+use super::file::RenderSpec;
+use super::Scenario;
 use crate::coaxial::CoaxialTarget;
-use crate::scenario::file::RenderSpec;
-use crate::scenario::Scenario;
+use crate::render::Mesh;
+use crate::render::{Band, Board, Lathe, Light, Mark, PosedMesh, Scene};
 
 /// Colour of the reference-point mark of a coaxial target (luminance ≈ 0.28, between the
 /// dark bands and the light body).
@@ -174,4 +176,21 @@ pub fn scenario_settings(
         seed: s.file.seed ^ 0x5245_4e44, // "REND": a stream of its own
         distortion: r.distortion,
     })
+}
+
+/// The rendered sensor of a planar scenario: its `[render]` scene and settings
+/// (`backend` from the command line overrides the scenario's), its marker point, its
+/// occluder.
+pub fn rendered_sensor(
+    s: &Scenario,
+    backend: Option<BackendChoice>,
+) -> Result<RenderedSensor, RenderError> {
+    let settings = scenario_settings(s, backend)?;
+    let renderer = Renderer::new(&s.camera, &settings)?;
+    let scene = renderer.upload(&scenario_scene(s))?;
+    let layout = PlanarLayout::new(&s.points, s.file.render.marker_point)
+        .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?;
+    let mut sensor = RenderedSensor::new(renderer, scene, layout, VisionSettings::default());
+    sensor.set_occluder(s.file.occluder);
+    Ok(sensor)
 }

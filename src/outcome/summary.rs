@@ -5,8 +5,9 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use super::{FinalError, Status};
+use crate::planning::coaxial_helix::SingularPlanes;
 use crate::planning::{FovReport, HelixParameters};
-use crate::run::Status;
 use crate::sensing::LossReason;
 
 /// The whole summary.
@@ -22,7 +23,7 @@ pub struct Summary {
     pub final_error: FinalError,
     /// Joint tracking of the robot's PD loop (`platform = robot`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub robot: Option<crate::robot::TrackingSummary>,
+    pub robot: Option<crate::platform::TrackingSummary>,
     pub image_error_px: ImageErrorSummary,
     pub plan: PlanSummary,
     pub reconstruction: Option<ReconstructionSummary>,
@@ -39,21 +40,38 @@ pub struct Summary {
     /// Coaxial targets (thesis chapter 5): self-calibration, helix, errors in % of the
     /// displacement.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub coaxial: Option<crate::coaxial::servo::CoaxialSummary>,
+    pub coaxial: Option<CoaxialSummary>,
 }
 
-/// Final pose error, thesis (6.6)–(6.7), camera w.r.t. the target frame.
+/// The coaxial part of the summary.
 #[derive(Debug, Clone, Serialize)]
-pub struct FinalError {
-    /// `e_p = t_goal − t_reached` (mm), in the target frame.
-    pub translation_mm: [f64; 3],
-    /// `e_a = φ_goal − φ_reached` (deg) in `euler`, each wrapped to (−180, 180].
-    pub rotation_deg: [f64; 3],
-    /// The convention of `rotation_deg` (the goal pose's).
-    pub euler: String,
-    pub translation_norm_mm: f64,
-    /// Angle of the relative rotation `R_goalᵀ R_reached` (deg).
-    pub rotation_angle_deg: f64,
+pub struct CoaxialSummary {
+    /// `K̂` as `[fx, fy, skew, cx, cy]` and its relative errors (skew relative to fx).
+    pub k_estimate: [f64; 5],
+    pub k_true: [f64; 5],
+    pub k_relative_error: [f64; 5],
+    pub calibration_residual: f64,
+    pub calibration_conditioning: f64,
+    /// σ (px) of the refinement's prior on the principal point about the image centre
+    /// (`self_calibration.principal_point_prior_px`); `null`: none.
+    pub principal_point_prior_px: Option<f64>,
+    /// Translational / rotational positioning error in % of the camera displacement
+    /// (thesis §6.1.2.2, Fig. 6.18).
+    pub translation_error_percent: f64,
+    pub rotation_error_percent: f64,
+    pub displacement_m: f64,
+    pub displacement_deg: f64,
+    pub helix_axis: String,
+    pub helix_radius_initial: Option<f64>,
+    pub helix_radius_final: Option<f64>,
+    pub helix_angle_deg: Option<f64>,
+    /// Predicted smallest margin of the planned quadrangle vertices (px, with `K̂`).
+    pub planned_min_margin_px: Option<f64>,
+    pub singular_planes: Option<SingularPlanes>,
+    /// Scaled-pose reconstruction errors against ground truth.
+    pub rotation_error_deg: f64,
+    pub normal_error_deg: f64,
+    pub scaled_translation_rel_error: f64,
 }
 
 /// Image errors in pixels.

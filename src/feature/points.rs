@@ -1,0 +1,671 @@
+//! The front-end of planar point targets (thesis §4.3): the off-line stage ("Off-Line
+//! Steps" 1–5: the goal, auxiliary and initial views, the two-view geometry — pixel
+//! homography → Euclidean homography → decomposition → disambiguation — and the
+//! planned image trajectories), and each frame the target's points measured by the
+//! sensor and normalized with the controller's camera model.
+
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+
+use super::plan_files;
+use super::reference::PathScale;
+use super::{Ending, FeatureFrontEnd, Frame, OfflineTiming, Prepared, Reference, View};
+use crate::geometry::{rotation_angle, Camera};
+use crate::observe::{CameraImage, ImageEllipse};
+use crate::outcome::{
+    stream_seed, DepthSummary, LostFeature, PlanSummary, ReconstructionSummary, Status,
+};
+use crate::planning::{
+    choose_plan, HelixVariant, ImagePlan, PlanChoice, PlanningError, QuinticTimeLaw, ReferencePath,
+};
+use crate::render::{BackendChoice, RenderInfo};
+use crate::scenario::Scenario;
+use crate::sensing::{
+    FeatureLost, ProjectedSensor, RenderedSensor, SensingError, SensingKind, Sensor, SensorBusy,
+};
+use crate::twoview::{self, MotionKind, PlanarOptions, PlanarReconstruction, TwoViewError};
+
+/// Pixel coordinates of the target points in the three views (same order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Views {
+    pub initial: Vec<Vector2<f64>>,
+    pub goal: Vec<Vector2<f64>>,
+    pub auxiliary: Vec<Vector2<f64>>,
+}
+
+/// What the off-line stage produced.
+#[derive(Debug, Clone)]
+pub struct OfflineTask {
+    pub views: Views,
+    /// Undistorted normalized points of the initial view.
+    pub initial_normalized: Vec<Vector2<f64>>,
+    /// Undistorted normalized points of the goal view: `x_f`.
+    pub goal_normalized: Vec<Vector2<f64>>,
+    pub reconstruction: PlanarReconstruction,
+    /// The chosen plan, `None` when planning is disabled.
+    pub plan: Option<PlanChoice>,
+    /// Wall time (s) of the reconstruction and of the planning.
+    pub reconstruction_s: f64,
+    pub planning_s: f64,
+}
+
+/// Why the off-line stage failed.
+#[derive(Debug, thiserror::Error)]
+pub enum OfflineError {
+    #[error("{view} view: {error}")]
+    Sensing {
+        view: &'static str,
+        error: SensingError,
+    },
+    #[error("{view} view: point {feature}: {reason}")]
+    Undistort {
+        view: &'static str,
+        feature: usize,
+        reason: String,
+    },
+    #[error("two-view reconstruction: {0}")]
+    Reconstruction(#[from] TwoViewError),
+    #[error("planning: {0}")]
+    Planning(#[from] PlanningError),
+}
+
+impl OfflineError {
+    /// The status a run ends with when its off-line stage fails so.
+    pub fn status(&self) -> Status {
+        match self {
+            OfflineError::Sensing { error, .. } => sensing_status(error),
+            OfflineError::Undistort { .. } => Status::FeaturesLost,
+            OfflineError::Reconstruction(_) => Status::ReconstructionFailed,
+            OfflineError::Planning(_) => Status::PlanningFailed,
+        }
+    }
+}
+
+/// The status of a sensing error: a lost feature is `features_lost`; an image that
+/// could not be made, or whose features could not be labelled, is `sensing_failed`.
+pub fn sensing_status(error: &SensingError) -> Status {
+    match error {
+        SensingError::Lost(_) => Status::FeaturesLost,
+        SensingError::Render(_) | SensingError::Unidentified(_) => Status::SensingFailed,
+    }
+}
+
+/// Undistorted normalized coordinates of pixel points.
+pub fn normalize_points(
+    camera: &Camera,
+    px: &[Vector2<f64>],
+    view: &'static str,
+) -> Result<Vec<Vector2<f64>>, OfflineError> {
+    px.iter()
+        .enumerate()
+        .map(|(j, p)| {
+            camera
+                .pixel_to_normalized(*p)
+                .map_err(|e| OfflineError::Undistort {
+                    view,
+                    feature: j,
+                    reason: e.to_string(),
+                })
+        })
+        .collect()
+}
+
+/// The sensor of the off-line views (goal, auxiliary, initial), with the off-line noise
+/// and its own random stream; `servocell plan` and `servocell run` see the same views.
+pub fn acquisition_sensor(scenario: &Scenario) -> ProjectedSensor {
+    let sensing = scenario.sensing();
+    let sigma = sensing
+        .offline_pixel_noise_px
+        .unwrap_or(sensing.pixel_noise_px);
+    ProjectedSensor::new(
+        scenario.camera.clone(),
+        scenario.points.clone(),
+        sigma,
+        stream_seed(scenario.file.seed, 0),
+    )
+}
+
+fn acquire(
+    sensor: &mut dyn Sensor,
+    pose: &Isometry3<f64>,
+    view: &'static str,
+) -> Result<Vec<Vector2<f64>>, OfflineError> {
+    sensor.new_view();
+    sensor
+        .measure(pose)
+        .map_err(|error| OfflineError::Sensing { view, error })
+}
+
+/// Run the off-line steps. `sensor` produces the three views (the goal view first, as
+/// on the robot: §4.1.1 "Goal View Acquisition"); `plan` false skips the planning
+/// (`--no-plan`). The reconstruction is computed in both cases: it initialises the
+/// depth estimates.
+pub fn prepare(
+    scenario: &Scenario,
+    sensor: &mut dyn Sensor,
+    plan: bool,
+) -> Result<OfflineTask, OfflineError> {
+    let aux_pose = scenario
+        .target_from_auxiliary
+        .expect("validated: planar targets have an auxiliary view");
+    let goal = acquire(sensor, &scenario.target_from_goal, "goal")?;
+    let auxiliary = acquire(sensor, &aux_pose, "auxiliary")?;
+    let initial = acquire(sensor, &scenario.target_from_initial, "initial")?;
+    prepare_views(
+        scenario,
+        Views {
+            initial,
+            goal,
+            auxiliary,
+        },
+        plan,
+    )
+}
+
+/// The off-line steps after acquisition: reconstruction and planning from the three
+/// views, with the controller's camera model (`camera.controller_intrinsics`).
+pub fn prepare_views(
+    scenario: &Scenario,
+    views: Views,
+    plan: bool,
+) -> Result<OfflineTask, OfflineError> {
+    let Views {
+        initial,
+        goal,
+        auxiliary,
+    } = views;
+    let camera = &scenario.controller_camera;
+    let initial_normalized = normalize_points(camera, &initial, "initial")?;
+    let goal_normalized = normalize_points(camera, &goal, "goal")?;
+    let aux_normalized = normalize_points(camera, &auxiliary, "auxiliary")?;
+    // The reconstruction works on undistorted points: map them back to ideal pixels.
+    let k = &camera.intrinsics;
+    let ideal = |m: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
+        m.iter().map(|p| k.normalized_to_pixel(*p)).collect()
+    };
+    let options = PlanarOptions {
+        accept_ambiguous_pure_rotation_normal: true,
+        ..Default::default()
+    };
+    let started = std::time::Instant::now();
+    let reconstruction = twoview::reconstruct_planar_with(
+        k,
+        &ideal(&initial_normalized),
+        &ideal(&goal_normalized),
+        &ideal(&aux_normalized),
+        &options,
+    )?;
+    let reconstruction_s = started.elapsed().as_secs_f64();
+    let started = std::time::Instant::now();
+    let plan = if plan {
+        let spec = scenario.planner();
+        let sol = &reconstruction.solution;
+        Some(choose_plan(
+            &sol.rotation_initial_from_goal(),
+            &sol.ts_initial_from_goal(),
+            &sol.normal_initial,
+            &initial_normalized,
+            QuinticTimeLaw::new(spec.duration_s)?,
+            camera,
+            spec.fov_margin_px,
+            spec.variant,
+        )?)
+    } else {
+        None
+    };
+    Ok(OfflineTask {
+        views: Views {
+            initial,
+            goal,
+            auxiliary,
+        },
+        initial_normalized,
+        goal_normalized,
+        reconstruction,
+        plan,
+        reconstruction_s,
+        planning_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The sensors of a planar target: one rendered camera for the off-line views and the
+/// loop, or two projected ones whose noise is drawn from streams of their own.
+enum Sensors {
+    Projected {
+        acquisition: Box<ProjectedSensor>,
+        frames: Box<ProjectedSensor>,
+    },
+    /// Set up by [`FeatureFrontEnd::set_up`].
+    Rendered {
+        backend: Option<BackendChoice>,
+        sensor: Option<Box<RenderedSensor>>,
+    },
+}
+
+/// The planar point-target front-end.
+pub struct PointsFrontEnd<'a> {
+    scenario: &'a Scenario,
+    sensors: Sensors,
+    goal: Option<Vec<Vector2<f64>>>,
+    auxiliary: Option<Vec<Vector2<f64>>>,
+    initial: Option<Vec<Vector2<f64>>>,
+    task: Option<OfflineTask>,
+}
+
+impl<'a> PointsFrontEnd<'a> {
+    /// The front-end of a planar scenario (`backend` overrides the scenario's for
+    /// rendered sensing).
+    pub fn new(scenario: &'a Scenario, backend: Option<BackendChoice>) -> Self {
+        let sensors = match scenario.sensing().kind {
+            SensingKind::Rendered => Sensors::Rendered {
+                backend,
+                sensor: None,
+            },
+            SensingKind::Projected => Sensors::Projected {
+                acquisition: Box::new(acquisition_sensor(scenario)),
+                frames: Box::new(
+                    ProjectedSensor::new(
+                        scenario.camera.clone(),
+                        scenario.points.clone(),
+                        scenario.sensing().pixel_noise_px,
+                        stream_seed(scenario.file.seed, 1),
+                    )
+                    .with_occluder(scenario.file.occluder),
+                ),
+            },
+        };
+        Self {
+            scenario,
+            sensors,
+            goal: None,
+            auxiliary: None,
+            initial: None,
+            task: None,
+        }
+    }
+
+    /// The off-line stage's result, when it succeeded.
+    pub fn task(&self) -> Option<&OfflineTask> {
+        self.task.as_ref()
+    }
+
+    fn acquisition(&mut self) -> Option<&mut dyn Sensor> {
+        match &mut self.sensors {
+            Sensors::Projected { acquisition, .. } => Some(acquisition.as_mut()),
+            Sensors::Rendered { sensor, .. } => sensor.as_deref_mut().map(|s| s as &mut dyn Sensor),
+        }
+    }
+
+    fn frames(&self) -> Option<&dyn Sensor> {
+        match &self.sensors {
+            Sensors::Projected { frames, .. } => Some(frames.as_ref()),
+            Sensors::Rendered { sensor, .. } => sensor.as_deref().map(|s| s as &dyn Sensor),
+        }
+    }
+
+    fn frames_mut(&mut self) -> Option<&mut dyn Sensor> {
+        match &mut self.sensors {
+            Sensors::Projected { frames, .. } => Some(frames.as_mut()),
+            Sensors::Rendered { sensor, .. } => sensor.as_deref_mut().map(|s| s as &mut dyn Sensor),
+        }
+    }
+}
+
+fn not_set_up() -> Ending {
+    Ending::new(
+        Status::SensingFailed,
+        "rendered sensing: the camera was not set up",
+    )
+}
+
+impl FeatureFrontEnd for PointsFrontEnd<'_> {
+    fn set_up(&mut self) -> Result<(), Ending> {
+        let scenario = self.scenario;
+        if let Sensors::Rendered { backend, sensor } = &mut self.sensors {
+            let s = crate::scenario::rendered_sensor(scenario, *backend).map_err(|e| {
+                Ending::new(Status::SensingFailed, format!("rendered sensing: {e}"))
+            })?;
+            *sensor = Some(Box::new(s));
+        }
+        Ok(())
+    }
+
+    fn views(&self) -> &'static [View] {
+        &[View::Goal, View::Auxiliary, View::Initial]
+    }
+
+    fn acquire(&mut self, view: View, target_from_camera: &Isometry3<f64>) -> Result<(), Ending> {
+        let sensor = self.acquisition().ok_or_else(not_set_up)?;
+        let px = acquire(sensor, target_from_camera, view.name())
+            .map_err(|e| Ending::new(e.status(), e.to_string()))?;
+        match view {
+            View::Goal => self.goal = Some(px),
+            View::Auxiliary => self.auxiliary = Some(px),
+            View::Initial => self.initial = Some(px),
+        }
+        Ok(())
+    }
+
+    fn prepare(&mut self, planning: bool) -> Result<Prepared, Ending> {
+        let (Some(initial), Some(goal), Some(auxiliary)) =
+            (self.initial.take(), self.goal.take(), self.auxiliary.take())
+        else {
+            return Err(Ending::new(
+                Status::SensingFailed,
+                "the off-line stage needs the goal, auxiliary and initial views",
+            ));
+        };
+        let views = Views {
+            initial,
+            goal,
+            auxiliary,
+        };
+        let task = prepare_views(self.scenario, views, planning)
+            .map_err(|e| Ending::new(e.status(), e.to_string()))?;
+        let sc = self.scenario;
+        let (_, d_i) = sc.true_initial_plane();
+        let scale = PathScale {
+            target_from_initial: sc.target_from_initial,
+            d_i,
+        };
+        let camera = sc.controller_camera.clone();
+        let reference = match &task.plan {
+            Some(choice) => Reference::planned(
+                choice.plan.clone(),
+                task.goal_normalized.clone(),
+                camera,
+                scale,
+            ),
+            None => Reference::goal(task.goal_normalized.clone(), camera, scale),
+        };
+        let prepared = Prepared {
+            reference,
+            initial: task.initial_normalized.clone(),
+            scaled_depths: task.reconstruction.scaled_depths_initial.clone(),
+            timing: OfflineTiming {
+                reconstruction_s: task.reconstruction_s,
+                planning_s: task.planning_s,
+            },
+        };
+        self.task = Some(task);
+        Ok(prepared)
+    }
+
+    fn depth_noise_model(&self) -> (f64, f64) {
+        let k = &self.scenario.controller_camera.intrinsics;
+        (0.5 * (k.fx + k.fy), self.scenario.sensing().pixel_noise_px)
+    }
+
+    fn feature_points(&self) -> &[Point3<f64>] {
+        &self.scenario.points
+    }
+
+    fn start_loop(&mut self, whole_frames: bool) {
+        if let Some(sensor) = self.frames_mut() {
+            sensor.new_view();
+            sensor.set_whole_frames(whole_frames);
+        }
+    }
+
+    fn measure(
+        &mut self,
+        target_from_camera: &Isometry3<f64>,
+        t_s: f64,
+        frame: u64,
+    ) -> Result<Frame, Ending> {
+        let sensor = self.frames_mut().ok_or_else(not_set_up)?;
+        sensor.set_time(t_s);
+        let px = match sensor.measure(target_from_camera) {
+            Ok(px) => px,
+            Err(SensingError::Lost(lost)) => return Err(lost_point(lost, frame, t_s)),
+            Err(e) => {
+                return Err(Ending::new(
+                    sensing_status(&e),
+                    format!("frame {frame} (t = {t_s:.3} s): {e}"),
+                ))
+            }
+        };
+        let x = normalize_points(&self.scenario.controller_camera, &px, "current")
+            .map_err(|e| Ending::new(Status::FeaturesLost, format!("frame {frame}: {e}")))?;
+        Ok(Frame { px, x })
+    }
+
+    fn expect_motion(&mut self, motion_px: &[Vector2<f64>]) {
+        if let Some(sensor) = self.frames_mut() {
+            sensor.expect_motion(motion_px);
+        }
+    }
+
+    fn wants_motion(&self) -> bool {
+        true
+    }
+
+    fn image(&self) -> Option<CameraImage<'_>> {
+        self.frames().and_then(|s| s.image())
+    }
+
+    fn ellipses(&self) -> Vec<ImageEllipse> {
+        self.frames().map(|s| s.ellipses()).unwrap_or_default()
+    }
+
+    fn busy(&self) -> SensorBusy {
+        self.frames().map(|s| s.busy()).unwrap_or_default()
+    }
+
+    fn render_info(&self) -> Option<RenderInfo> {
+        match &self.sensors {
+            Sensors::Rendered {
+                sensor: Some(s), ..
+            } => Some(s.render_info().clone()),
+            _ => None,
+        }
+    }
+
+    fn view_pixels(&self) -> Option<[&[Vector2<f64>]; 2]> {
+        self.task
+            .as_ref()
+            .map(|t| [t.views.initial.as_slice(), t.views.goal.as_slice()])
+    }
+
+    fn write_plan(&self, reference: &Reference, dir: &std::path::Path) -> std::io::Result<String> {
+        let (Some(task), Some(choice)) = (
+            self.task.as_ref(),
+            self.task.as_ref().and_then(|t| t.plan.as_ref()),
+        ) else {
+            return Err(std::io::Error::other("the off-line stage made no plan"));
+        };
+        #[derive(serde::Serialize)]
+        struct FovFile<'a> {
+            chosen: &'a str,
+            requested: String,
+            reason: &'a str,
+            variants: &'a [crate::planning::FovReport],
+        }
+        let chosen = choice.chosen();
+        plan_files::write_common(
+            dir,
+            reference,
+            &FovFile {
+                chosen: chosen.variant.name(),
+                requested: self.scenario.planner().variant.to_string(),
+                reason: &choice.reason,
+                variants: &choice.reports,
+            },
+        )?;
+        std::fs::create_dir_all(dir.join("variants"))?;
+        let sol = &task.reconstruction.solution;
+        for v in HelixVariant::ALL {
+            let path = ReferencePath::new(
+                &sol.rotation_initial_from_goal(),
+                &sol.ts_initial_from_goal(),
+                &sol.normal_initial,
+                v,
+            );
+            let plan = ImagePlan::new(path, choice.plan.time_law, &task.initial_normalized);
+            let variant = Reference::planned(
+                plan,
+                task.goal_normalized.clone(),
+                reference.camera().clone(),
+                PathScale {
+                    target_from_initial: self.scenario.target_from_initial,
+                    d_i: self.scenario.true_initial_plane().1,
+                },
+            );
+            plan_files::write_image_trajectories(
+                &dir.join("variants").join(format!("{}.csv", v.name())),
+                &variant,
+            )?;
+        }
+        Ok(format!(
+            "variant {} (min margin {:.1} px, {}): {}",
+            chosen.variant.name(),
+            chosen.min_margin_px,
+            if chosen.feasible {
+                "feasible"
+            } else {
+                "INFEASIBLE"
+            },
+            choice.reason
+        ))
+    }
+
+    fn plan_summary(&self, planning: bool) -> PlanSummary {
+        let requested = self.scenario.planner().variant.to_string();
+        match self.task.as_ref().and_then(|o| o.plan.as_ref()) {
+            Some(choice) => {
+                let chosen = choice.chosen();
+                PlanSummary {
+                    enabled: true,
+                    variant: chosen.variant.name().to_owned(),
+                    requested,
+                    min_margin_px: Some(chosen.min_margin_px),
+                    feasible: Some(chosen.feasible),
+                    duration_s: Some(choice.plan.duration()),
+                    reason: choice.reason.clone(),
+                    helix: Some(chosen.helix),
+                    variants: choice.reports.clone(),
+                }
+            }
+            None => PlanSummary {
+                enabled: false,
+                variant: "none".to_owned(),
+                requested,
+                min_margin_px: None,
+                feasible: None,
+                duration_s: None,
+                reason: if planning {
+                    "the off-line stage failed before planning".to_owned()
+                } else {
+                    "planning disabled: x_d = x_f, ẋ_d = 0".to_owned()
+                },
+                helix: None,
+                variants: Vec::new(),
+            },
+        }
+    }
+
+    fn reconstruction_summary(&self) -> Option<ReconstructionSummary> {
+        let o = self.task.as_ref()?;
+        let sc = self.scenario;
+        let initial_from_goal = sc.target_from_initial.inverse() * sc.target_from_goal;
+        let r_true = initial_from_goal.rotation.to_rotation_matrix().into_inner();
+        let (n_true, d_i) = sc.true_initial_plane();
+        let ts_true = initial_from_goal.translation.vector / d_i;
+        let sol = &o.reconstruction.solution;
+        let r_est = sol.rotation_initial_from_goal();
+        let ts_est = sol.ts_initial_from_goal();
+        Some(ReconstructionSummary {
+            motion: match o.reconstruction.motion {
+                MotionKind::General => "general",
+                MotionKind::PureRotation => "pure_rotation",
+                MotionKind::PureTranslation => "pure_translation",
+            }
+            .to_owned(),
+            rotation_error_deg: rotation_angle(&(r_true.transpose() * r_est)).to_degrees(),
+            normal_error_deg: sol.normal_initial.angle(&n_true).to_degrees(),
+            scaled_translation_rel_error: if ts_true.norm() > 0.0 {
+                (ts_est - ts_true).norm() / ts_true.norm()
+            } else {
+                ts_est.norm()
+            },
+            disambiguation_margin_deg: o.reconstruction.normal_margin_rad.map(f64::to_degrees),
+            normal_consistency_deg: o.reconstruction.normal_angle_error_rad.map(f64::to_degrees),
+            candidates: o.reconstruction.candidates,
+            transfer_rms_px: o.reconstruction.transfer_rms_px,
+            normal_ambiguous: o.reconstruction.normal_ambiguous,
+        })
+    }
+
+    fn depth_summary(&self, estimates: Option<&[f64]>) -> DepthSummary {
+        let sc = self.scenario;
+        let (_, true_scale) = sc.true_initial_plane();
+        let points: Vec<Vector3<f64>> = sc.points.iter().map(|p| p.coords).collect();
+        let target_size_true_m = max_pairwise(&points);
+        let mut summary = DepthSummary {
+            adaptive: sc.depth().adaptive,
+            scale_estimate: f64::NAN,
+            true_scale,
+            scale_error_percent: f64::NAN,
+            target_size_estimate_m: f64::NAN,
+            target_size_true_m,
+            final_depth_error_max_m: f64::NAN,
+            observable: false,
+            model_error: f64::NAN,
+            correction_withheld_s: 0.0,
+        };
+        let Some(o) = &self.task else {
+            return summary;
+        };
+        let rec = &o.reconstruction;
+        let h = rec.homography;
+        // ζ_f = ζ_i (H m̃_i)_3 (from (3.16)); at the goal Ẑ_j / ζ_f^j estimates d_i.
+        let ratios: Vec<f64> = o
+            .initial_normalized
+            .iter()
+            .zip(&rec.scaled_depths_initial)
+            .zip(estimates.unwrap_or_default())
+            .map(|((m, zeta), z)| z / (zeta * (h * crate::geometry::homogeneous(*m)).z))
+            .collect();
+        let scale_estimate = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
+        let scaled_points: Vec<_> = o
+            .initial_normalized
+            .iter()
+            .zip(&rec.scaled_depths_initial)
+            .map(|(m, zeta)| crate::geometry::homogeneous(*m) * *zeta)
+            .collect();
+        summary.scale_estimate = scale_estimate;
+        summary.scale_error_percent = 100.0 * (scale_estimate - true_scale) / true_scale;
+        summary.target_size_estimate_m = max_pairwise(&scaled_points) * scale_estimate;
+        summary.observable = rec.solution.ts_initial_from_goal().norm() > 1e-6;
+        summary
+    }
+}
+
+/// The ending of a run whose point `lost.feature` could not be measured.
+fn lost_point(lost: FeatureLost, frame: u64, t: f64) -> Ending {
+    Ending {
+        status: Status::FeaturesLost,
+        detail: format!(
+            "point {} {} at frame {frame} (t = {t:.3} s)",
+            lost.feature,
+            lost.reason.describe()
+        ),
+        lost: Some(LostFeature {
+            feature: format!("point {}", lost.feature),
+            index: lost.feature,
+            frame,
+            time_s: t,
+            reason: lost.reason,
+        }),
+    }
+}
+
+/// The largest distance between two of the points.
+pub fn max_pairwise(p: &[Vector3<f64>]) -> f64 {
+    let mut best: f64 = 0.0;
+    for a in 0..p.len() {
+        for b in a + 1..p.len() {
+            best = best.max((p[a] - p[b]).norm());
+        }
+    }
+    best
+}
