@@ -7,15 +7,12 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use servocell::outcome::Status;
-use servocell::record::write_frames;
-use servocell::render::world::{add_camera, observer};
-use servocell::render::{bench::bench_render, BackendChoice, Renderer};
-use servocell::scenario::Scenario;
-use servocell::scenario::{scenario_scene, scenario_settings};
+use servocell::render::{bench::bench_render, BackendChoice};
+use servocell::scenario::{render_view, Scenario, ViewKind};
 use servocell::sensing::SensingKind;
 use servocell::servo::RunOptions;
 use servocell::session::{record_run, OutputOptions};
-use servocell::vision::detection::{detect_image, TargetKind};
+use servocell::vision::detection::{detect_file, TargetKind};
 
 #[derive(Parser)]
 #[command(
@@ -279,42 +276,8 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             image,
             target,
             json,
-        } => {
-            let rgb = image::open(&image)
-                .with_context(|| format!("{}: cannot read the image", image.display()))?
-                .to_rgb8();
-            let mut grey = image::GrayImage::new(rgb.width(), rgb.height());
-            servocell::render::effects::luminance(&rgb, &mut grey);
-            let kind = match target {
-                TargetArg::Planar => TargetKind::Planar,
-                TargetArg::Coaxial => TargetKind::Coaxial,
-            };
-            let colour = servocell::vision::colour::has_colour(&rgb, 2).then_some(&rgb);
-            let settings = servocell::sensing::VisionSettings::default().tracker.dots;
-            let d = detect_image(&grey, colour, kind, settings);
-            if json {
-                say!("{}", serde_json::to_string_pretty(&d)?);
-            } else {
-                say!("{}", d.table());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Validate { scenario } => {
-            let s = load(&scenario, None)?;
-            say!(
-                "{}: ok ({} points, platform {}, sensing {}, target in view in all {} views)",
-                scenario.display(),
-                s.points.len(),
-                s.file.platform.name(),
-                s.sensing().kind.name(),
-                if s.target_from_auxiliary.is_some() {
-                    3
-                } else {
-                    2
-                }
-            );
-            Ok(ExitCode::SUCCESS)
-        }
+        } => detect(&image, target, json),
+        Command::Validate { scenario } => validate(&scenario),
         Command::Run {
             scenario,
             out,
@@ -342,72 +305,14 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             outputs.plots = !no_plots;
             outputs.reproducible = reproducible;
             outputs.quiet = quiet;
-            let (mut output, files) = record_run(
-                &s,
-                &RunOptions {
-                    no_plan,
-                    backend: backend.map(Into::into),
-                    keep_trace: true,
-                },
-                &outputs,
-            )?;
-            // Frames are rendered from the trace after the run; their adapter goes into
-            // the summary, which is rewritten then (it was already written by the run).
-            let rendered = frames.then(|| render_frames(&s, backend, &dir, &output.trace));
-            if let Some(Ok((_, info))) = &rendered {
-                output.summary.render = Some(info.clone());
-                let summary_path = dir.join("summary.json");
-                output
-                    .summary
-                    .write_as(&summary_path, reproducible)
-                    .with_context(|| format!("{}: cannot write", summary_path.display()))?;
-            }
-            say!("{}", output.summary.one_line());
-            say!(
-                "wrote {}{}{}{}",
-                dir.display(),
-                files
-                    .mcap
-                    .as_ref()
-                    .map(|(p, st)| format!(", {} ({} messages)", p.display(), st.messages))
-                    .unwrap_or_default(),
-                files
-                    .gif
-                    .as_ref()
-                    .map(|(p, n)| format!(", {} ({n} frames)", p.display()))
-                    .unwrap_or_default(),
-                if files.plots.is_empty() {
-                    String::new()
-                } else {
-                    format!(", {} plot files", files.plots.len())
-                }
-            );
-            if let Some(r) = rendered {
-                let (n, info) = r?;
-                say!(
-                    "wrote {n} frames to {} ({info})",
-                    dir.join("frames").display()
-                );
-            }
-            let expectations = s.file.expect.as_ref().map(|e| e.check(&output.summary));
-            match &expectations {
-                Some(Ok(())) => say!("expectations of [expect]: met"),
-                Some(Err(failures)) => {
-                    for f in failures {
-                        say!("expectation not met: {f}");
-                    }
-                }
-                None => {}
-            }
-            let ok = match expectations {
-                Some(result) => result.is_ok(),
-                None => output.summary.status == Status::Converged,
+            outputs.frames = frames;
+            outputs.frames_backend = backend.map(Into::into);
+            let options = RunOptions {
+                no_plan,
+                backend: backend.map(Into::into),
+                keep_trace: true,
             };
-            Ok(if ok {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
+            run(&s, &options, &outputs)
         }
         Command::Render {
             scenario,
@@ -416,225 +321,277 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             view,
             backend,
             rgb,
-        } => {
-            let s = load(&scenario, None)?;
-            let target_from_camera = match pose {
-                PoseArg::Initial => s.target_from_initial,
-                PoseArg::Goal => s.target_from_goal,
-                PoseArg::Aux => s.target_from_auxiliary.with_context(|| {
-                    format!(
-                        "{}: the scenario has no [poses.auxiliary]",
-                        scenario.display()
-                    )
-                })?,
-            };
-            let pose_name = match pose {
-                PoseArg::Initial => "initial",
-                PoseArg::Goal => "goal",
-                PoseArg::Aux => "aux",
-            };
-            let settings = scenario_settings(&s, backend.map(Into::into))?;
-            let mut scene = scenario_scene(&s);
-            let (camera, view_pose) = match view {
-                ViewArg::Camera => (s.camera.clone(), target_from_camera),
-                ViewArg::World => {
-                    let mut keep: Vec<_> = s.points.clone();
-                    let mut cams = vec![s.target_from_initial, s.target_from_goal];
-                    cams.extend(s.target_from_auxiliary);
-                    keep.extend(
-                        cams.iter()
-                            .map(|c| nalgebra::Point3::from(c.translation.vector)),
-                    );
-                    let depth = 0.15 * (cams[0].translation.vector.norm()).max(0.3);
-                    for (c, colour) in
-                        cams.iter()
-                            .zip([[0.1, 0.4, 1.0], [0.1, 0.8, 0.2], [0.9, 0.6, 0.1]])
-                    {
-                        let highlight = c == &target_from_camera;
-                        let colour = if highlight { [1.0, 0.1, 0.1] } else { colour };
-                        add_camera(&mut scene, &s.camera, c, depth, colour);
-                    }
-                    observer(&keep, &cams, 800, 600)
-                }
-            };
-            let mut renderer = Renderer::new(&camera, &settings)?;
-            let gpu = renderer.upload(&scene)?;
-            let path = out.unwrap_or_else(|| {
-                let view = if view == ViewArg::World {
-                    "world"
-                } else {
-                    "camera"
-                };
-                Path::new("out")
-                    .join(&s.name)
-                    .join(format!("render_{pose_name}_{view}.png"))
-            });
-            if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-                std::fs::create_dir_all(parent)
-                    .with_context(|| format!("{}: cannot create the folder", parent.display()))?;
-            }
-            if rgb {
-                renderer.render_rgb(&gpu, &view_pose)?.save(&path)
-            } else {
-                renderer.render(&gpu, &view_pose)?.save(&path)
-            }
-            .with_context(|| format!("{}: cannot write", path.display()))?;
-            say!(
-                "{}: {} view at the {pose_name} pose → {} ({})",
-                s.name,
-                if view == ViewArg::World {
-                    "world"
-                } else {
-                    "camera"
-                },
-                path.display(),
-                renderer.info()
-            );
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Bench { what } => match what {
-            BenchCommand::Render { backend, frames } => {
-                let b = bench_render(
-                    BackendChoice::resolve(backend.map(Into::into))?,
-                    frames.max(1),
-                )?;
-                say!("adapter: {}", b.info);
-                for t in &b.scenes {
-                    say!(
-                        "{}×{} {}: {:.3} ms/frame mean, {:.3} ms min ({} frames, incl. readback)",
-                        b.width,
-                        b.height,
-                        t.scene,
-                        t.mean_ms,
-                        t.min_ms,
-                        t.frames
-                    );
-                }
-                Ok(ExitCode::SUCCESS)
-            }
-            BenchCommand::Vision {
-                scenario,
-                backend,
-                frames,
-            } => {
-                let s = load(&scenario, None)?;
-                if s.coaxial.is_some() {
-                    anyhow::bail!(
-                        "{}: bench vision needs a planar scenario",
-                        scenario.display()
-                    );
-                }
-                let b = servocell::bench::bench_vision(&s, backend.map(Into::into), frames)?;
-                say!("{}", b.report());
-                Ok(ExitCode::SUCCESS)
-            }
-            BenchCommand::Run {
-                scenario,
-                sensing,
-                backend,
-                repeat,
-                json,
-            } => {
-                let s = load(&scenario, sensing)?;
-                let options = RunOptions {
-                    backend: backend.map(Into::into),
-                    ..RunOptions::default()
-                };
-                let b = servocell::bench::bench_run(&s, &options, repeat);
-                if json {
-                    say!("{}", serde_json::to_string_pretty(&b)?);
-                } else {
-                    say!("{}", b.report());
-                }
-                Ok(ExitCode::SUCCESS)
-            }
-        },
+        } => render(&scenario, pose, out, view, backend, rgb),
+        Command::Bench { what } => bench(what),
         Command::Sweep {
             sweep,
             dir,
             out,
             shard,
             trials,
-        } => {
-            use servocell::sweep;
-            if sweep.as_os_str() == "merge" {
-                let dir =
-                    dir.context("`servocell sweep merge DIR`: give the folder of the shard files")?;
-                let agg = sweep::merge(&dir, None)?;
-                for a in &agg {
-                    say!("{}", level_line(a));
-                }
-                say!("wrote {}", dir.join("trials.csv").display());
-                return Ok(ExitCode::SUCCESS);
-            }
-            let mut sw = sweep::Sweep::load(&sweep)?;
-            if let Some(n) = trials {
-                anyhow::ensure!(n > 0, "--trials must be at least 1");
-                sw.file.trials = n;
-            }
-            let stem = sweep
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "sweep".into());
-            let dir = out.unwrap_or_else(|| Path::new("out").join("sweeps").join(stem));
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("{}: cannot create the output folder", dir.display()))?;
-            let total = match shard {
-                Some(s) => (0..sw.len()).filter(|i| i % s.count == s.index).count(),
-                None => sw.len(),
-            };
-            let bar = indicatif::ProgressBar::new(total as u64);
-            let rows = sw.run(shard, &|| bar.inc(1));
-            bar.finish_and_clear();
-            match shard {
-                Some(s) => {
-                    let path = dir.join(format!("trials-{}-of-{}.csv", s.index, s.count));
-                    sweep::write_trials(&path, &rows)
-                        .with_context(|| format!("{}: cannot write", path.display()))?;
-                    say!("shard {}/{}: {} trials — wrote {} (combine with `servocell sweep merge {}`)", s.index, s.count, rows.len(), path.display(), dir.display());
-                }
-                None => {
-                    let path = dir.join("trials.csv");
-                    sweep::write_trials(&path, &rows)
-                        .with_context(|| format!("{}: cannot write", path.display()))?;
-                    let agg = sweep::aggregate(&rows);
-                    sweep::write_aggregate(&dir, &agg, None).with_context(|| {
-                        format!("{}: cannot write the aggregate", dir.display())
-                    })?;
-                    for a in &agg {
-                        say!("{}", level_line(a));
-                    }
-                    say!("wrote {}", dir.display());
-                }
-            }
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Plan { scenario, out } => {
-            let s = load(&scenario, None)?;
-            let line = servocell::servo::plan(&s, &RunOptions::default(), &out)
-                .with_context(|| format!("{}: no plan", scenario.display()))?;
-            say!("{}: {line} — wrote {}", s.name, out.display());
-            Ok(ExitCode::SUCCESS)
-        }
+        } => match sweep.as_os_str() == "merge" {
+            true => sweep_merge(dir),
+            false => run_sweep(&sweep, out, shard, trials, quiet),
+        },
+        Command::Plan { scenario, out } => plan(&scenario, &out),
     }
 }
 
-/// `run --frames`: the camera at every control step, `DIR/frames/000000.png …`.
-fn render_frames(
-    s: &Scenario,
+/// `servocell detect`.
+fn detect(image: &Path, target: TargetArg, json: bool) -> Result<ExitCode> {
+    let kind = match target {
+        TargetArg::Planar => TargetKind::Planar,
+        TargetArg::Coaxial => TargetKind::Coaxial,
+    };
+    let settings = servocell::sensing::VisionSettings::default().tracker.dots;
+    let d = detect_file(image, kind, settings)
+        .with_context(|| format!("{}: cannot read the image", image.display()))?;
+    if json {
+        say!("{}", serde_json::to_string_pretty(&d)?);
+    } else {
+        say!("{}", d.table());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `servocell validate`.
+fn validate(scenario: &Path) -> Result<ExitCode> {
+    let s = load(scenario, None)?;
+    say!(
+        "{}: ok ({} points, platform {}, sensing {}, target in view in all {} views)",
+        scenario.display(),
+        s.points.len(),
+        s.file.platform.name(),
+        s.sensing().kind.name(),
+        if s.target_from_auxiliary.is_some() {
+            3
+        } else {
+            2
+        }
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `servocell run`: exit 0 when the run met its `[expect]` (or converged, without one).
+fn run(s: &Scenario, options: &RunOptions, outputs: &OutputOptions) -> Result<ExitCode> {
+    let (output, files) = record_run(s, options, outputs)?;
+    say!("{}", output.summary.one_line());
+    say!(
+        "wrote {}{}{}{}",
+        outputs.dir.display(),
+        files
+            .mcap
+            .as_ref()
+            .map(|(p, st)| format!(", {} ({} messages)", p.display(), st.messages))
+            .unwrap_or_default(),
+        files
+            .gif
+            .as_ref()
+            .map(|(p, n)| format!(", {} ({n} frames)", p.display()))
+            .unwrap_or_default(),
+        if files.plots.is_empty() {
+            String::new()
+        } else {
+            format!(", {} plot files", files.plots.len())
+        }
+    );
+    if let Some((n, info)) = &files.frames {
+        say!(
+            "wrote {n} frames to {} ({info})",
+            outputs.dir.join("frames").display()
+        );
+    }
+    let expectations = s.file.expect.as_ref().map(|e| e.check(&output.summary));
+    match &expectations {
+        Some(Ok(())) => say!("expectations of [expect]: met"),
+        Some(Err(failures)) => {
+            for f in failures {
+                say!("expectation not met: {f}");
+            }
+        }
+        None => {}
+    }
+    let ok = match expectations {
+        Some(result) => result.is_ok(),
+        None => output.summary.status == Status::Converged,
+    };
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `servocell render`.
+fn render(
+    scenario: &Path,
+    pose: PoseArg,
+    out: Option<PathBuf>,
+    view: ViewArg,
     backend: Option<BackendArg>,
-    dir: &Path,
-    trace: &[servocell::outcome::StepRecord],
-) -> Result<(usize, servocell::render::RenderInfo)> {
-    let settings = scenario_settings(s, backend.map(Into::into))?;
-    let mut renderer = Renderer::new(&s.camera, &settings)?;
-    let mut scene = renderer.upload(&scenario_scene(s))?;
-    let n = write_frames(
-        &dir.join("frames"),
-        &mut renderer,
-        &mut scene,
-        trace.iter().map(|r| (&r.target_from_camera, r.time_s)),
-        s.file.occluder.as_ref(),
-    )?;
-    Ok((n, renderer.info().clone()))
+    rgb: bool,
+) -> Result<ExitCode> {
+    let s = load(scenario, None)?;
+    let (target_from_camera, pose_name) = match pose {
+        PoseArg::Initial => (s.target_from_initial, "initial"),
+        PoseArg::Goal => (s.target_from_goal, "goal"),
+        PoseArg::Aux => (
+            s.target_from_auxiliary.with_context(|| {
+                format!(
+                    "{}: the scenario has no [poses.auxiliary]",
+                    scenario.display()
+                )
+            })?,
+            "aux",
+        ),
+    };
+    let (kind, view_name) = match view {
+        ViewArg::Camera => (ViewKind::Camera, "camera"),
+        ViewArg::World => (ViewKind::World, "world"),
+    };
+    let (image, info) = render_view(&s, &target_from_camera, kind, backend.map(Into::into), rgb)?;
+    let path = out.unwrap_or_else(|| {
+        Path::new("out")
+            .join(&s.name)
+            .join(format!("render_{pose_name}_{view_name}.png"))
+    });
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("{}: cannot create the folder", parent.display()))?;
+    }
+    image
+        .save(&path)
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    say!(
+        "{}: {view_name} view at the {pose_name} pose → {} ({info})",
+        s.name,
+        path.display(),
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `servocell bench …`.
+fn bench(what: BenchCommand) -> Result<ExitCode> {
+    match what {
+        BenchCommand::Render { backend, frames } => {
+            let b = bench_render(
+                BackendChoice::resolve(backend.map(Into::into))?,
+                frames.max(1),
+            )?;
+            say!("adapter: {}", b.info);
+            for t in &b.scenes {
+                say!(
+                    "{}×{} {}: {:.3} ms/frame mean, {:.3} ms min ({} frames, incl. readback)",
+                    b.width,
+                    b.height,
+                    t.scene,
+                    t.mean_ms,
+                    t.min_ms,
+                    t.frames
+                );
+            }
+        }
+        BenchCommand::Vision {
+            scenario,
+            backend,
+            frames,
+        } => {
+            let s = load(&scenario, None)?;
+            if s.coaxial.is_some() {
+                anyhow::bail!(
+                    "{}: bench vision needs a planar scenario",
+                    scenario.display()
+                );
+            }
+            let b = servocell::bench::bench_vision(&s, backend.map(Into::into), frames)?;
+            say!("{}", b.report());
+        }
+        BenchCommand::Run {
+            scenario,
+            sensing,
+            backend,
+            repeat,
+            json,
+        } => {
+            let s = load(&scenario, sensing)?;
+            let options = RunOptions {
+                backend: backend.map(Into::into),
+                ..RunOptions::default()
+            };
+            let b = servocell::bench::bench_run(&s, &options, repeat);
+            if json {
+                say!("{}", serde_json::to_string_pretty(&b)?);
+            } else {
+                say!("{}", b.report());
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `servocell sweep merge DIR`.
+fn sweep_merge(dir: Option<PathBuf>) -> Result<ExitCode> {
+    let dir = dir.context("`servocell sweep merge DIR`: give the folder of the shard files")?;
+    let agg = servocell::sweep::merge(&dir, None)?;
+    for a in &agg {
+        say!("{}", level_line(a));
+    }
+    say!("wrote {}", dir.join("trials.csv").display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `servocell sweep SWEEP.toml`.
+fn run_sweep(
+    path: &Path,
+    out: Option<PathBuf>,
+    shard: Option<servocell::sweep::Shard>,
+    trials: Option<usize>,
+    quiet: bool,
+) -> Result<ExitCode> {
+    use servocell::sweep::{Sweep, SweepWritten};
+    let mut sw = Sweep::load(path)?;
+    if let Some(n) = trials {
+        anyhow::ensure!(n > 0, "--trials must be at least 1");
+        sw.file.trials = n;
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sweep".into());
+    let dir = out.unwrap_or_else(|| Path::new("out").join("sweeps").join(stem));
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(sw.trial_count(shard) as u64)
+    };
+    let written = sw.run_into(shard, &dir, &|| bar.inc(1));
+    bar.finish_and_clear();
+    match written? {
+        SweepWritten::Shard { path, trials } => {
+            let s = shard.expect("a shard's file");
+            say!(
+                "shard {}/{}: {trials} trials — wrote {} (combine with `servocell sweep merge {}`)",
+                s.index,
+                s.count,
+                path.display(),
+                dir.display()
+            );
+        }
+        SweepWritten::Whole { levels } => {
+            for a in &levels {
+                say!("{}", level_line(a));
+            }
+            say!("wrote {}", dir.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `servocell plan`.
+fn plan(scenario: &Path, out: &Path) -> Result<ExitCode> {
+    let s = load(scenario, None)?;
+    let line = servocell::servo::plan(&s, &RunOptions::default(), out)
+        .with_context(|| format!("{}: no plan", scenario.display()))?;
+    say!("{}: {line} — wrote {}", s.name, out.display());
+    Ok(ExitCode::SUCCESS)
 }

@@ -5,12 +5,15 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::observe::RunObserver;
+use crate::outcome::StepRecord;
 use crate::progress::RunProgress;
+use crate::record::write_frames;
 use crate::record::{
     write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats, RecordError,
     RunPlotInput,
 };
-use crate::scenario::Scenario;
+use crate::render::{BackendChoice, RenderInfo, Renderer};
+use crate::scenario::{scenario_scene, scenario_settings, Scenario};
 use crate::servo::{run_observed, RunOptions, RunOutput};
 
 /// What to write besides `summary.json` and `trace.csv`.
@@ -30,6 +33,12 @@ pub struct OutputOptions {
     pub quiet: bool,
     /// `summary.json` without the wall time (byte-identical for the same seed).
     pub reproducible: bool,
+    /// Render the camera at every control step into `dir/frames/` (after the run,
+    /// from its trace; the adapter goes into the summary's `render`).
+    pub frames: bool,
+    /// The graphics backend of the frames (`None`: the scenario's, else the
+    /// environment's, else auto).
+    pub frames_backend: Option<BackendChoice>,
 }
 
 impl OutputOptions {
@@ -43,6 +52,8 @@ impl OutputOptions {
             plots: true,
             quiet: false,
             reproducible: false,
+            frames: false,
+            frames_backend: None,
         }
     }
 }
@@ -56,6 +67,8 @@ pub struct RunFiles {
     /// The GIF and its frame count.
     pub gif: Option<(PathBuf, u64)>,
     pub plots: Vec<PathBuf>,
+    /// The camera frames written and the adapter that rendered them.
+    pub frames: Option<(usize, RenderInfo)>,
     /// Wall-clock time spent writing outputs after the run (s): summary, trace, plots.
     pub write_time_s: f64,
 }
@@ -94,6 +107,19 @@ pub fn record_run(
         run_observed(scenario, options, &mut observers)
     };
     let started = Instant::now();
+    let mut output = output;
+    // The frames first: their adapter goes into the summary. A failure is reported
+    // after every other file is written.
+    let frames = out.frames.then(|| {
+        let dir = out.dir.join("frames");
+        render_frames(scenario, out.frames_backend, &dir, &output.trace).map_err(|e| RecordError {
+            path: dir,
+            reason: e.to_string(),
+        })
+    });
+    if let Some(Ok((_, info))) = &frames {
+        output.summary.render = Some(info.clone());
+    }
     let mut files = RunFiles {
         summary: out.dir.join("summary.json"),
         trace: out.dir.join("trace.csv"),
@@ -129,6 +155,27 @@ pub fn record_run(
         files.plots = write_run_plots(&dir, &input).map_err(|e| io_error(&dir, e))?;
         tracing::info!(dir = %dir.display(), files = files.plots.len(), "plots written");
     }
+    files.frames = frames.transpose()?;
     files.write_time_s = started.elapsed().as_secs_f64();
     Ok((output, files))
+}
+
+/// `run --frames`: the camera at every step of `trace`, `dir/000000.png …`.
+fn render_frames(
+    s: &Scenario,
+    backend: Option<BackendChoice>,
+    dir: &Path,
+    trace: &[StepRecord],
+) -> Result<(usize, RenderInfo), Box<dyn std::error::Error>> {
+    let settings = scenario_settings(s, backend)?;
+    let mut renderer = Renderer::new(&s.camera, &settings)?;
+    let mut scene = renderer.upload(&scenario_scene(s))?;
+    let n = write_frames(
+        dir,
+        &mut renderer,
+        &mut scene,
+        trace.iter().map(|r| (&r.target_from_camera, r.time_s)),
+        s.file.occluder.as_ref(),
+    )?;
+    Ok((n, renderer.info().clone()))
 }

@@ -69,6 +69,15 @@ pub struct Sweep {
     pub base: Scenario,
 }
 
+/// What [`Sweep::run_into`] wrote.
+#[derive(Debug, Clone)]
+pub enum SweepWritten {
+    /// One shard's trials file and its trial count.
+    Shard { path: PathBuf, trials: usize },
+    /// The whole sweep: `trials.csv`, `aggregate.csv`/`.json`, the figure; its levels.
+    Whole { levels: Vec<LevelAggregate> },
+}
+
 /// A `K/N` shard: this process runs the trials whose index `i` has `i mod N = K`
 /// (`0 ≤ K < N`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -270,6 +279,47 @@ impl Sweep {
             cx_rel_error: ke[3],
             cy_rel_error: ke[4],
             detail: r.status_detail,
+        }
+    }
+
+    /// How many trials `shard` (all when `None`) runs.
+    pub fn trial_count(&self, shard: Option<Shard>) -> usize {
+        match shard {
+            Some(s) => (0..self.len()).filter(|i| i % s.count == s.index).count(),
+            None => self.len(),
+        }
+    }
+
+    /// `servocell sweep`: run the trials of `shard` (all when `None`) into `dir`: a
+    /// shard's `trials-K-of-N.csv`, or the whole sweep's `trials.csv` and aggregate.
+    pub fn run_into(
+        &self,
+        shard: Option<Shard>,
+        dir: &Path,
+        progress: &(dyn Fn() + Sync),
+    ) -> Result<SweepWritten, SweepError> {
+        let cannot = |path: &Path, e: std::io::Error| SweepError::File {
+            file: path.to_owned(),
+            message: format!("cannot write: {e}"),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| cannot(dir, e))?;
+        let rows = self.run(shard, progress);
+        match shard {
+            Some(s) => {
+                let path = dir.join(format!("trials-{}-of-{}.csv", s.index, s.count));
+                write_trials(&path, &rows).map_err(|e| cannot(&path, e))?;
+                Ok(SweepWritten::Shard {
+                    path,
+                    trials: rows.len(),
+                })
+            }
+            None => {
+                let path = dir.join("trials.csv");
+                write_trials(&path, &rows).map_err(|e| cannot(&path, e))?;
+                let levels = aggregate(&rows);
+                write_aggregate(dir, &levels, None).map_err(|e| cannot(dir, e))?;
+                Ok(SweepWritten::Whole { levels })
+            }
         }
     }
 

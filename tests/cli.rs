@@ -612,3 +612,48 @@ fn the_principal_point_prior_must_be_a_standard_deviation() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `run --frames` renders the camera at every step after the run and names the adapter
+/// in the summary (skipped without any graphics adapter when SERVOCELL_ALLOW_NO_GPU=1).
+#[test]
+fn run_frames_writes_one_png_per_step_and_names_the_adapter() {
+    let dir = tmpdir("frames");
+    let path = variant_of_sim1("frames", "max_time_s = 30.0", "max_time_s = 0.1");
+    let o = servocell(&[
+        "-q",
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--frames",
+        "--no-mcap",
+        "--no-plots",
+    ]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    if !o.status.success() && stderr(&o).contains("adapter") {
+        assert!(
+            std::env::var("SERVOCELL_ALLOW_NO_GPU").is_ok_and(|v| v == "1"),
+            "{}",
+            stderr(&o)
+        );
+        eprintln!("SKIPPED: no graphics adapter");
+        return;
+    }
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "a 0.1 s run ends as timeout: {}",
+        stderr(&o)
+    );
+    assert_eq!(summary["status"], "timeout");
+    let steps = summary["steps"].as_u64().unwrap() as usize + 1;
+    let frames = std::fs::read_dir(dir.join("frames")).unwrap().count();
+    assert_eq!(frames, steps);
+    assert!(summary["render"]["adapter"].is_string(), "{summary}");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!("wrote {frames} frames")),
+        "{stdout}"
+    );
+}

@@ -6,7 +6,9 @@ pub mod robot;
 pub mod scene;
 
 pub use robot::RobotScenario;
-pub use scene::{coaxial_lathe, rendered_sensor, scenario_scene, scenario_settings};
+pub use scene::{
+    coaxial_lathe, render_view, rendered_sensor, scenario_scene, scenario_settings, ViewKind,
+};
 
 use std::fmt;
 use std::path::{Path, PathBuf};

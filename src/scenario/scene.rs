@@ -194,3 +194,59 @@ pub fn rendered_sensor(
     sensor.set_occluder(s.file.occluder);
     Ok(sensor)
 }
+
+/// What `servocell render` draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ViewKind {
+    /// The eye-in-hand camera's image from the pose.
+    Camera,
+    /// A third-person view of the target and the frusta of the scenario's cameras (the
+    /// chosen pose in red).
+    World,
+}
+
+/// The image of `kind` at the camera pose `target_from_camera` (grey, or `rgb`), and
+/// the adapter that rendered it.
+pub fn render_view(
+    s: &Scenario,
+    target_from_camera: &Isometry3<f64>,
+    kind: ViewKind,
+    backend: Option<BackendChoice>,
+    rgb: bool,
+) -> Result<(image::DynamicImage, crate::render::RenderInfo), RenderError> {
+    let settings = scenario_settings(s, backend)?;
+    let mut scene = scenario_scene(s);
+    let (camera, view_pose) = match kind {
+        ViewKind::Camera => (s.camera.clone(), *target_from_camera),
+        ViewKind::World => {
+            let mut keep: Vec<_> = s.points.clone();
+            let mut cams = vec![s.target_from_initial, s.target_from_goal];
+            cams.extend(s.target_from_auxiliary);
+            keep.extend(
+                cams.iter()
+                    .map(|c| nalgebra::Point3::from(c.translation.vector)),
+            );
+            let depth = 0.15 * (cams[0].translation.vector.norm()).max(0.3);
+            for (c, colour) in cams
+                .iter()
+                .zip([[0.1, 0.4, 1.0], [0.1, 0.8, 0.2], [0.9, 0.6, 0.1]])
+            {
+                let colour = if c == target_from_camera {
+                    [1.0, 0.1, 0.1]
+                } else {
+                    colour
+                };
+                crate::render::world::add_camera(&mut scene, &s.camera, c, depth, colour);
+            }
+            crate::render::world::observer(&keep, &cams, 800, 600)
+        }
+    };
+    let mut renderer = Renderer::new(&camera, &settings)?;
+    let gpu = renderer.upload(&scene)?;
+    let image = if rgb {
+        image::DynamicImage::ImageRgb8(renderer.render_rgb(&gpu, &view_pose)?.clone())
+    } else {
+        image::DynamicImage::ImageLuma8(renderer.render(&gpu, &view_pose)?.clone())
+    };
+    Ok((image, renderer.info().clone()))
+}

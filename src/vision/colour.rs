@@ -79,6 +79,20 @@ pub fn has_colour(rgb: &RgbImage, tolerance: u8) -> bool {
     })
 }
 
+/// Linear luminance (Rec. 709 weights) of an RGB image into `out` (reused buffer).
+pub fn luminance(rgb: &RgbImage, out: &mut GrayImage) {
+    let d: &mut [u8] = out;
+    for (g, p) in d.iter_mut().zip(rgb.as_raw().chunks_exact(3)) {
+        *g = luma(p[0], p[1], p[2]);
+    }
+}
+
+/// Rec. 709 luminance of one linear 8-bit pixel, in integer weights summing to 256.
+#[inline]
+pub fn luma(r: u8, g: u8, b: u8) -> u8 {
+    ((54 * r as u32 + 183 * g as u32 + 19 * b as u32 + 128) >> 8) as u8
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -105,6 +105,20 @@ fn fit_rim(image: &GrayImage, dot: &Dot) -> (Option<Conic>, usize) {
     (fit, n)
 }
 
+/// `servocell detect`: [`detect_image`] on an image file (PNG), its grey levels the
+/// Rec. 709 luminance; a colour image's marker is told by its colour.
+pub fn detect_file(
+    path: &std::path::Path,
+    target: TargetKind,
+    settings: DotSettings,
+) -> Result<Detection, image::ImageError> {
+    let rgb = image::open(path)?.to_rgb8();
+    let mut grey = GrayImage::new(rgb.width(), rgb.height());
+    super::colour::luminance(&rgb, &mut grey);
+    let colour = super::colour::has_colour(&rgb, 2).then_some(&rgb);
+    Ok(detect_image(&grey, colour, target, settings))
+}
+
 /// Detect every dot of `image` and fit its rim. With `colour` (the same image in
 /// colour, when it has any), planar markers are told by their colour
 /// ([`super::colour`]) instead of their hole.
