@@ -2,11 +2,13 @@
 //! path in `src/` outside test code names a module of a lower layer, so the module
 //! graph has no cycle and only the top layer imports the loop.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    common::root().to_owned()
 }
 
 /// `module → layer` from the "Layers" table of ARCHITECTURE.md.

@@ -1,6 +1,8 @@
 //! The command line: exit codes, outputs, and error messages that name the file, the
 //! field and the reason.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -11,18 +13,7 @@ fn servocell(args: &[&str]) -> Output {
         .expect("binary runs")
 }
 
-fn scenario(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name)
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("servocell-cli-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{scenario_path as scenario, tmpdir};
 
 /// A copy of sim1 with `from` replaced by `to`, written to a temp file.
 fn variant_of_sim1(tag: &str, from: &str, to: &str) -> PathBuf {
@@ -170,8 +161,7 @@ fn plan_writes_the_coaxial_helix_and_its_fov_report() {
 
 #[test]
 fn validate_accepts_shipped_scenarios() {
-    for entry in std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")).unwrap()
-    {
+    for entry in std::fs::read_dir(common::root().join("scenarios")).unwrap() {
         let p = entry.unwrap().path();
         if p.extension().is_some_and(|e| e == "toml") {
             let o = servocell(&["validate", p.to_str().unwrap()]);
@@ -406,7 +396,7 @@ fn detect_measures_a_rendered_coaxial_target() {
         "--out",
         png.to_str().unwrap(),
     ]);
-    if !r.status.success() && std::env::var("SERVOCELL_ALLOW_NO_GPU").as_deref() == Ok("1") {
+    if !r.status.success() && common::may_skip_without_gpu() {
         eprintln!("SKIPPED: {}", stderr(&r));
         return;
     }
@@ -466,8 +456,7 @@ fn detect_measures_a_rendered_coaxial_target() {
 /// sweep byte for byte; every row names its status and, for a failure, why.
 #[test]
 fn sweep_shards_merge_into_the_unsharded_files() {
-    let sweep =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweeps/coaxial_noise_ci.toml");
+    let sweep = common::root().join("scenarios/sweeps/coaxial_noise_ci.toml");
     let sweep = sweep.to_str().unwrap();
     let (whole, shards) = (tmpdir("sweep-whole"), tmpdir("sweep-shards"));
     let unsharded = servocell(&[
@@ -632,11 +621,7 @@ fn run_frames_writes_one_png_per_step_and_names_the_adapter() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     if !o.status.success() && stderr(&o).contains("adapter") {
-        assert!(
-            std::env::var("SERVOCELL_ALLOW_NO_GPU").is_ok_and(|v| v == "1"),
-            "{}",
-            stderr(&o)
-        );
+        assert!(common::may_skip_without_gpu(), "{}", stderr(&o));
         eprintln!("SKIPPED: no graphics adapter");
         return;
     }

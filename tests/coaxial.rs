@@ -2,30 +2,12 @@
 //! regression tests, and a small Monte Carlo sweep whose results do not depend on
 //! sharding.
 
-use std::path::Path;
+mod common;
 
 use servocell::outcome::Status;
-use servocell::scenario::Scenario;
-use servocell::servo::{run, RunOptions, RunOutput};
 use servocell::sweep::{aggregate, NoiseTarget, Shard, Sweep, TrialResult};
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn run_checked(name: &str) -> RunOutput {
-    let s = Scenario::load(&root().join("scenarios").join(name)).unwrap_or_else(|e| panic!("{e}"));
-    let out = run(&s, &RunOptions::default());
-    let expect = s
-        .file
-        .expect
-        .as_ref()
-        .expect("shipped scenarios state their expectations");
-    if let Err(f) = expect.check(&out.summary) {
-        panic!("{name}: {}\n{}", f.join("\n"), out.summary.one_line());
-    }
-    out
-}
+use common::{root, run_checked};
 
 #[test]
 fn noise_free_target_axis_calibrates_and_converges() {

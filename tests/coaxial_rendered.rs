@@ -6,40 +6,19 @@
 //! These run on whichever backend exists (GL through EGL on a fresh machine) and fail
 //! when there is none, unless `SERVOCELL_ALLOW_NO_GPU=1`.
 
+mod common;
+
 use nalgebra::{Isometry3, Point3, Vector3};
 use servocell::coaxial::project_circle;
 use servocell::outcome::Status;
 use servocell::render::Renderer;
+use servocell::scenario::scenario_scene;
 use servocell::scenario::Scenario;
-use servocell::scenario::{scenario_scene, scenario_settings};
 use servocell::servo::{run, RunOptions};
 use servocell::vision::coaxial_rims::CoaxialRimDetector;
 use servocell::vision::ellipse::Conic;
 
-fn scenario(name: &str) -> Scenario {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name);
-    Scenario::load(&path).unwrap()
-}
-
-fn renderer(s: &Scenario) -> Option<Renderer> {
-    let settings = scenario_settings(s, None).unwrap();
-    match Renderer::new(&s.camera, &settings) {
-        Ok(r) => {
-            eprintln!("rendering with {}", r.info());
-            Some(r)
-        }
-        Err(e) => {
-            if std::env::var("SERVOCELL_ALLOW_NO_GPU").as_deref() == Ok("1") {
-                eprintln!("SKIPPED: no graphics adapter: {e}");
-                None
-            } else {
-                panic!("no graphics adapter ({e}); set SERVOCELL_ALLOW_NO_GPU=1 to skip");
-            }
-        }
-    }
-}
+use common::{load as scenario, scenario_renderer as renderer};
 
 #[test]
 fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measured() {
@@ -187,7 +166,7 @@ fn rendered_views_with_camera_noise_calibrate_and_converge_by_the_mean_error() {
 fn a_sweep_of_a_rendered_scenario_is_refused() {
     let dir = std::env::temp_dir().join(format!("servocell-sweep-rendered-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+    let scenario = common::root()
         .join("scenarios")
         .join("coaxial_rendered.toml");
     let file = dir.join("sweep.toml");
@@ -350,7 +329,7 @@ fn random_pairs_of_rendered_views_self_calibrate_the_camera() {
 /// A rendered view from below the lid is refused at validation, by field and reason.
 #[test]
 fn a_rendered_view_from_below_the_lid_is_refused() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+    let path = common::root()
         .join("scenarios")
         .join("coaxial_rendered.toml");
     let text = std::fs::read_to_string(&path).unwrap();

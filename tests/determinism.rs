@@ -2,14 +2,11 @@
 //! `summary.json` (`servocell run --reproducible`), with projected noise and with
 //! rendered sensing on each render backend present.
 
-use std::path::{Path, PathBuf};
+mod common;
+
 use std::process::Command;
 
-fn scenario(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name)
-}
+use common::scenario_path as scenario;
 
 /// Run `args` twice into two folders; both summary.json files, byte for byte.
 fn twice(tag: &str, args: &[&str]) -> (Vec<u8>, Vec<u8>) {

@@ -2,7 +2,7 @@
 //! `features_lost` with reason `occluded`, naming the point and the frame, with the
 //! summary and the MCAP recording finalized — with projected and with rendered sensing.
 
-use std::path::Path;
+mod common;
 
 use servocell::outcome::Status;
 use servocell::scenario::Scenario;
@@ -12,7 +12,7 @@ use servocell::session::{record_run, OutputOptions};
 
 /// sim1 with a 0.3 m sphere sweeping across the target's front between t = 2 s and 6 s.
 fn sim1_with_occluder(sensing: SensingKind) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sim1_planar.toml");
+    let path = common::root().join("scenarios/sim1_planar.toml");
     let text = std::fs::read_to_string(&path).unwrap()
         + "\n[occluder]\nradius_m = 0.3\nfrom_m = [-3.0, 0.0, -0.5]\nto_m = [3.0, 0.0, -0.5]\nstart_s = 2.0\nend_s = 6.0\n";
     let mut s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
@@ -75,7 +75,7 @@ fn an_occluder_ends_a_rendered_run_with_the_point_named() {
 
 #[test]
 fn an_occluder_is_validated_by_field() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sim1_planar.toml");
+    let path = common::root().join("scenarios/sim1_planar.toml");
     let text = std::fs::read_to_string(&path).unwrap()
         + "\n[occluder]\nradius_m = -0.3\nfrom_m = [0.0, 0.0, nan]\nto_m = [3.0, 0.0, -0.5]\nstart_s = 2.0\nend_s = 1.0\n";
     let msg = Scenario::from_toml(&text, &path).unwrap_err().to_string();

@@ -10,12 +10,12 @@ use std::path::Path;
 
 mod common;
 
-use common::{apply, cases, edit};
+use common::mutation::{apply, cases, edit};
 use proptest::prelude::*;
 use servocell::scenario::Scenario;
 
 fn shipped() -> Vec<String> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = common::root().join("scenarios");
     let mut texts: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .filter_map(|e| {

@@ -10,15 +10,14 @@ use std::path::Path;
 
 mod common;
 
-use common::{apply, cases, edit};
+use common::mutation::{apply, cases, edit};
 use proptest::prelude::*;
 use servocell::robot::kinematics::Kinematics;
 use servocell::robot::model::RobotModel;
 use servocell::robot::world::RobotWorld;
 
 fn urdf() -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf"))
-        .unwrap()
+    std::fs::read_to_string(common::root().join("assets/robots/kr16.urdf")).unwrap()
 }
 
 const TOKENS: &[&str] = &[

@@ -1,6 +1,8 @@
 //! Recording and inspection (issue 7): every MCAP is read back with the mcap crate's
 //! reader; plots, the GIF and the Monte Carlo figure are checked on disk.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -14,18 +16,7 @@ use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions, RunOutput};
 use servocell::session::{record_run, OutputOptions, RunFiles};
 
-fn scenario_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name)
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("servocell-record-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{scenario_path, tmpdir};
 
 /// sim1 with `from` replaced by `to`.
 fn sim1_with(from: &str, to: &str) -> Scenario {

@@ -3,6 +3,8 @@
 //! analytic conics. These run on whichever backend exists (GL through EGL on a fresh
 //! machine) and fail when there is none, unless `SERVOCELL_ALLOW_NO_GPU=1`.
 
+mod common;
+
 use image::GrayImage;
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use servocell::geometry::conic::{circle_image, conic_centre, conic_distance, conic_normal};
@@ -18,23 +20,9 @@ fn k65() -> Camera {
     Camera::vga(Intrinsics::THESIS_6_5)
 }
 
-/// A renderer on any backend; without one the test fails unless
-/// `SERVOCELL_ALLOW_NO_GPU=1`, when it prints why it is skipped.
+/// A renderer on any backend, or a skip (see `common::renderer`).
 fn renderer(camera: &Camera, settings: RenderSettings) -> Option<Renderer> {
-    match Renderer::new(camera, &settings) {
-        Ok(r) => {
-            eprintln!("rendering with {}", r.info());
-            Some(r)
-        }
-        Err(e) => {
-            if std::env::var("SERVOCELL_ALLOW_NO_GPU").as_deref() == Ok("1") {
-                eprintln!("SKIPPED: no graphics adapter: {e}");
-                None
-            } else {
-                panic!("no graphics adapter ({e}); set SERVOCELL_ALLOW_NO_GPU=1 to skip");
-            }
-        }
-    }
+    common::renderer(camera, &settings)
 }
 
 /// Uniform shading, so that intensity measures coverage.
@@ -495,7 +483,7 @@ fn gl_when_present() {
 /// reference stripe runs along the radius to `P_r`.
 #[test]
 fn coaxial_scenarios_render_their_solid_of_revolution() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+    let path = common::root()
         .join("scenarios")
         .join("coaxial_rendered.toml");
     let s = servocell::scenario::Scenario::load(&path).unwrap();

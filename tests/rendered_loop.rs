@@ -2,6 +2,8 @@
 //! dot detection, colour-marker labelling, tracking → the planner and the IBVS loop.
 //! Measured features come from pixels only; ground truth is used for the assertions.
 
+mod common;
+
 use std::path::Path;
 
 use servocell::outcome::Status;
@@ -9,13 +11,7 @@ use servocell::scenario::Scenario;
 use servocell::sensing::{LossReason, SensingKind};
 use servocell::servo::{run, RunOptions, RunOutput};
 
-fn scenario_text(name: &str) -> (String, std::path::PathBuf) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name);
-    let text = std::fs::read_to_string(&path).unwrap();
-    (text, path)
-}
+use common::scenario_text;
 
 /// The software rasterizers (llvmpipe, lavapipe) use every core for each frame: runs
 /// rendering at the same time only contend, so these tests take turns.

@@ -1,6 +1,8 @@
 //! The f64 kinematics of the URDF chain against rapier's multibody link poses, and the
 //! geometric Jacobian (4.28) against finite differences; IK and URDF errors.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Vector6};
@@ -11,7 +13,7 @@ use servocell::robot::{
 };
 
 fn urdf() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf")
+    common::root().join("assets/robots/kr16.urdf")
 }
 
 fn kr16() -> RobotModel {

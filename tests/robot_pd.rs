@@ -1,12 +1,12 @@
 //! The 100 Hz joint PD with gravity compensation on the rapier arm: a step and a ramp.
 
-use std::path::Path;
+mod common;
 
 use nalgebra::{Isometry3, Vector3};
 use servocell::robot::{DlsSettings, JointVector, RobotConfig, RobotModel, RobotPlatform};
 
 fn config() -> RobotConfig {
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf");
+    let urdf = common::root().join("assets/robots/kr16.urdf");
     let model = RobotModel::load(&urdf, "base_link", "tool0").unwrap();
     RobotConfig {
         tip_from_camera: model.tip_from_fixed_link("camera_link").unwrap(),

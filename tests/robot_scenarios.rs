@@ -2,14 +2,16 @@
 //! pose error (6.6)–(6.7): |e_p| < 1 mm and |e_a| < 0.1° per axis, projected sensing (and one
 //! experiment on rendered images).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 
 use servocell::outcome::Status;
 use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions};
 
 fn scenario(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"))
+    common::scenario_path(&format!("{name}.toml"))
 }
 
 fn check(name: &str) {
@@ -116,7 +118,7 @@ fn calib_40() {
 /// numbers"); the run ends `joint_limit`, naming the joint, its reference and its range.
 #[test]
 fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/robot_exp01_as_printed.toml");
+    let path = common::root().join("tests/data/robot_exp01_as_printed.toml");
     let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(sm.status, Status::JointLimit, "{}", sm.status_detail);
@@ -165,7 +167,7 @@ fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
 /// `torque_limit`, naming the joint and its effort limit.
 #[test]
 fn a_run_past_an_effort_limit_ends_torque_limit() {
-    let urdf_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf");
+    let urdf_path = common::root().join("assets/robots/kr16.urdf");
     let urdf = std::fs::read_to_string(&urdf_path).unwrap();
     let a2 = urdf.find("name=\"joint_a2\"").unwrap();
     let effort = a2 + urdf[a2..].find("effort=\"2500\"").unwrap();
@@ -304,7 +306,7 @@ fn every_thesis_pose_is_reachable_in_w_and_the_kuka_flange_frame() {
         [-0.8, -0.16, 0.45, -130.0, 31.5, -5.7], [-0.65, -0.55, 0.7, -68.7, 34.3, 45.8],
         [-0.8, -0.16, 0.62, -112.9, 29.79, 0.0], [-0.67, -0.5, 0.6, -68.7, 22.9, 54.4],
     ];
-    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/kr16.urdf");
+    let urdf = common::root().join("assets/robots/kr16.urdf");
     let reachable = |tip: &str| -> Vec<bool> {
         let model = RobotModel::load(&urdf, "world", tip).unwrap();
         let kin = Kinematics::new(&model);

@@ -1,36 +1,12 @@
 //! Scenario regression tests: shipped scenarios run end to end through the library and
 //! meet their `[expect]` tolerances; special tasks behave as the thesis describes.
 
-use std::path::Path;
+mod common;
 
 use servocell::outcome::Status;
-use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions, RunOutput};
 
-fn load(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name);
-    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn run_checked(name: &str) -> RunOutput {
-    let s = load(name);
-    let out = run(&s, &RunOptions::default());
-    let expect = s
-        .file
-        .expect
-        .as_ref()
-        .expect("shipped scenarios state their expectations");
-    if let Err(failures) = expect.check(&out.summary) {
-        panic!(
-            "{name}: {}\n{}",
-            failures.join("\n"),
-            out.summary.one_line()
-        );
-    }
-    out
-}
+use common::{load, run_checked};
 
 /// Every feature stays within `bound` px of its planned position at every step.
 fn assert_tracking(out: &RunOutput, bound: f64) {

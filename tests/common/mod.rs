@@ -1,54 +1,99 @@
-//! Shared by the fuzz tests: byte-level mutations of a text (deletions, insertions of
-//! tokens of the format, byte flips).
+//! Shared by the test binaries (each uses part of it): the shipped scenarios, temporary
+//! folders, a renderer or a skip, a run checked against its scenario's `[expect]`, and
+//! the fuzz tests' mutations.
+#![allow(dead_code)]
 
-use proptest::prelude::*;
+pub mod mutation;
 
-/// The number of cases: `PROPTEST_CASES` when set, else `default`.
-pub fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+use std::path::{Path, PathBuf};
+
+use servocell::geometry::Camera;
+use servocell::render::{RenderSettings, Renderer};
+use servocell::scenario::Scenario;
+use servocell::servo::{run, RunOptions, RunOutput};
+
+/// The repository's root.
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-#[derive(Debug, Clone)]
-pub enum Edit {
-    Delete { at: usize, len: usize },
-    Insert { at: usize, token: usize },
-    Flip { at: usize, byte: u8 },
+/// The path of a shipped scenario (`"sim1_planar.toml"`).
+pub fn scenario_path(name: &str) -> PathBuf {
+    root().join("scenarios").join(name)
 }
 
-/// Edits deleting up to `max_delete` bytes or inserting one of `tokens` tokens.
-pub fn edit(tokens: usize, max_delete: usize) -> impl Strategy<Value = Edit> {
-    prop_oneof![
-        (any::<usize>(), 1usize..max_delete).prop_map(|(at, len)| Edit::Delete { at, len }),
-        (any::<usize>(), 0..tokens).prop_map(|(at, token)| Edit::Insert { at, token }),
-        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Edit::Flip { at, byte }),
-    ]
+/// A shipped scenario, loaded and checked (a test fails with the loader's message).
+pub fn load(name: &str) -> Scenario {
+    Scenario::load(&scenario_path(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// `text` with `edits` applied in order (positions wrap around the current length).
-pub fn apply(text: &str, edits: &[Edit], tokens: &[&str]) -> String {
-    let mut bytes = text.as_bytes().to_vec();
-    for e in edits {
-        let n = bytes.len().max(1);
-        match *e {
-            Edit::Delete { at, len } => {
-                let a = (at % n).min(bytes.len());
-                let b = (a + len).min(bytes.len());
-                bytes.drain(a..b);
-            }
-            Edit::Insert { at, token } => {
-                let a = (at % n).min(bytes.len());
-                bytes.splice(a..a, tokens[token].bytes());
-            }
-            Edit::Flip { at, byte } => {
-                if !bytes.is_empty() {
-                    let a = at % bytes.len();
-                    bytes[a] = byte;
-                }
+/// A shipped scenario's text and path, for variants of it.
+pub fn scenario_text(name: &str) -> (String, PathBuf) {
+    let path = scenario_path(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    (text, path)
+}
+
+/// A fresh, empty temporary folder of this test binary for `tag`.
+pub fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "servocell-{}-{tag}-{}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run a shipped scenario; the test fails unless the run meets the scenario's
+/// `[expect]`.
+pub fn run_checked(name: &str) -> RunOutput {
+    let s = load(name);
+    let out = run(&s, &RunOptions::default());
+    let expect = s
+        .file
+        .expect
+        .as_ref()
+        .expect("shipped scenarios state their expectations");
+    if let Err(failures) = expect.check(&out.summary) {
+        panic!(
+            "{name}: {}\n{}",
+            failures.join("\n"),
+            out.summary.one_line()
+        );
+    }
+    out
+}
+
+/// Whether a test without any graphics adapter may skip (`SERVOCELL_ALLOW_NO_GPU=1`).
+pub fn may_skip_without_gpu() -> bool {
+    std::env::var("SERVOCELL_ALLOW_NO_GPU").as_deref() == Ok("1")
+}
+
+/// A renderer on any backend; without one the test fails unless
+/// `SERVOCELL_ALLOW_NO_GPU=1`, when it prints why it is skipped.
+pub fn renderer(camera: &Camera, settings: &RenderSettings) -> Option<Renderer> {
+    match Renderer::new(camera, settings) {
+        Ok(r) => {
+            eprintln!("rendering with {}", r.info());
+            Some(r)
+        }
+        Err(e) => {
+            if may_skip_without_gpu() {
+                eprintln!("SKIPPED: no graphics adapter: {e}");
+                None
+            } else {
+                panic!("no graphics adapter ({e}); set SERVOCELL_ALLOW_NO_GPU=1 to skip");
             }
         }
     }
-    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+/// [`renderer`] with the scenario's camera and render settings.
+pub fn scenario_renderer(s: &Scenario) -> Option<Renderer> {
+    renderer(
+        &s.camera,
+        &servocell::scenario::scenario_settings(s, None).unwrap(),
+    )
 }
