@@ -559,11 +559,7 @@ fn run_sweep(
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "sweep".into());
     let dir = out.unwrap_or_else(|| Path::new("out").join("sweeps").join(stem));
-    let bar = if quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(sw.trial_count(shard) as u64)
-    };
+    let bar = servocell::progress::sweep_progress(sw.trial_count(shard) as u64, quiet);
     let written = sw.run_into(shard, &dir, &|| bar.inc(1));
     bar.finish_and_clear();
     match written? {

@@ -34,11 +34,6 @@ impl RunProgress {
         );
         Self { bar }
     }
-
-    /// Whether the bar is drawn (false when quiet or stderr is not a terminal).
-    pub fn is_visible(&self) -> bool {
-        !self.bar.is_hidden()
-    }
 }
 
 impl RunObserver for RunProgress {
@@ -79,7 +74,7 @@ mod tests {
 
     #[test]
     fn quiet_bars_are_hidden() {
-        assert!(!RunProgress::new(true).is_visible());
+        assert!(RunProgress::new(true).bar.is_hidden());
         assert!(sweep_progress(10, true).is_hidden());
     }
 }

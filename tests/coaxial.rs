@@ -164,7 +164,7 @@ fn small_sweep_is_independent_of_sharding() {
     assert!(agg[2].rotation_percent_mean > agg[1].rotation_percent_mean);
 }
 
-/// Regression for issue 6: σ = 0.2 px on the off-line views only, exact on-line
+/// σ = 0.2 px on the off-line views only, exact on-line
 /// measurements, 40 seeded trials. The goal view is 5° above the plane `π₁` of the top
 /// rim (a singular plane of Fig. 5.5); with the four-point homography (5.6) of the thin
 /// quadrangle, 11 of these 40 trials put the reconstructed goal below `π₁`, planned a
@@ -192,7 +192,7 @@ fn offline_noise_monte_carlo_reaches_the_goal() {
     assert!(agg[0].translation_percent_mean < 3.0, "{agg:?}");
 }
 
-/// Issue 6 at σ = 0.5 px (off-line and on-line noise), 40 seeded trials. With the
+/// σ = 0.5 px (off-line and on-line noise), 40 seeded trials. With the
 /// linear chain of §5.1.2 alone (pencil `l_∞` in every view, `K̂` from (5.3)–(5.5),
 /// quadrangles from (5.1)–(5.2)), 11 of these 40 trials lost the features or diverged
 /// and only 14 ended within 10 % of the camera displacement; most others settled in

@@ -1,4 +1,4 @@
-//! Rendered sensing of a coaxial target (issue 6, items 1 and 10): the rims and `p_r`
+//! Rendered sensing of a coaxial target: the rims and `p_r`
 //! the vision measures in the renderer's images against the analytic projections of
 //! the target, hidden rim points never measured, and the camera self-calibrated from
 //! two rendered views (thesis §5.1.2.2) closing the loop on rendered frames.
@@ -130,7 +130,7 @@ fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
         return;
     };
     let sm = &out.summary;
-    // Issue 6's bounds: the loop stops 0.20 mm / 0.019° from the goal, in an
+    // The bounds: the loop stops 0.20 mm / 0.019° from the goal, in an
     // equilibrium a few thousandths of a pixel RMS off the goal quadrangle
     // (docs/results.md).
     assert!(sm.final_error.translation_norm_mm < 1.0);
@@ -202,7 +202,7 @@ fn on_the_arm_rendered_views_self_calibrate_and_the_end_effector_reaches_the_goa
     let sm = &out.summary;
     assert_eq!(sm.platform, "robot");
     assert!(out.trace.iter().skip(1).all(|s| s.joints.is_some()));
-    // End-effector error in W, per axis (mm, degrees RPY), as issue 5's robot runs.
+    // End-effector error in W, per axis (mm, degrees RPY), as the robot runs of §6.2.
     let e = &sm.final_error;
     for k in 0..3 {
         assert!(

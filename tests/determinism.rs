@@ -1,4 +1,4 @@
-//! Determinism (issue 8): the same scenario and seed give a byte-identical
+//! Determinism: the same scenario and seed give a byte-identical
 //! `summary.json` (`servocell run --reproducible`), with projected noise and with
 //! rendered sensing on each render backend present.
 

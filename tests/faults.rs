@@ -1,4 +1,4 @@
-//! Faults during a run (issue 8): an occluding object crossing the view ends the run
+//! Faults during a run: an occluding object crossing the view ends the run
 //! `features_lost` with reason `occluded`, naming the point and the frame, with the
 //! summary and the MCAP recording finalized — with projected and with rendered sensing.
 

@@ -1,4 +1,4 @@
-//! The URDF loading path under generated input (issue 8): parsing and chain extraction
+//! The URDF loading path under generated input: parsing and chain extraction
 //! (`RobotModel::from_str`), and for every model that loads, the rapier multibody
 //! (`RobotWorld::new`) and the kinematics — never a panic, and every error names the
 //! file. Two generators: byte-level mutations of the shipped arm (XML punctuation,

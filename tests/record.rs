@@ -1,4 +1,4 @@
-//! Recording and inspection (issue 7): every MCAP is read back with the mcap crate's
+//! Recording and inspection: every MCAP is read back with the mcap crate's
 //! reader; plots, the GIF and the Monte Carlo figure are checked on disk.
 
 mod common;

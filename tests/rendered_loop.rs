@@ -1,4 +1,4 @@
-//! The whole chain with `sensing = rendered` (issue 4, item 6): the wgpu camera image →
+//! The whole chain with `sensing = rendered`: the wgpu camera image →
 //! dot detection, colour-marker labelling, tracking → the planner and the IBVS loop.
 //! Measured features come from pixels only; ground truth is used for the assertions.
 
@@ -28,7 +28,7 @@ fn rendered(text: &str, path: &Path) -> Scenario {
     Scenario::from_file(s.file, path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The thesis' bounds of issue 4: |e_p| < 1 mm, rotation < 0.05°, every feature within
+/// The thesis' bounds: |e_p| < 1 mm, rotation < 0.05°, every feature within
 /// 2 px of its planned trajectory.
 fn assert_converged_on_plan(out: &RunOutput) {
     let s = &out.summary;

@@ -13,14 +13,14 @@
 //! The planner of §5.1.3.2 is [`crate::planning::coaxial_helix`]; the loop's front-end
 //! (§5.1.3.1, (5.8)–(5.11)) is [`crate::feature::coaxial`].
 
-pub mod calibration;
+pub(crate) mod calibration;
 pub mod conic;
-pub mod imaged;
-pub mod reconstruction;
-pub mod refine;
-pub mod rendered;
-pub mod sensor;
-pub mod target;
+pub(crate) mod imaged;
+pub(crate) mod reconstruction;
+pub(crate) mod refine;
+pub(crate) mod rendered;
+pub(crate) mod sensor;
+pub(crate) mod target;
 
 pub use calibration::{
     calibrate, intrinsics_from_iac, relative_errors, CalibrationError, SelfCalibration, RANK_TOL,

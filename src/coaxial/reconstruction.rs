@@ -103,7 +103,7 @@ fn imaged_target_with(
 /// a view is close to the plane of a rim (a singular plane of Fig. 5.5) `q_r` carries
 /// pixel-sized errors; with four points the homography interpolates them exactly, and
 /// at σ = 0.2 px about a quarter of the reconstructions put the goal camera on the
-/// wrong side of `π₁`, so that the planned helix crossed it (issue 6). The synthetic
+/// wrong side of `π₁`, so that the planned helix crossed it. The synthetic
 /// view gets the six points in the order of the turned target: `[p_v, o₁, o₂, q_v, p_r,
 /// q_r]`. Only the depths of the four vertices are returned (the control uses them).
 pub fn reconstruct_quadrangles(

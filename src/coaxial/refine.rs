@@ -7,8 +7,8 @@
 //! view is close to the plane of a rim (a singular plane of Fig. 5.5) that rim images
 //! as a thin ellipse, the degenerate member of the pencil and the intersection
 //! `v_r = (o₁ ∧ p_r) ∧ l_∞` of two almost parallel lines amplify the pixel noise, and
-//! the whole chain inherits it (issue 6: `l_∞` 4–10° off at σ = 0.2 px, the goal
-//! reconstructed on the wrong side of `π₁`).
+//! the whole chain inherits it (with the linear chain alone: `l_∞` 4–10° off at
+//! σ = 0.2 px, the goal reconstructed on the wrong side of `π₁`).
 //!
 //! The two views have, together, 19 unknowns: `K` (5 parameters of (2.26)), the shape
 //! of the target up to scale (`r₁/r₂` and the height `h₁/r₂` of `C₁` above `C₂`; `P_r`
@@ -44,7 +44,8 @@ type Params = SVector<f64, NP>;
 pub const MAX_ITERATIONS: usize = 200;
 
 /// Levenberg–Marquardt stops when a step lowers the cost by less than this fraction of
-/// it (was 1e-10: with the cap of 200 that took the sweep 30 % longer for nothing seen).
+/// it (1e-10 takes the Fig. 6.18 sweep 30 % longer with the cap of 200, with no
+/// difference in its figures).
 pub const MIN_RELATIVE_GAIN: f64 = 1e-8;
 
 /// The measurements of one view: the rim points of `C₁`, `C₂` and `p_r` (pixels).

@@ -8,10 +8,10 @@
 //! (4.29) for them: the target's own points ([`points`], thesis §4.3) or the
 //! quadrangle of a solid of revolution ([`coaxial`], (5.8)–(5.11)).
 
-pub mod coaxial;
-pub mod plan_files;
-pub mod points;
-pub mod reference;
+pub(crate) mod coaxial;
+pub(crate) mod plan_files;
+pub(crate) mod points;
+pub(crate) mod reference;
 
 use nalgebra::{Isometry3, Point3, Vector2};
 

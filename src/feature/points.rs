@@ -135,32 +135,6 @@ fn acquire(
         .map_err(|error| OfflineError::Sensing { view, error })
 }
 
-/// Run the off-line steps. `sensor` produces the three views (the goal view first, as
-/// on the robot: §4.1.1 "Goal View Acquisition"); `plan` false skips the planning
-/// (`--no-plan`). The reconstruction is computed in both cases: it initialises the
-/// depth estimates.
-pub fn prepare(
-    scenario: &Scenario,
-    sensor: &mut dyn Sensor,
-    plan: bool,
-) -> Result<OfflineTask, OfflineError> {
-    let aux_pose = scenario
-        .target_from_auxiliary
-        .expect("validated: planar targets have an auxiliary view");
-    let goal = acquire(sensor, &scenario.target_from_goal, "goal")?;
-    let auxiliary = acquire(sensor, &aux_pose, "auxiliary")?;
-    let initial = acquire(sensor, &scenario.target_from_initial, "initial")?;
-    prepare_views(
-        scenario,
-        Views {
-            initial,
-            goal,
-            auxiliary,
-        },
-        plan,
-    )
-}
-
 /// The off-line steps after acquisition: reconstruction and planning from the three
 /// views, with the controller's camera model (`camera.controller_intrinsics`).
 pub fn prepare_views(
@@ -281,11 +255,6 @@ impl<'a> PointsFrontEnd<'a> {
             initial: None,
             task: None,
         }
-    }
-
-    /// The off-line stage's result, when it succeeded.
-    pub fn task(&self) -> Option<&OfflineTask> {
-        self.task.as_ref()
     }
 
     fn acquisition(&mut self) -> Option<&mut dyn Sensor> {

@@ -4,8 +4,8 @@
 //! for the summary and the sensor) and its own odometry (the displacement over a step,
 //! which the depth estimator uses).
 
-pub mod free_camera;
-pub mod joints;
+pub(crate) mod free_camera;
+pub(crate) mod joints;
 
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};

@@ -3,14 +3,14 @@
 //! thesis' figures in `plots/`, an animated GIF of the camera view and the camera frames
 //! (`frames/000000.png …`).
 
-pub mod camera_view;
-pub mod canvas;
-pub mod figure;
-pub mod frames;
+pub(crate) mod camera_view;
+pub(crate) mod canvas;
+pub(crate) mod figure;
+pub(crate) mod frames;
 pub mod gif;
 pub mod mcap_recorder;
-pub mod plots;
-pub mod trace;
+pub(crate) mod plots;
+pub(crate) mod trace;
 
 pub use frames::{frame_path, write_frames, FrameError};
 pub use gif::GifRecorder;

@@ -9,7 +9,7 @@
 //! pixel wide across the edge). For a sliver about as thin as a pixel (a grazing view)
 //! the first-order distance is meaningless (both rims cross the pixel) and the shader
 //! takes the pixel's area inside the ellipse instead: the midpoint rule with
-//! [`SLIVER_SAMPLES`] columns along the sliver, each column's chord through the ellipse
+//! `SLIVER_SAMPLES` (8) columns along the sliver, each column's chord through the ellipse
 //! exact (a quadratic), so the coverage stays a continuous function of the pose (a
 //! sampled grid would step, and the servo would stall on the steps). Between
 //! [`SLIVER_FULL_PX`] and [`SLIVER_FROM_PX`] of semi-minor axis the two are blended
@@ -25,7 +25,9 @@ use crate::geometry::Intrinsics;
 pub const SLIVER_FROM_PX: f64 = 2.0;
 /// Below this semi-minor axis (pixels) only the sliver coverage is used.
 pub const SLIVER_FULL_PX: f64 = 1.5;
-/// Columns per pixel of the sliver coverage (the count is in `shaders/surface.wgsl`).
+/// Columns per pixel of the sliver coverage (the count is in `shaders/surface.wgsl`;
+/// a test holds the two equal).
+#[cfg(test)]
 pub const SLIVER_SAMPLES: u32 = 8;
 /// Margin (pixels) of the box around the ellipse: the anti-aliased rim reaches half a
 /// pixel beyond it.
@@ -114,6 +116,7 @@ impl DotImage {
     }
 
     /// Whether the pixel point `p` is inside the ellipse.
+    #[cfg(test)]
     pub fn contains(&self, p: &Vector2<f64>) -> bool {
         let d = p - self.centre;
         d.dot(&(self.a * d)) < 1.0
@@ -123,6 +126,15 @@ impl DotImage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shader_samples_slivers_as_documented() {
+        let wgsl = include_str!("../../shaders/surface.wgsl");
+        assert!(
+            wgsl.contains(&format!("const SLIVER_SAMPLES: u32 = {SLIVER_SAMPLES}u;")),
+            "shaders/surface.wgsl's SLIVER_SAMPLES differs from {SLIVER_SAMPLES}"
+        );
+    }
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
     fn k() -> Intrinsics {

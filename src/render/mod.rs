@@ -6,14 +6,14 @@
 //! Shaders live in `shaders/` and are compiled into the binary.
 
 pub mod bench;
-pub mod device;
-pub mod dot_image;
-pub mod effects;
-pub mod mesh;
-pub mod projection;
-pub mod renderer;
-pub mod scene;
-pub mod target;
+pub(crate) mod device;
+pub(crate) mod dot_image;
+pub(crate) mod effects;
+pub(crate) mod mesh;
+pub(crate) mod projection;
+pub(crate) mod renderer;
+pub(crate) mod scene;
+pub(crate) mod target;
 pub mod world;
 
 pub use device::{BackendChoice, Gpu, RenderError, RenderInfo, BACKEND_ENV};

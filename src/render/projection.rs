@@ -15,7 +15,9 @@
 //! w_clip = Z
 //! ```
 
-use nalgebra::{Matrix4, Point3, Vector2};
+use nalgebra::Matrix4;
+#[cfg(test)]
+use nalgebra::{Point3, Vector2};
 
 use crate::geometry::Intrinsics;
 
@@ -51,6 +53,7 @@ pub fn clip_from_camera(
     )
 }
 
+#[cfg(test)]
 /// Where the rasterizer puts a camera-frame point, in pixels (centres at integers), and
 /// its depth-buffer value: the inverse of the viewport transform applied to
 /// `clip_from_camera · P`. `None` when the point is not in front of the camera.

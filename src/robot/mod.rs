@@ -3,13 +3,13 @@
 //! a 100 Hz joint PD loop with gravity compensation, and the look-and-move platform that
 //! turns camera twists into joint references.
 
-pub mod dls;
-pub mod ik;
+pub(crate) mod dls;
+pub(crate) mod ik;
 pub mod kinematics;
 pub mod model;
-pub mod pd;
-pub mod platform;
-pub mod recording;
+pub(crate) mod pd;
+pub(crate) mod platform;
+pub(crate) mod recording;
 pub mod world;
 
 pub use dls::{dls_solve, DlsOutput, DlsSettings};

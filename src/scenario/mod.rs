@@ -1,9 +1,9 @@
 //! Scenario files: parsing (serde, unknown fields rejected) and validation into a
 //! [`Scenario`] the run can use. Every error names the file, the field and the reason.
 
-pub mod file;
-pub mod robot;
-pub mod scene;
+pub(crate) mod file;
+pub(crate) mod robot;
+pub(crate) mod scene;
 
 pub use robot::RobotScenario;
 pub use scene::{

@@ -85,7 +85,7 @@ pub fn coaxial_lathe(t: &CoaxialTarget, r: &RenderSpec) -> Lathe {
 
 /// How much wider than the upper circle the lid of a coaxial target is (a fraction of
 /// its radius): the light ring around the dark disc, seen behind it. Seen from 17°
-/// above the lid a ring of a quarter of the radius was 1.4 px wide, and the lid's own
+/// above the lid a ring of a quarter of the radius is 1.4 px wide, and the lid's own
 /// edge one pixel beyond the disc's cut the disc edge's derivative short: its points
 /// came out 0.12 px inside and the disc's minor axis 5 % short; with half the radius,
 /// 0.001 px.

@@ -4,10 +4,10 @@
 //! pixel coordinates of the target's features in a fixed order, or say which feature
 //! was lost and why.
 
-pub mod camera_image;
-pub mod occluder;
-pub mod projected;
-pub mod rendered;
+pub(crate) mod camera_image;
+pub(crate) mod occluder;
+pub(crate) mod projected;
+pub(crate) mod rendered;
 
 use nalgebra::{Isometry3, Vector2};
 use serde::{Deserialize, Serialize};

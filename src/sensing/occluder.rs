@@ -1,4 +1,4 @@
-//! A fault of the workcell (issue 8): an occluding object crossing the camera's view
+//! A fault of the workcell: an occluding object crossing the camera's view
 //! during the run (`[occluder]` in a scenario). A sphere moves at constant speed along
 //! a segment of the target frame between two instants; a target point is hidden when
 //! the sphere cuts the line of sight from the camera centre to it. The projected sensor

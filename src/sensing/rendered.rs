@@ -339,7 +339,7 @@ mod tests {
     }
 
     /// Every view of the shipped planar scenarios: the labelled, measured dots lie
-    /// where the analytic projection puts the points (issue 4: mean < 0.05 px, max <
+    /// where the analytic projection puts the points (mean < 0.05 px, max <
     /// 0.15 px), Simulation II's grazing goal view included (its dots are imaged as
     /// slivers 0.8–0.9 px thick and 20–27 px long; the renderer samples their
     /// coverage, [`crate::render::dot_image`]: with the first-order coverage of thicker

@@ -16,18 +16,19 @@
 //! - [`undistort`]: measured pixels to undistorted ones (§2.4.4.1).
 
 pub mod coaxial_rims;
-pub mod colour;
-pub mod components;
-pub mod correspondence;
+pub(crate) mod colour;
+pub(crate) mod components;
+pub(crate) mod correspondence;
 pub mod detection;
-pub mod dots;
-pub mod edges;
+pub(crate) mod dots;
+pub(crate) mod edges;
 pub mod ellipse;
-pub mod loss;
-pub mod perspective;
-pub mod threshold;
-pub mod tracking;
-pub mod undistort;
+pub(crate) mod loss;
+pub(crate) mod perspective;
+pub(crate) mod threshold;
+pub(crate) mod tracking;
+#[cfg(test)]
+mod undistort;
 
 #[cfg(test)]
 pub(crate) mod fixture;

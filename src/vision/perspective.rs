@@ -25,8 +25,10 @@ use nalgebra::{Vector2, Vector3};
 
 use super::dots::Dot;
 use super::ellipse::Conic;
+#[cfg(test)]
 use crate::geometry::Intrinsics;
 
+#[cfg(test)]
 /// The vanishing line `l_v = K⁻ᵀ n` (homogeneous pixels) of the planes of normal `n`
 /// (camera frame).
 pub fn vanishing_line(k: &Intrinsics, normal_in_camera: &Vector3<f64>) -> Vector3<f64> {
@@ -39,6 +41,7 @@ pub fn imaged_circle_centre(conic: &Conic, vanishing_line: &Vector3<f64>) -> Opt
     conic.pole(vanishing_line)
 }
 
+#[cfg(test)]
 /// `|δ| = f R² sin θ cos θ / (Z² − R² sin² θ)`: the distance between the centroid of the
 /// imaged disc and the image of its centre, for a circle of radius `radius` at depth
 /// `depth` on the optical axis, seen under the tilt `tilt` (radians), with focal length
@@ -48,6 +51,7 @@ pub fn centroid_bias(f_px: f64, radius: f64, depth: f64, tilt: f64) -> f64 {
     f_px * radius * radius * (s * c).abs() / (depth * depth - radius * radius * s * s)
 }
 
+#[cfg(test)]
 /// A bound on [`centroid_bias`] over every tilt: `f R² / (2 (Z² − R²))`
 /// (as `sin θ cos θ ≤ 1/2` and `sin² θ ≤ 1`).
 pub fn centroid_bias_bound(f_px: f64, radius: f64, depth: f64) -> f64 {
