@@ -208,11 +208,13 @@ impl<'a> Runner<'a> {
             let out = law.compute(&frame.x, &x_d, &x_d_dot, &depths);
             self.timing.control_s += control_start.elapsed().as_secs_f64();
             let camera_from_target = pose.inverse();
-            self.depth_true = front
-                .feature_points()
-                .iter()
-                .map(|p| (camera_from_target * p).z)
-                .collect();
+            self.depth_true.clear();
+            self.depth_true.extend(
+                front
+                    .feature_points()
+                    .iter()
+                    .map(|p| (camera_from_target * p).z),
+            );
             if record_steps {
                 let record = StepRecord {
                     time_s: t,
