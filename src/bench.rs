@@ -19,7 +19,7 @@ use crate::vision::colour::{has_colour, mark_colour_markers, MIN_MARKER_EXCESS};
 use crate::vision::perspective::corrected_centres;
 use crate::vision::tracking::Prior;
 use crate::vision::{
-    fit_ellipse, fit_ellipse_robust, rim_points, DotDetector, PlanarLayout, RimSearch, RobustFit,
+    fit_ellipse_robust, rim_points, Conic, DotDetector, PlanarLayout, RimSearch, RobustFit,
     Tracker, Window,
 };
 
@@ -259,7 +259,7 @@ pub fn bench_vision(
         for d in dots.iter().take(2) {
             pts.clear();
             rim_points(img, &d.moment_ellipse(), &RimSearch::default(), &mut pts);
-            let _ = fit_ellipse(&pts);
+            let _ = Conic::fit(&pts, None);
         }
         direct += t0.elapsed().as_secs_f64();
         let t0 = Instant::now();

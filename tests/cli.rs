@@ -438,13 +438,9 @@ fn detect_measures_a_rendered_coaxial_target() {
             c[name]
         );
         // The ellipse's centre against the projected circle's (centre of the conic).
-        let truth = servocell::coaxial::project_circle(
-            &s.camera.intrinsics.matrix(),
-            &s.target_from_goal,
-            circle.radius,
-            circle.height,
-        )
-        .unwrap();
+        let truth = circle
+            .image(&s.camera.intrinsics.matrix(), &s.target_from_goal)
+            .unwrap();
         let inv = truth.try_inverse().unwrap();
         let centre = (inv[(0, 2)] / inv[(2, 2)], inv[(1, 2)] / inv[(2, 2)]);
         let e = &c[name]["ellipse"]["centre"];

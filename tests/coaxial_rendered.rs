@@ -7,14 +7,13 @@
 //! when there is none, unless `SERVOCELL_ALLOW_NO_GPU=1`.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use servocell::coaxial::project_circle;
 use servocell::outcome::Status;
 use servocell::render::Renderer;
 use servocell::scenario::Scenario;
 use servocell::scenario::{scenario_scene, scenario_settings};
 use servocell::servo::{run, RunOptions};
 use servocell::vision::coaxial_rims::CoaxialRimDetector;
-use servocell::vision::ellipse::Conic;
+use servocell::vision::Conic;
 
 fn scenario(name: &str) -> Scenario {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -60,7 +59,7 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
             ("upper", &rims.upper, target.circles[0], 0, 400),
             ("lower", &rims.lower, target.circles[1], 1, 150),
         ] {
-            let truth = project_circle(&k, &pose, c.radius, c.height).unwrap();
+            let truth = c.image(&k, &pose).unwrap();
             let d: Vec<f64> = arc
                 .points
                 .iter()

@@ -5,7 +5,7 @@
 
 use image::GrayImage;
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
-use servocell::geometry::conic::{circle_image, conic_centre, conic_distance, conic_normal};
+use servocell::geometry::conic::{centre as conic_centre, circle_image, normal, sampson};
 use servocell::geometry::{Camera, Intrinsics, PlumbBob};
 use servocell::render::world::look_at;
 use servocell::render::{BackendChoice, Board, Dot, Lathe, Light, RenderSettings, Renderer, Scene};
@@ -96,9 +96,9 @@ fn dot_centroids(camera: Camera, spacing: f64, radius: f64, poses: &[Isometry3<f
         let camera_from_target = pose.inverse();
         for p in &pts {
             let conic = circle_image(
-                &camera.intrinsics,
+                &camera.intrinsics.matrix(),
                 &camera_from_target,
-                p.xy().coords,
+                &Vector3::new(p.x, p.y, 0.0),
                 radius,
             )
             .unwrap();
@@ -180,7 +180,7 @@ fn edge_distances(
             }
         }
         let p = Vector2::new(u as f64, v as f64);
-        if conic_distance(conic, p) > near {
+        if sampson(conic, &p).abs() > near {
             continue;
         }
         let w = (px.0[0] as f64 - outside_level) / (inside_level - outside_level);
@@ -188,11 +188,11 @@ fn edge_distances(
             continue;
         }
         // Outward: the side where the conic's f has the sign it has outside the disc.
-        let n = conic_normal(conic, p);
+        let n = normal(conic, &p);
         let centre = conic_centre(conic).unwrap();
         let n = if n.dot(&(p - centre)) >= 0.0 { n } else { -n };
         let e = p + n * (w - 0.5);
-        out.push(conic_distance(conic, e));
+        out.push(sampson(conic, &e).abs());
     }
     out
 }
@@ -229,9 +229,9 @@ fn circle_silhouette_matches_the_projected_conic() {
             );
             let img = r.render(&scene, &pose).unwrap();
             let conic = circle_image(
-                &camera.intrinsics,
+                &camera.intrinsics.matrix(),
                 &pose.inverse(),
-                Vector2::new(0.01, -0.02),
+                &Vector3::new(0.01, -0.02, 0.0),
                 radius,
             )
             .unwrap();
@@ -294,12 +294,11 @@ fn lathe_bands_on_their_conics(r: &mut Renderer, camera: &Camera, segments: u32)
                 .iter()
                 .map(|&z| {
                     let rad = lathe.radius_at(z).unwrap();
-                    // The circle lies in the plane z of T: shift the frame.
-                    let f = Isometry3::translation(0.0, 0.0, z);
+                    // The circle lies in the plane z of T.
                     circle_image(
-                        &camera.intrinsics,
-                        &(pose.inverse() * f),
-                        Vector2::zeros(),
+                        &camera.intrinsics.matrix(),
+                        &pose.inverse(),
+                        &Vector3::new(0.0, 0.0, z),
                         rad,
                     )
                     .unwrap()
@@ -314,7 +313,7 @@ fn lathe_bands_on_their_conics(r: &mut Renderer, camera: &Camera, segments: u32)
                     continue;
                 }
                 let p = Vector2::new(u as f64, v as f64);
-                let d: Vec<f64> = conics.iter().map(|c| conic_distance(c, p)).collect();
+                let d: Vec<f64> = conics.iter().map(|c| sampson(c, &p).abs()).collect();
                 let (near, far) = if d[0] < d[1] { (0, 1) } else { (1, 0) };
                 // Only where the band is wide enough on the image for its two edges to be
                 // told apart (not near the limb, where it is foreshortened).
@@ -323,10 +322,10 @@ fn lathe_bands_on_their_conics(r: &mut Renderer, camera: &Camera, segments: u32)
                 }
                 // Outward from the band: away from the other edge.
                 let c = &conics[near];
-                let n = conic_normal(c, p);
-                let towards_other = conic_distance(&conics[far], p + n * 0.1) < d[far];
+                let n = normal(c, &p);
+                let towards_other = sampson(&conics[far], &(p + n * 0.1)).abs() < d[far];
                 let n = if towards_other { -n } else { n };
-                all.push(conic_distance(c, p + n * (w - 0.5)));
+                all.push(sampson(c, &(p + n * (w - 0.5))).abs());
             }
         }
         let mean = all.iter().sum::<f64>() / all.len() as f64;

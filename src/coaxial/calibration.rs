@@ -197,9 +197,9 @@ pub fn relative_errors(estimate: &Intrinsics, truth: &Intrinsics) -> [f64; 5] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::coaxial::conic::{fit_conic_direct, project_circle};
     use crate::coaxial::imaged::axis_candidates;
     use crate::coaxial::imaged::tests::{k62, look_at, random_view, vase};
+    use crate::geometry::conic::fit_conic_direct;
     use nalgebra::{Isometry3, Point3, Vector2};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
@@ -207,8 +207,8 @@ mod tests {
 
     fn view(k: &Matrix3<f64>, tfc: &Isometry3<f64>) -> ImagedCandidates {
         let t = vase();
-        let c1 = project_circle(k, tfc, t.circles[0].radius, t.circles[0].height).unwrap();
-        let c2 = project_circle(k, tfc, t.circles[1].radius, t.circles[1].height).unwrap();
+        let c1 = t.circles[0].image(k, tfc).unwrap();
+        let c2 = t.circles[1].image(k, tfc).unwrap();
         axis_candidates(&c1, &c2).unwrap()
     }
 
@@ -300,7 +300,7 @@ mod tests {
                                 )
                             })
                             .collect();
-                        fit_conic_direct(&pts).unwrap()
+                        fit_conic_direct(&pts, None).unwrap()
                     })
                     .collect();
                 axis_candidates(&cs[0], &cs[1]).unwrap()

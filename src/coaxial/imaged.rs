@@ -18,7 +18,9 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::conic::{intersect_line, real_line_pairs, ComplexPoint, LineConicIntersection};
+use crate::geometry::conic::{
+    centre, intersect_line, polar, real_line_pairs, ComplexPoint, LineConicIntersection,
+};
 
 /// The imaged target entities that do not depend on the reference point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,20 +60,16 @@ pub struct ImagedCandidates {
 /// mean centre to the origin, scaled by its distance from the image origin (≈ the image
 /// size).
 pub fn conditioning_of(conics: &[Matrix3<f64>]) -> Matrix3<f64> {
-    let (mut sum, mut count) = (Vector3::zeros(), 0usize);
-    for x in conics
-        .iter()
-        .filter_map(|c| c.try_inverse().map(|i| i * Vector3::z()))
-        .filter(|x| x.z.abs() > 0.0)
-    {
-        sum += x / x.z;
+    let (mut sum, mut count) = (Vector2::zeros(), 0usize);
+    for x in conics.iter().filter_map(centre) {
+        sum += x;
         count += 1;
     }
     if count == 0 {
         return Matrix3::identity();
     }
     let mean = sum / count as f64;
-    let s = mean.xy().norm().max(1.0);
+    let s = mean.norm().max(1.0);
     Matrix3::new(
         1.0 / s,
         0.0,
@@ -125,7 +123,7 @@ pub fn axis_candidates(
                 candidates.push(AxisGeometry {
                     vanishing_line: unit(t.transpose() * line),
                     vanishing_point: unit(t_inv * pair.vertex),
-                    symmetry_axis: unit(t.transpose() * (c1c * pair.vertex)),
+                    symmetry_axis: unit(t.transpose() * polar(&c1c, &pair.vertex)),
                     circular_point: ComplexPoint {
                         re: t_inv * i.re / scale,
                         im: t_inv * i.im / scale,
@@ -394,7 +392,6 @@ pub fn imaged_target_with_iac(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::coaxial::conic::project_circle;
     use crate::coaxial::target::{Circle, CoaxialTarget};
     use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
     use rand::{Rng, SeedableRng};
@@ -474,8 +471,8 @@ pub(crate) mod tests {
         let mut two = 0;
         for _ in 0..300 {
             let tfc = random_view(&mut rng);
-            let c1 = project_circle(&k, &tfc, t.circles[0].radius, t.circles[0].height).unwrap();
-            let c2 = project_circle(&k, &tfc, t.circles[1].radius, t.circles[1].height).unwrap();
+            let c1 = t.circles[0].image(&k, &tfc).unwrap();
+            let c2 = t.circles[1].image(&k, &tfc).unwrap();
             let cand = axis_candidates(&c1, &c2).unwrap();
             two += (cand.candidates.len() == 2) as usize;
             let cft = tfc.inverse();
@@ -550,8 +547,8 @@ pub(crate) mod tests {
         let mut failures = 0;
         for a in 0..36 {
             t.reference_azimuth = a as f64 * 10f64.to_radians() + 0.05;
-            let c1 = project_circle(&k, &tfc, t.circles[0].radius, t.circles[0].height).unwrap();
-            let c2 = project_circle(&k, &tfc, t.circles[1].radius, t.circles[1].height).unwrap();
+            let c1 = t.circles[0].image(&k, &tfc).unwrap();
+            let c2 = t.circles[1].image(&k, &tfc).unwrap();
             let cand = axis_candidates(&c1, &c2).unwrap();
             let omega = (k * k.transpose()).try_inverse().unwrap();
             let p_r = project(&k, &tfc, &t.reference_point());

@@ -2,7 +2,6 @@
 //! reference point, the camera self-calibrated from the initial and goal views.
 //!
 //! - [`target`]: the target model (§5.1.1), the reference quadrangle, self-occlusion;
-//! - [`conic`]: image of a circle, `fit_conic_direct`, line/conic intersections, pencils;
 //! - [`imaged`]: `l_∞`, `v_∞`, `l_s`, `i`, `j`, `o₁`, `o₂`, `v_r`, `q_r` (§5.1.2.1, (5.1)–(5.2));
 //! - [`calibration`]: `K` from two views (§5.1.2.2, (5.3)–(5.5));
 //! - [`reconstruction`]: scaled pose from the quadrangles (§5.1.2.3, (5.6)–(5.7));
@@ -11,10 +10,11 @@
 //! - [`rendered`]: the rendered measurement (the renderer's views, the vision's rims);
 //!
 //! The planner of §5.1.3.2 is [`crate::planning::coaxial_helix`]; the loop's front-end
-//! (§5.1.3.1, (5.8)–(5.11)) is [`crate::feature::coaxial`].
+//! (§5.1.3.1, (5.8)–(5.11)) is [`crate::feature::coaxial`]. The conics (image of a
+//! circle, direct ellipse fit, line–conic intersections, pencils) are
+//! [`crate::geometry::conic`]'s.
 
 pub mod calibration;
-pub mod conic;
 pub mod imaged;
 pub mod reconstruction;
 pub mod refine;
@@ -25,7 +25,6 @@ pub mod target;
 pub use calibration::{
     calibrate, intrinsics_from_iac, relative_errors, CalibrationError, SelfCalibration, RANK_TOL,
 };
-pub use conic::{fit_conic_direct, project_circle, ConicFitError};
 pub use imaged::{
     axis_candidates, imaged_target, AxisGeometry, ImagedCandidates, ImagedError, ImagedTarget,
 };

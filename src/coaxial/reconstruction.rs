@@ -134,7 +134,6 @@ pub fn back_projected_plane_normal(k: &Matrix3<f64>, l: &Vector3<f64>) -> Vector
 mod tests {
     use super::*;
     use crate::coaxial::calibration::RANK_TOL;
-    use crate::coaxial::conic::project_circle;
     use crate::coaxial::imaged::axis_candidates;
     use crate::coaxial::imaged::tests::{k62, project, random_view, vase};
     use crate::geometry::rotation_angle;
@@ -144,8 +143,8 @@ mod tests {
 
     fn view(k: &Matrix3<f64>, tfc: &Isometry3<f64>) -> (ImagedCandidates, Vector2<f64>) {
         let t = vase();
-        let c1 = project_circle(k, tfc, t.circles[0].radius, t.circles[0].height).unwrap();
-        let c2 = project_circle(k, tfc, t.circles[1].radius, t.circles[1].height).unwrap();
+        let c1 = t.circles[0].image(k, tfc).unwrap();
+        let c2 = t.circles[1].image(k, tfc).unwrap();
         let p = project(k, tfc, &t.reference_point());
         (axis_candidates(&c1, &c2).unwrap(), Vector2::new(p.x, p.y))
     }

@@ -26,9 +26,11 @@ use nalgebra::{
 };
 
 use super::calibration::{intrinsics_from_iac, SelfCalibration};
-use super::conic::ComplexPoint;
 use super::imaged::{AxisGeometry, ImagedTarget};
 use super::reconstruction::{reconstruct_quadrangles, CoaxialReconstruction};
+use crate::geometry::conic::{
+    circle_image, fit_conic_direct, sampson, sampson_gradient, ComplexPoint, Conic,
+};
 use crate::geometry::Intrinsics;
 use crate::twoview::PlanarOptions;
 
@@ -215,23 +217,17 @@ impl CoaxialModel {
         out
     }
 
-    /// The image of rim `rim` in view `view`, `C = G⁻ᵀ diag(1, 1, −r²) G⁻¹` scaled to
-    /// unit Frobenius norm; `None` when `G` is singular (a camera in the rim's plane).
+    /// The image of rim `rim` in view `view` ([`circle_image`]: `C = G⁻ᵀ diag(1, 1, −r²) G⁻¹`,
+    /// `G = K [r₁ r₂ (h r₃ + t)]`, unit Frobenius norm); `None` when `G` is singular (a
+    /// camera in the rim's plane).
     fn rim_conic(&self, k: &Matrix3<f64>, view: usize, rim: usize) -> Option<Matrix3<f64>> {
-        let cft = self.camera_from_target[view];
-        let r = cft.rotation.to_rotation_matrix().into_inner();
-        let t = cft.translation.vector;
         let h = if rim == 0 { self.height } else { 0.0 };
-        let g = k * Matrix3::from_columns(&[
-            r.column(0).into_owned(),
-            r.column(1).into_owned(),
-            r.column(2) * h + t,
-        ]);
-        let g_inv = g.try_inverse()?;
-        let rr = self.radii[rim];
-        let c =
-            g_inv.transpose() * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -rr * rr)) * g_inv;
-        Some(c / c.norm())
+        circle_image(
+            k,
+            &self.camera_from_target[view],
+            &Vector3::new(0.0, 0.0, h),
+            self.radii[rim],
+        )
     }
 
     /// The images `C₁`, `C₂` of the two circles in view `view` and the image of `P_r`
@@ -386,34 +382,6 @@ struct Derivatives {
     base: [[Matrix3<f64>; 2]; 2],
     conic: [[SMatrix<f64, NP, 6>; 2]; 2],
     reference: [[Params; 2]; 2],
-}
-
-/// The gradient of the Sampson distance `r = xᵀCx / (2 ‖(Cx)₁,₂‖)` of `p` with respect to
-/// the symmetric entries `[c₀₀, c₁₁, c₂₂, c₀₁, c₀₂, c₁₂]` of `c`: with `u = Cx`,
-/// `s = xᵀu`, `g = 2 ‖(u₀, u₁)‖`, `dr = aᵀ dC x` for `a = x / g − 4 s / g³ [u₀, u₁, 0]`.
-fn sampson_gradient(c: &Matrix3<f64>, p: &Vector2<f64>) -> SVector<f64, 6> {
-    let x = Vector3::new(p.x, p.y, 1.0);
-    let u = c * x;
-    let s = x.dot(&u);
-    let g = (2.0 * u.x.hypot(u.y)).max(f64::MIN_POSITIVE);
-    let f = 4.0 * s / (g * g * g);
-    let a = Vector3::new(x.x / g - f * u.x, x.y / g - f * u.y, x.z / g);
-    SVector::<f64, 6>::new(
-        a.x * x.x,
-        a.y * x.y,
-        a.z * x.z,
-        a.x * x.y + a.y * x.x,
-        a.x * x.z + a.z * x.x,
-        a.y * x.z + a.z * x.y,
-    )
-}
-
-/// The Sampson distance (px) of `p` to the conic `c`.
-fn sampson(c: &Matrix3<f64>, p: &Vector2<f64>) -> f64 {
-    let x = Vector3::new(p.x, p.y, 1.0);
-    let cx = c * x;
-    let grad = 2.0 * cx.x.hypot(cx.y);
-    x.dot(&cx) / grad.max(f64::MIN_POSITIVE)
 }
 
 fn sum_sq(r: &[f64]) -> f64 {
@@ -608,7 +576,7 @@ pub const RESTART_RESIDUAL_RATIO: f64 = 1.2;
 fn own_fits(data: &[ViewData; 2]) -> Option<[(f64, usize); 4]> {
     let mut out = [(0.0, 0); 4];
     for (slot, rim) in out.iter_mut().zip(data.iter().flat_map(|v| v.rims)) {
-        let c = super::conic::fit_conic_direct(rim).ok()?;
+        let c = fit_conic_direct(rim, None).ok()?;
         *slot = (rim.iter().map(|p| sampson(&c, p).powi(2)).sum(), rim.len());
     }
     Some(out)
@@ -695,9 +663,9 @@ pub fn sees_whole_rim(rim: &[Vector2<f64>]) -> bool {
     if rim.len() < 8 {
         return false;
     }
-    let Some(e) = super::conic::fit_conic_direct(rim)
+    let Some(e) = fit_conic_direct(rim, None)
         .ok()
-        .and_then(|c| crate::vision::Conic::from_matrix(c).ellipse())
+        .and_then(|c| Conic::from_matrix(c).ellipse())
     else {
         return false;
     };
@@ -747,8 +715,8 @@ fn restarts(k_lin: &Intrinsics, data: &Observations) -> Vec<Refinement> {
         .iter()
         .map(|v| {
             Some([
-                super::conic::fit_conic_direct(v.rims[0]).ok()?,
-                super::conic::fit_conic_direct(v.rims[1]).ok()?,
+                fit_conic_direct(v.rims[0], None).ok()?,
+                fit_conic_direct(v.rims[1], None).ok()?,
             ])
         })
         .collect();
@@ -1102,7 +1070,7 @@ mod tests {
             };
             let truth = quad(&conics, refs[1]);
             let (c, pm) = r.model.view_image(1).unwrap();
-            let fits = [0, 1].map(|rim| super::super::conic::fit_conic_direct(&nb[rim]).unwrap());
+            let fits = [0, 1].map(|rim| fit_conic_direct(&nb[rim], None).unwrap());
             let dist = |q: [Vector2<f64>; 4]| {
                 q.iter()
                     .zip(&truth)

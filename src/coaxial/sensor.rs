@@ -1,16 +1,16 @@
 //! Projected sensing of a coaxial target (thesis §6.1.2): sample each rim at evenly
 //! spaced azimuths, keep the points that the object does not hide (see
 //! [`super::target`]) and that fall inside the image, project them, add zero-mean
-//! Gaussian pixel noise and fit an ellipse to each rim ([`fit_conic_direct`]); the
-//! reference point is projected and perturbed likewise.
+//! Gaussian pixel noise and fit an ellipse to each rim ([`fit_conic_direct`],
+//! unweighted); the reference point is projected and perturbed likewise.
 
 use nalgebra::{Isometry3, Matrix3, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::conic::fit_conic_direct;
 use super::target::CoaxialTarget;
+use crate::geometry::conic::fit_conic_direct;
 use crate::geometry::Camera;
 
 /// Fewest visible points accepted on a rim.
@@ -160,7 +160,7 @@ impl CoaxialSensor {
                     p.y += noise.sample(&mut self.rng);
                 }
             }
-            *conic = fit_conic_direct(pts).map_err(|e| CoaxialLost::Fit {
+            *conic = fit_conic_direct(pts, None).map_err(|e| CoaxialLost::Fit {
                 rim,
                 reason: e.to_string(),
             })?;

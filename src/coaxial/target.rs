@@ -11,7 +11,7 @@
 //! normal `n = [cos φ, sin φ, −dr/dz]`. The profile between the rims (a bottle's
 //! shoulder, a vase's belly) is not modelled.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// One circle of the target: radius `radius` (m), centred on the axis at `z = height`.
@@ -36,6 +36,23 @@ impl Circle {
     /// The centre `O` on the axis.
     pub fn centre(&self) -> Point3<f64> {
         Point3::new(0.0, 0.0, self.height)
+    }
+
+    /// The circle's image (pixels) in a camera of intrinsic matrix `k` at
+    /// `target_from_camera`: [`crate::geometry::conic::circle_image`] of the circle in the
+    /// plane `z = height` of `T`, unit Frobenius norm, negative inside. `None` when the
+    /// camera lies in the circle's plane.
+    pub fn image(
+        &self,
+        k: &Matrix3<f64>,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Option<Matrix3<f64>> {
+        crate::geometry::conic::circle_image(
+            k,
+            &target_from_camera.inverse(),
+            &self.centre().coords,
+            self.radius,
+        )
     }
 }
 

@@ -423,7 +423,7 @@ fn k_vec(k: &Intrinsics) -> [f64; 5] {
 
 /// The ellipse of a measured conic, for the recorders.
 fn image_ellipse(c: &nalgebra::Matrix3<f64>) -> Option<ImageEllipse> {
-    crate::vision::Conic::from_matrix(*c)
+    crate::geometry::conic::Conic::from_matrix(*c)
         .ellipse()
         .map(|e| ImageEllipse {
             center: [e.centre.x, e.centre.y],

@@ -1,5 +1,7 @@
 //! Geometry shared by every stage: rigid motions, Euler conventions, the camera model
-//! with its lens distortion, real eigenpairs of general 3×3 matrices.
+//! with its lens distortion, conics ([`conic`]: the image of a circle, the direct
+//! ellipse fit, Sampson distance, pole and polar, line–conic intersections, pencils),
+//! real eigenpairs of general 3×3 matrices ([`eigen3`]).
 //!
 //! Frames follow ARCHITECTURE.md ("Frames and naming"): camera frames use the OpenCV optical convention
 //! (x right, y down, z forward); poses are `Isometry3<f64>` named `a_from_b`.

@@ -35,10 +35,11 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 
 use super::components::{Labeller, Polarity, Region, Window};
 use super::edges::{bilinear, edge_offset, EdgeRamp};
-use super::ellipse::{
-    fit_ellipse_robust, fit_ellipse_weighted, Conic, Ellipse, EllipseFitError, RobustFit,
-};
+use super::robust_fit::{fit_ellipse_robust, RobustFit};
 use super::threshold::histogram;
+use crate::geometry::conic::{
+    intersect_line, normal, Conic, ConicFitError, Ellipse, LineConicIntersection,
+};
 
 /// Settings of [`CoaxialRimDetector`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,7 +117,7 @@ pub enum RimError {
     #[error("the {circle} circle: {0}", .source)]
     Fit {
         circle: &'static str,
-        source: EllipseFitError,
+        source: ConicFitError,
     },
     #[error("the reference stripe is not seen on the disc")]
     Stripe,
@@ -221,7 +222,9 @@ impl CoaxialRimDetector {
         let first = robust(&points, s, circle)?;
         let guess = first.ellipse().ok_or(RimError::Fit {
             circle,
-            source: EllipseFitError::Degenerate,
+            source: ConicFitError::Degenerate {
+                reason: "the first fit is not a real ellipse",
+            },
         })?;
         points.clear();
         self.edge_points(image, &guess, s.refine_px, levels, strip, &mut points);
@@ -332,7 +335,7 @@ fn on_ramps(
     let rays: Vec<RayRamp> = points
         .iter()
         .map(|&(k, p)| {
-            let nrm = conic_normal(&conic, p);
+            let nrm = conic.outward_normal(p);
             let start = pixels.len();
             r.samples(image, &conic, p, nrm, |d, c| pixels.push((d, c)));
             (k, p, nrm, start..pixels.len())
@@ -391,18 +394,6 @@ fn ray_slope(px: &[(f64, f64)]) -> Option<f64> {
         sss += (s - ms) * (s - ms);
     }
     (sss > 0.05).then(|| scs / sss)
-}
-
-/// The outward unit normal of the ellipse `conic`'s level set through `p`.
-fn conic_normal(conic: &Conic, p: Vector2<f64>) -> Vector2<f64> {
-    let x = Vector3::new(p.x, p.y, 1.0);
-    let g = (conic.0 * x).xy();
-    let sign = if conic.0[(0, 0)] + conic.0[(1, 1)] >= 0.0 {
-        1.0
-    } else {
-        -1.0
-    };
-    g.normalize() * sign
 }
 
 /// Background (the commonest level), paint (the darkest level held by `dark_count`
@@ -515,8 +506,8 @@ fn arc(
     let rays: Vec<usize> = kept.iter().map(|(k, _)| *k).collect();
     let weights = run_taper(&rays, s.rays);
     let points: Vec<Vector2<f64>> = kept.into_iter().map(|(_, p)| p).collect();
-    let conic = fit_ellipse_weighted(&points, Some(&weights))
-        .map_err(|source| RimError::Fit { circle, source })?;
+    let conic =
+        Conic::fit(&points, Some(&weights)).map_err(|source| RimError::Fit { circle, source })?;
     Ok(RimArc {
         conic,
         points,
@@ -589,7 +580,7 @@ fn stripe_reference(
     // rim's coverage ramp is half a pixel wide): a pixel crossing that margin as the
     // view moves changes the line a little, not by a step.
     let inside = |p: Vector2<f64>| {
-        if conic.eval(p) < 0.0 {
+        if conic.inside(p) {
             (conic.sampson_distance(p) - 1.0).clamp(0.0, 1.0)
         } else {
             0.0
@@ -602,8 +593,7 @@ fn stripe_reference(
     // first estimate far off (the principal axis of a sheared stripe that meets the
     // rim obliquely: 12 px in one of 60 random views) gets a second pass.
     for _ in 0..STRIPE_PASSES {
-        let g = conic.0 * Vector3::new(p.x, p.y, 1.0);
-        let normal = Vector2::new(g.x, g.y).normalize();
+        let normal = normal(&conic.0, &p);
         let Some((m2, d2)) = stripe_centre_line(image, disc, paint, m, normal, inside) else {
             break;
         };
@@ -629,21 +619,17 @@ const STRIPE_PASSES: usize = 3;
 /// cross-sections take `p_r` to 0.2 and 0.4 px, and no view moves the other way.
 const STRIPE_MIN_SPREAD_PX2: f64 = 0.1;
 
-/// The point where the line through `m` along `d` meets `conic`, nearer to `m`.
+/// The point where the line through `m` along `d` meets `conic` ([`intersect_line`]),
+/// nearer to `m`. `None` when the line misses it.
 fn line_meets_conic(conic: &Conic, m: Vector2<f64>, d: Vector2<f64>) -> Option<Vector2<f64>> {
-    let c = &conic.0;
     let (mh, dh) = (Vector3::new(m.x, m.y, 1.0), Vector3::new(d.x, d.y, 0.0));
-    let qa = dh.dot(&(c * dh));
-    let qb = 2.0 * mh.dot(&(c * dh));
-    let qc = mh.dot(&(c * mh));
-    let disc2 = qb * qb - 4.0 * qa * qc;
-    if !(disc2 >= 0.0 && qa.abs() > 0.0) {
+    let LineConicIntersection::Real(pts) = intersect_line(&conic.0, &mh.cross(&dh)) else {
         return None;
-    }
-    let r = disc2.sqrt();
-    let (t1, t2) = ((-qb + r) / (2.0 * qa), (-qb - r) / (2.0 * qa));
-    let t = if t1.abs() <= t2.abs() { t1 } else { t2 };
-    Some(m + d * t)
+    };
+    pts.iter()
+        .filter(|x| x.z.abs() > f64::EPSILON * x.norm())
+        .map(|x| x.xy() / x.z)
+        .min_by(|a, b| (a - m).norm_squared().total_cmp(&(b - m).norm_squared()))
 }
 
 /// The stripe's centre line through the midpoints of its cross-sections
@@ -740,7 +726,7 @@ fn strip_centre_line(
     label: u32,
     labeller: &Labeller,
     levels: &Levels,
-) -> Result<Ellipse, EllipseFitError> {
+) -> Result<Ellipse, ConicFitError> {
     let b = strip.bbox;
     let mut pts = Vec::with_capacity(strip.area as usize);
     let mut w = Vec::with_capacity(strip.area as usize);
@@ -752,9 +738,11 @@ fn strip_centre_line(
             }
         }
     }
-    fit_ellipse_weighted(&pts, Some(&w))?
+    Conic::fit(&pts, Some(&w))?
         .ellipse()
-        .ok_or(EllipseFitError::Degenerate)
+        .ok_or(ConicFitError::Degenerate {
+            reason: "the strip's centre line is not a real ellipse",
+        })
 }
 
 #[cfg(test)]

@@ -9,7 +9,8 @@ use super::colour::{mark_colour_markers, MIN_MARKER_EXCESS};
 use super::correspondence::convex_hull;
 use super::dots::{Dot, DotDetector, DotSettings};
 use super::edges::{rim_points, RimSearch};
-use super::ellipse::{fit_ellipse_robust, Conic, Ellipse, RobustFit};
+use super::robust_fit::{fit_ellipse_robust, RobustFit};
+use crate::geometry::conic::{Conic, Ellipse};
 
 /// What the image is expected to show.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -17,8 +17,8 @@ use nalgebra::{Matrix2, Vector2};
 use serde::Serialize;
 
 use super::components::{Labeller, Polarity, Window};
-use super::ellipse::Ellipse;
 use super::threshold::{histogram, otsu, Levels};
+use crate::geometry::conic::Ellipse;
 
 /// Filters and options of the detector.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -13,7 +13,7 @@ use image::GrayImage;
 use nalgebra::Vector2;
 
 use super::components::Polarity;
-use super::ellipse::Ellipse;
+use crate::geometry::conic::{Conic, Ellipse};
 
 /// Settings of [`rim_points`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -162,7 +162,7 @@ impl EdgeRamp {
     /// else.
     pub fn from_modes(
         image: &GrayImage,
-        guess: &super::ellipse::Conic,
+        guess: &Conic,
         points: impl Iterator<Item = Vector2<f64>>,
     ) -> Option<EdgeRamp> {
         let (mut inner, mut outer) = ([0u32; 256], [0u32; 256]);
@@ -214,7 +214,7 @@ impl EdgeRamp {
     pub fn samples(
         &self,
         image: &GrayImage,
-        guess: &super::ellipse::Conic,
+        guess: &Conic,
         p: Vector2<f64>,
         normal: Vector2<f64>,
         mut each: impl FnMut(f64, f64),

@@ -8,12 +8,12 @@
 //! CPU-only, for tests.
 
 use image::GrayImage;
-use nalgebra::{Isometry3, Matrix3, Point3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::ellipse::Conic;
+use crate::geometry::conic::{circle_image, Conic};
 use crate::geometry::Camera;
 
 /// A dot in the plane `z = 0` of the target frame: a disc, or a ring when
@@ -157,28 +157,17 @@ impl Scene {
     }
 
     /// The exact image conic of disc `j`'s outer rim (pinhole cameras only):
-    /// `C = H⁻ᵀ Q H⁻¹`, `H = K [r₁ r₂ t]`.
+    /// [`circle_image`], `C = H⁻ᵀ Q H⁻¹` with `H = K [r₁ r₂ t]`.
     pub fn true_conic(&self, target_from_camera: &Isometry3<f64>, j: usize) -> Conic {
-        let ct = target_from_camera.inverse();
-        let r = ct.rotation.to_rotation_matrix();
-        let t = ct.translation.vector;
-        let h = self.camera.intrinsics.matrix()
-            * Matrix3::from_columns(&[r.matrix().column(0).into(), r.matrix().column(1).into(), t]);
         let d = self.discs[j];
-        let (cx, cy) = (d.centre.x, d.centre.y);
-        let q = Matrix3::new(
-            1.0,
-            0.0,
-            -cx,
-            0.0,
-            1.0,
-            -cy,
-            -cx,
-            -cy,
-            cx * cx + cy * cy - d.radius * d.radius,
-        );
-        let hi = h.try_inverse().expect("plane not through the camera");
-        Conic::from_matrix(hi.transpose() * q * hi)
+        let c = circle_image(
+            &self.camera.intrinsics.matrix(),
+            &target_from_camera.inverse(),
+            &Vector3::new(d.centre.x, d.centre.y, 0.0),
+            d.radius,
+        )
+        .expect("plane not through the camera");
+        Conic::from_matrix(c)
     }
 
     /// The target plane's normal in the camera frame.

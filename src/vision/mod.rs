@@ -9,7 +9,8 @@
 //! - [`perspective`]: the perspective bias of a disc's centroid and its correction;
 //! - [`edges`]: sub-pixel rim points from the image gradient along normals;
 //! - [`coaxial_rims`]: the two circles and `p_r` of a rendered solid of revolution;
-//! - [`ellipse`]: the conic of (2.6), direct least-squares and robust ellipse fits;
+//! - [`robust_fit`]: RANSAC and refits of rim points on the direct ellipse fit of
+//!   [`crate::geometry::conic`] (where the conic of (2.6) and the ellipse live);
 //! - [`correspondence`]: the automatic labelling rule between views;
 //! - [`tracking`]: identities kept frame to frame, losses reported by feature and reason;
 //! - [`detection`]: one-shot detection of a whole image (`servocell detect`);
@@ -22,9 +23,9 @@ pub mod correspondence;
 pub mod detection;
 pub mod dots;
 pub mod edges;
-pub mod ellipse;
 pub mod loss;
 pub mod perspective;
+pub mod robust_fit;
 pub mod threshold;
 pub mod tracking;
 pub mod undistort;
@@ -34,10 +35,11 @@ pub(crate) mod fixture;
 #[cfg(test)]
 mod tests;
 
+pub use crate::geometry::conic::{Conic, ConicFitError, Ellipse};
 pub use components::{Labeller, Polarity, Window};
 pub use correspondence::{CorrespondenceError, PlanarLayout};
 pub use dots::{Dot, DotDetector, DotSettings};
 pub use edges::{rim_points, RimSearch};
-pub use ellipse::{fit_ellipse, fit_ellipse_robust, Conic, Ellipse, EllipseFitError, RobustFit};
 pub use loss::{FeatureLost, LossReason};
+pub use robust_fit::{fit_ellipse_robust, RobustFit};
 pub use tracking::{Tracker, TrackerSettings};

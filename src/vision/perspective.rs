@@ -24,7 +24,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::dots::Dot;
-use super::ellipse::Conic;
+use crate::geometry::conic::Conic;
 use crate::geometry::Intrinsics;
 
 /// The vanishing line `l_v = K⁻ᵀ n` (homogeneous pixels) of the planes of normal `n`

@@ -286,7 +286,7 @@ fn noisy_fit_stats(sigma: f64, trials: usize) -> (f64, f64, f64, f64) {
                 e.point(t) + e.normal(t) * noise.sample(&mut rng)
             })
             .collect();
-        let f = fit_ellipse(&pts).unwrap().ellipse().unwrap();
+        let f = Conic::fit(&pts, None).unwrap().ellipse().unwrap();
         let ce = (f.centre - e.centre).norm();
         let ae = (f.semi_major - e.semi_major)
             .abs()
