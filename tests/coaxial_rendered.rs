@@ -9,14 +9,13 @@
 mod common;
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use servocell::coaxial::project_circle;
 use servocell::outcome::Status;
 use servocell::render::Renderer;
 use servocell::scenario::scenario_scene;
 use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions};
 use servocell::vision::coaxial_rims::CoaxialRimDetector;
-use servocell::vision::ellipse::Conic;
+use servocell::vision::Conic;
 
 use common::{load as scenario, scenario_renderer as renderer};
 
@@ -39,7 +38,7 @@ fn rims_and_reference_lie_on_their_projections_and_hidden_points_are_not_measure
             ("upper", &rims.upper, target.circles[0], 0, 400),
             ("lower", &rims.lower, target.circles[1], 1, 150),
         ] {
-            let truth = project_circle(&k, &pose, c.radius, c.height).unwrap();
+            let truth = c.image(&k, &pose).unwrap();
             let d: Vec<f64> = arc
                 .points
                 .iter()

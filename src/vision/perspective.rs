@@ -24,7 +24,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::dots::Dot;
-use super::ellipse::Conic;
+use crate::geometry::conic::Conic;
 #[cfg(test)]
 use crate::geometry::Intrinsics;
 
