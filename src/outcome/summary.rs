@@ -41,6 +41,9 @@ pub struct Summary {
     /// displacement.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coaxial: Option<CoaxialSummary>,
+    /// Non-fatal problems of the scenario's validation (the robot model's).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// The coaxial part of the summary.

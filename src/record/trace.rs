@@ -5,6 +5,9 @@ use std::path::Path;
 
 use crate::outcome::StepRecord;
 
+/// `q, qref, qd, qdref, tau, qerr` of 6 joints and `sigma_min`.
+const JOINT_COLUMNS: usize = 6 * 6 + 1;
+
 /// Write the trace: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy, qz`.
 pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
@@ -28,7 +31,9 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
         ]
         .map(String::from),
     );
-    let robot = trace.first().map(|r| r.joints.is_some()).unwrap_or(false);
+    // Robot runs: the joint columns, empty in the rows without a joint sample (the
+    // first, taken before the arm moved).
+    let robot = trace.iter().any(|r| r.joints.is_some());
     if robot {
         for name in ["q", "qref", "qd", "qdref", "tau", "qerr"] {
             header.extend((1..=6).map(|i| format!("{name}{i}")));
@@ -53,18 +58,16 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
         let t = r.target_from_camera.translation.vector;
         let q = r.target_from_camera.rotation;
         row.extend([t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
-        if robot {
-            match &r.joints {
-                Some(j) => {
-                    for v in [j.q, j.q_ref, j.qd, j.qd_ref, j.torque, j.tracking_error] {
-                        row.extend(v);
-                    }
-                    row.push(j.sigma_min);
-                }
-                None => row.extend([f64::NAN; 37]),
+        if let Some(j) = r.joints.as_ref().filter(|_| robot) {
+            for v in [j.q, j.q_ref, j.qd, j.qd_ref, j.torque, j.tracking_error] {
+                row.extend(v);
             }
+            row.push(j.sigma_min);
         }
-        let cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+        let mut cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+        if robot && r.joints.is_none() {
+            cells.extend(std::iter::repeat_n(String::new(), JOINT_COLUMNS));
+        }
         writeln!(f, "{}", cells.join(","))?;
     }
     f.flush()

@@ -5,17 +5,22 @@
 
 pub(crate) mod dls;
 pub(crate) mod ik;
+pub(crate) mod inertia;
 pub mod kinematics;
+pub(crate) mod meshes;
 pub mod model;
 pub(crate) mod pd;
 pub(crate) mod platform;
 pub(crate) mod recording;
 pub mod world;
+pub(crate) mod xml;
 
 pub use dls::{dls_solve, DlsOutput, DlsSettings};
 pub use ik::{solve_ik, Unreachable};
 pub use kinematics::{jacobian_of, pose_error, ChainPoses, JointVector, Kinematics};
-pub use model::{RobotModel, UrdfError};
+pub use model::{
+    LoadOptions, PackagePaths, RobotModel, UrdfError, DEFAULT_DENSITY_KG_M3, DEFAULT_EFFORT_NM,
+};
 pub use pd::{pd_torques, DynamicsModel, PdGains, PdOutput};
 pub use platform::{RobotConfig, RobotPlatform};
 pub use world::{RobotWorld, WorldError};

@@ -4,10 +4,15 @@
 //!
 //! Every error names the file and the URDF element (`link`, `joint`) at fault.
 
+use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{
+    Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
+};
 use rapier3d_urdf::urdf_rs;
+
+pub use super::meshes::PackagePaths;
 
 /// Why a URDF cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -54,14 +59,53 @@ pub enum UrdfError {
         joint: String,
         reason: String,
     },
-    #[error("{file}: <joint name=\"{joint}\"> moves <link name=\"{link}\"> but is not on the chain {base} → {tip}")]
-    Branch {
+    #[error("{file}: {setting}: {reason}")]
+    Setting {
         file: PathBuf,
-        joint: String,
-        link: String,
-        base: String,
-        tip: String,
+        /// The loading option at fault (`hold_joints.NAME`, `link_masses.NAME`).
+        setting: String,
+        reason: String,
     },
+}
+
+/// Effort limit (N m) of a chain joint whose URDF gives `effort="0"` or none (unknown, the
+/// ROS-Industrial convention): large enough not to limit an arm of the shipped KR 16's
+/// size (its largest limit is 2500 N m), finite so that a runaway still ends the run.
+pub const DEFAULT_EFFORT_NM: f64 = 10_000.0;
+
+/// Density (kg/m³) of the solid a link without `<inertial>` is taken to be: water's.
+pub const DEFAULT_DENSITY_KG_M3: f64 = 1000.0;
+
+/// How a URDF is read beyond its own text.
+#[derive(Debug, Clone)]
+pub struct LoadOptions {
+    /// Positions at which moving joints off the chain are held rigid, in the scenario
+    /// file's units: degrees for revolute and continuous joints, metres for prismatic
+    /// ones. Joints off the chain not named here are held at 0 (or at what their
+    /// `<mimic>` gives).
+    pub hold_joints: BTreeMap<String, f64>,
+    /// Where `package://NAME/…` mesh URIs are looked up.
+    pub packages: PackagePaths,
+    /// Masses (kg) of links: a link without `<inertial>` gets its geometry's inertia
+    /// scaled to this mass (a point mass without geometry), one with `<inertial>` keeps
+    /// its centre of mass and has its inertia scaled.
+    pub link_masses: BTreeMap<String, f64>,
+    /// Density of the solid a link without `<inertial>` is taken to be (kg/m³).
+    pub density_kg_m3: f64,
+    /// Effort limit of a chain joint with `effort="0"` or none (N m).
+    pub default_effort_nm: f64,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            hold_joints: BTreeMap::new(),
+            packages: PackagePaths::default(),
+            link_masses: BTreeMap::new(),
+            density_kg_m3: DEFAULT_DENSITY_KG_M3,
+            default_effort_nm: DEFAULT_EFFORT_NM,
+        }
+    }
 }
 
 /// One revolute joint of the chain.
@@ -76,8 +120,9 @@ pub struct ChainJoint {
     /// Position limits (rad); ±∞ for continuous joints.
     pub lower: f64,
     pub upper: f64,
-    /// Effort (N m) and velocity (rad/s) limits; ∞ when the URDF gives 0.
+    /// Effort limit (N m); [`LoadOptions::default_effort_nm`] when the URDF gives 0.
     pub effort: f64,
+    /// Velocity limit (rad/s); ∞ when the URDF gives 0.
     pub velocity: f64,
     /// The URDF link this joint moves.
     pub child_link: String,
@@ -110,9 +155,12 @@ pub struct RobotModel {
     pub last_from_tip: Isometry3<f64>,
     /// Every link carried by the chain (and the base's own), for the dynamics model.
     pub links: Vec<LinkMass>,
-    /// Non-fatal problems (meshes that cannot be loaded and were replaced).
+    /// Non-fatal problems: meshes that cannot be loaded and were replaced, joints off the
+    /// chain held rigid, masses taken from geometry, unknown effort limits.
     pub warnings: Vec<String>,
-    /// The parsed URDF, with unloadable meshes replaced by primitives.
+    /// The parsed URDF as simulated: mesh file names resolved (unloadable meshes replaced
+    /// by boxes), joints off the chain made fixed at their held positions, missing
+    /// inertials filled in.
     pub urdf: urdf_rs::Robot,
 }
 
@@ -125,18 +173,171 @@ pub fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
+/// An isometry as a URDF `<origin>` (the inverse of [`urdf_pose`]).
+fn pose_to_urdf(p: &Isometry3<f64>) -> urdf_rs::Pose {
+    let (roll, pitch, yaw) = p.rotation.euler_angles();
+    let t = p.translation.vector;
+    urdf_rs::Pose {
+        xyz: urdf_rs::Vec3([t.x, t.y, t.z]),
+        rpy: urdf_rs::Vec3([roll, pitch, yaw]),
+    }
+}
+
+fn joint_kind(t: &urdf_rs::JointType) -> String {
+    format!("{t:?}").to_lowercase()
+}
+
+/// A joint off the chain, now fixed.
+struct Held {
+    joint: String,
+    kind: String,
+    /// Where, in words.
+    at: String,
+}
+
+/// Every moving joint that is not on the chain becomes a fixed joint at its held
+/// position (`options.hold_joints`, else what its `<mimic>` gives, else 0, brought into
+/// its limits). Errors are `(joint, reason)` about `hold_joints`.
+fn hold_off_chain_joints(
+    urdf: &mut urdf_rs::Robot,
+    on_chain: &[&str],
+    options: &LoadOptions,
+) -> Result<Vec<Held>, (String, String)> {
+    use urdf_rs::JointType as T;
+    // The values asked for, in SI.
+    let mut asked = BTreeMap::new();
+    for (name, &v) in &options.hold_joints {
+        let j = urdf
+            .joints
+            .iter()
+            .find(|j| &j.name == name)
+            .expect("checked");
+        if !v.is_finite() {
+            return Err((name.clone(), format!("must be a finite number, got {v}")));
+        }
+        let si = match j.joint_type {
+            T::Revolute | T::Continuous => v.to_radians(),
+            T::Prismatic => v,
+            T::Fixed => {
+                return Err((
+                    name.clone(),
+                    format!("<joint name=\"{name}\"> is fixed: there is nothing to hold"),
+                ))
+            }
+            ref t => {
+                return Err((
+                    name.clone(),
+                    format!(
+                        "<joint name=\"{name}\"> is {}: it is held at its origin only",
+                        joint_kind(t)
+                    ),
+                ))
+            }
+        };
+        asked.insert(name.clone(), si);
+    }
+    let mut held = Vec::new();
+    for j in urdf.joints.iter_mut() {
+        if on_chain.contains(&j.name.as_str()) || matches!(j.joint_type, T::Fixed) {
+            continue;
+        }
+        let kind = joint_kind(&j.joint_type);
+        let one_dof = matches!(j.joint_type, T::Revolute | T::Continuous | T::Prismatic);
+        let motion = if one_dof {
+            let (value, why) = match (asked.get(&j.name), &j.mimic) {
+                (Some(&v), _) => (v, " (hold_joints)".to_owned()),
+                (None, Some(m)) => {
+                    let of = asked.get(&m.joint).copied().unwrap_or(0.0);
+                    (
+                        m.multiplier.unwrap_or(1.0) * of + m.offset.unwrap_or(0.0),
+                        format!(" (its <mimic joint=\"{}\">)", m.joint),
+                    )
+                }
+                (None, None) => (0.0, String::new()),
+            };
+            let prismatic = matches!(j.joint_type, T::Prismatic);
+            let bounded = !matches!(j.joint_type, T::Continuous);
+            let (lower, upper) = (j.limit.lower, j.limit.upper);
+            let show = |v: f64| {
+                if prismatic {
+                    format!("{v} m")
+                } else {
+                    format!("{}°", v.to_degrees())
+                }
+            };
+            let mut value = value;
+            let mut why = why;
+            if bounded && !(lower - 1e-12..=upper + 1e-12).contains(&value) {
+                if asked.contains_key(&j.name) {
+                    return Err((
+                        j.name.clone(),
+                        format!(
+                            "{} is outside the joint's limits [{}, {}]",
+                            show(value),
+                            show(lower),
+                            show(upper)
+                        ),
+                    ));
+                }
+                value = value.clamp(lower, upper);
+                why = format!("{why} (the nearest position within its limits)");
+            }
+            let axis =
+                Unit::new_normalize(Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]));
+            held.push(Held {
+                joint: j.name.clone(),
+                kind,
+                at: format!("{}{why}", show(value)),
+            });
+            if prismatic {
+                Isometry3::from_parts(
+                    Translation3::from(axis.into_inner() * value),
+                    UnitQuaternion::identity(),
+                )
+            } else {
+                Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&axis, value),
+                )
+            }
+        } else {
+            held.push(Held {
+                joint: j.name.clone(),
+                kind,
+                at: "its origin".into(),
+            });
+            Isometry3::identity()
+        };
+        j.origin = pose_to_urdf(&(urdf_pose(&j.origin) * motion));
+        j.joint_type = T::Fixed;
+        j.mimic = None;
+    }
+    Ok(held)
+}
+
 impl RobotModel {
-    /// Load `file` and extract the chain `base_link → tip_link`.
+    /// Load `file` and extract the chain `base_link → tip_link`, with default options.
     pub fn load(file: &Path, base_link: &str, tip_link: &str) -> Result<Self, UrdfError> {
+        Self::load_with(file, base_link, tip_link, &LoadOptions::default())
+    }
+
+    /// Load `file` and extract the chain `base_link → tip_link`.
+    pub fn load_with(
+        file: &Path,
+        base_link: &str,
+        tip_link: &str,
+        options: &LoadOptions,
+    ) -> Result<Self, UrdfError> {
         let text = std::fs::read_to_string(file).map_err(|e| UrdfError::Io {
             file: file.to_owned(),
             reason: e.to_string(),
         })?;
         let dir = file.parent().unwrap_or(Path::new("."));
-        Self::from_str(&text, file, dir, base_link, tip_link)
+        Self::from_str_with(&text, file, dir, base_link, tip_link, options)
     }
 
-    /// Parse URDF text; `file` names it in errors, `mesh_dir` resolves mesh paths.
+    /// Parse URDF text with default options; `file` names it in errors, `mesh_dir`
+    /// resolves relative mesh paths.
     pub fn from_str(
         text: &str,
         file: &Path,
@@ -144,7 +345,34 @@ impl RobotModel {
         base_link: &str,
         tip_link: &str,
     ) -> Result<Self, UrdfError> {
+        Self::from_str_with(
+            text,
+            file,
+            mesh_dir,
+            base_link,
+            tip_link,
+            &LoadOptions::default(),
+        )
+    }
+
+    /// Parse URDF text; `file` names it in errors, `mesh_dir` resolves relative mesh
+    /// paths.
+    pub fn from_str_with(
+        text: &str,
+        file: &Path,
+        mesh_dir: &Path,
+        base_link: &str,
+        tip_link: &str,
+        options: &LoadOptions,
+    ) -> Result<Self, UrdfError> {
         let f = || file.to_owned();
+        let setting = |setting: &str, reason: String| UrdfError::Setting {
+            file: f(),
+            setting: setting.to_owned(),
+            reason,
+        };
+        let facts =
+            super::xml::check(text).map_err(|reason| UrdfError::Malformed { file: f(), reason })?;
         let mut urdf = urdf_rs::read_from_string(text).map_err(|e| UrdfError::Malformed {
             file: f(),
             reason: e.to_string(),
@@ -154,7 +382,7 @@ impl RobotModel {
             element,
             reason,
         })?;
-        let warnings = replace_unreadable_meshes(&mut urdf, mesh_dir);
+        let mut warnings = super::meshes::resolve_meshes(&mut urdf, mesh_dir, &options.packages);
         for (name, role) in [(base_link, "base_link"), (tip_link, "tip_link")] {
             if !urdf.links.iter().any(|l| l.name == name) {
                 return Err(UrdfError::MissingLink {
@@ -173,6 +401,28 @@ impl RobotModel {
                         reason: format!("{role} <link name=\"{link}\"> does not exist"),
                     });
                 }
+            }
+        }
+        for name in options.hold_joints.keys() {
+            if !urdf.joints.iter().any(|j| &j.name == name) {
+                return Err(setting(
+                    &format!("hold_joints.{name}"),
+                    format!("there is no <joint name=\"{name}\">"),
+                ));
+            }
+        }
+        for (name, &mass) in &options.link_masses {
+            if !urdf.links.iter().any(|l| &l.name == name) {
+                return Err(setting(
+                    &format!("link_masses.{name}"),
+                    format!("there is no <link name=\"{name}\">"),
+                ));
+            }
+            if !(mass.is_finite() && mass > 0.0) {
+                return Err(setting(
+                    &format!("link_masses.{name}"),
+                    format!("must be a positive finite mass (kg), got {mass}"),
+                ));
             }
         }
         // Walk up from the tip to the base.
@@ -211,7 +461,7 @@ impl RobotModel {
                 return Err(UrdfError::UnsupportedJoint {
                     file: f(),
                     joint: j.name.clone(),
-                    kind: format!("{:?}", j.joint_type).to_lowercase(),
+                    kind: joint_kind(&j.joint_type),
                 });
             }
         }
@@ -227,6 +477,26 @@ impl RobotModel {
                     .collect::<Vec<_>>()
                     .join(", "),
             });
+        }
+        // Moving joints off the chain are held rigid.
+        let on_chain: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
+        for name in options.hold_joints.keys() {
+            if on_chain.contains(&name.as_str()) {
+                return Err(setting(
+                    &format!("hold_joints.{name}"),
+                    format!(
+                        "<joint name=\"{name}\"> is on the chain {base_link} → {tip_link}; only joints off it are held"
+                    ),
+                ));
+            }
+        }
+        let held = hold_off_chain_joints(&mut urdf, &on_chain, options)
+            .map_err(|(name, reason)| setting(&format!("hold_joints.{name}"), reason))?;
+        for h in held {
+            warnings.push(format!(
+                "<joint name=\"{}\" type=\"{}\"> is not on the chain {base_link} → {tip_link}: held rigid at {}",
+                h.joint, h.kind, h.at
+            ));
         }
         // Chain joints with the fixed transforms folded in.
         let mut joints = Vec::new();
@@ -261,26 +531,104 @@ impl RobotModel {
                 });
             }
             let inf_if_zero = |v: f64| if v > 0.0 { v } else { f64::INFINITY };
+            let effort = if j.limit.effort > 0.0 {
+                j.limit.effort
+            } else {
+                warnings.push(format!(
+                    "<joint name=\"{}\"> <limit effort=\"0\"> (or none): the effort is unknown; limited to {} N m (default_effort_nm)",
+                    j.name, options.default_effort_nm
+                ));
+                options.default_effort_nm
+            };
             joints.push(ChainJoint {
                 name: j.name.clone(),
                 parent_from_joint: acc,
                 axis: axis / norm,
                 lower,
                 upper,
-                effort: inf_if_zero(j.limit.effort),
+                effort,
                 velocity: inf_if_zero(j.limit.velocity),
                 child_link: j.child.link.clone(),
             });
             acc = Isometry3::identity();
         }
         let last_from_tip = acc;
-        // Every link carried rigidly by the base or by a chain joint. Links hanging from
-        // other moving joints would not be a serial arm.
+        // Every link carried rigidly by the base or by a chain joint (every joint off the
+        // chain is fixed by now).
         let chain_children: Vec<&str> = joints.iter().map(|j| j.child_link.as_str()).collect();
-        let mut links = Vec::new();
+        let mut carried = Vec::new();
         let mut stack: Vec<(String, Option<usize>, Isometry3<f64>)> =
             vec![(base_link.to_owned(), None, Isometry3::identity())];
+        let mut seen = HashSet::new();
         while let Some((name, carrier, pose)) = stack.pop() {
+            if !seen.insert(name.clone()) {
+                return Err(UrdfError::Malformed {
+                    file: f(),
+                    reason: format!(
+                        "<link name=\"{name}\"> is reached twice from <link name=\"{base_link}\">: the joints do not form a tree"
+                    ),
+                });
+            }
+            for j in urdf.joints.iter().filter(|j| j.parent.link == name) {
+                let child = j.child.link.clone();
+                if let Some(k) = chain_children.iter().position(|c| *c == child) {
+                    stack.push((child, Some(k), Isometry3::identity()));
+                } else if matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                    stack.push((child, carrier, pose * urdf_pose(&j.origin)));
+                }
+            }
+            carried.push((name, carrier, pose));
+        }
+        // Links without `<inertial>` that a chain joint moves get their geometry's.
+        for (name, carrier, _) in &carried {
+            let l = urdf
+                .links
+                .iter_mut()
+                .find(|l| &l.name == name)
+                .expect("checked");
+            let given = options.link_masses.get(name).copied();
+            if facts.links_with_inertial.contains(name) {
+                if let Some(mass) = given {
+                    let i = &l.inertial;
+                    let k = if i.mass.value > 0.0 {
+                        mass / i.mass.value
+                    } else {
+                        0.0
+                    };
+                    let t = &mut l.inertial.inertia;
+                    for v in [
+                        &mut t.ixx, &mut t.ixy, &mut t.ixz, &mut t.iyy, &mut t.iyz, &mut t.izz,
+                    ] {
+                        *v *= k;
+                    }
+                    l.inertial.mass.value = mass;
+                }
+                continue;
+            }
+            if carrier.is_none() && given.is_none() {
+                continue;
+            }
+            let derived = super::inertia::from_geometry(l, options.density_kg_m3);
+            let solid = match (derived, given) {
+                (Some((solid, source)), None) => {
+                    warnings.push(format!(
+                        "<link name=\"{name}\"> has no <inertial>: {:.3} kg from its {source} geometry as a solid of {} kg/m³ (link_masses gives its mass)",
+                        solid.mass, options.density_kg_m3
+                    ));
+                    solid
+                }
+                (Some((solid, _)), Some(mass)) => solid.with_mass(mass),
+                (None, Some(mass)) => super::inertia::Solid {
+                    mass,
+                    com: Point3::origin(),
+                    inertia: Matrix3::zeros(),
+                },
+                (None, None) => continue,
+            };
+            l.inertial = solid.to_urdf();
+        }
+        let mut links = Vec::new();
+        for (name, carrier, pose) in carried {
             let l = urdf.links.iter().find(|l| l.name == name).expect("checked");
             let i = &l.inertial;
             if i.mass.value > 0.0 {
@@ -298,22 +646,6 @@ impl RobotModel {
                     com: Point3::from(c.translation.vector),
                     inertia: r * local * r.transpose(),
                 });
-            }
-            for j in urdf.joints.iter().filter(|j| j.parent.link == name) {
-                let child = j.child.link.clone();
-                if matches!(j.joint_type, urdf_rs::JointType::Fixed) {
-                    stack.push((child, carrier, pose * urdf_pose(&j.origin)));
-                } else if let Some(k) = chain_children.iter().position(|c| *c == child) {
-                    stack.push((child, Some(k), Isometry3::identity()));
-                } else {
-                    return Err(UrdfError::Branch {
-                        file: f(),
-                        joint: j.name.clone(),
-                        link: child,
-                        base: base_link.into(),
-                        tip: tip_link.into(),
-                    });
-                }
             }
         }
         Ok(RobotModel {
@@ -417,8 +749,15 @@ fn check_numbers(urdf: &urdf_rs::Robot) -> Result<(), (String, String)> {
     for j in &urdf.joints {
         let at = format!("<joint name=\"{}\">", j.name);
         pose(&at, &j.origin)?;
+        // URDF ignores the axis and the limits of a fixed joint (and a floating or
+        // spherical joint has no axis).
+        use urdf_rs::JointType as T;
+        if matches!(j.joint_type, T::Fixed) {
+            continue;
+        }
         let a = j.axis.xyz.0;
-        if !finite(&a) || a.iter().all(|x| *x == 0.0) {
+        let needs_axis = !matches!(j.joint_type, T::Floating | T::Spherical);
+        if needs_axis && (!finite(&a) || a.iter().all(|x| *x == 0.0)) {
             return Err((
                 format!("{at} <axis xyz>"),
                 format!("must be a finite non-zero vector, got {a:?}"),
@@ -444,64 +783,4 @@ fn check_numbers(urdf: &urdf_rs::Robot) -> Result<(), (String, String)> {
         }
     }
     Ok(())
-}
-
-/// Why rapier's mesh loader cannot turn the file into a collision shape, if it cannot
-/// (rapier3d-urdf would then drop the shape without a word).
-fn mesh_read_problem(path: &Path) -> Option<String> {
-    let converter = rapier3d::geometry::MeshConverter::TriMesh;
-    let scale = rapier3d::math::Vector::splat(1.0);
-    match rapier3d_meshloader::load_from_path(path, &converter, scale) {
-        Err(e) => Some(format!("{} cannot be read: {e}", path.display())),
-        Ok(shapes) if shapes.is_empty() => Some(format!("{} holds no mesh", path.display())),
-        Ok(shapes) => shapes.into_iter().find_map(|s| {
-            s.err()
-                .map(|e| format!("{} is not a valid triangle mesh: {e}", path.display()))
-        }),
-    }
-}
-
-/// Meshes the loader cannot read (missing file, unknown format, unreadable or empty
-/// contents) are replaced by a small
-/// box so that the link keeps a collision shape; each replacement is reported.
-fn replace_unreadable_meshes(urdf: &mut urdf_rs::Robot, mesh_dir: &Path) -> Vec<String> {
-    let mut warnings = Vec::new();
-    let mut check = |link: &str, what: &str, g: &mut urdf_rs::Geometry| {
-        if let urdf_rs::Geometry::Mesh { filename, .. } = g {
-            let name = filename.trim_start_matches("file://");
-            let path = mesh_dir.join(name);
-            let ext = path
-                .extension()
-                .map(|e| e.to_string_lossy().to_lowercase())
-                .unwrap_or_default();
-            let supported = matches!(ext.as_str(), "stl" | "obj" | "dae");
-            let problem = if name.starts_with("package://") {
-                Some("package:// URIs are not resolved".to_owned())
-            } else if !supported {
-                Some(format!("format `.{ext}` is not supported (stl, obj, dae)"))
-            } else if !path.is_file() {
-                Some(format!("{} does not exist", path.display()))
-            } else {
-                mesh_read_problem(&path)
-            };
-            if let Some(p) = problem {
-                warnings.push(format!(
-                    "<link name=\"{link}\"> <{what}> mesh `{filename}`: {p}; replaced by a 5 cm box"
-                ));
-                *g = urdf_rs::Geometry::Box {
-                    size: urdf_rs::Vec3([0.05, 0.05, 0.05]),
-                };
-            }
-        }
-    };
-    for l in &mut urdf.links {
-        let name = l.name.clone();
-        for v in &mut l.visual {
-            check(&name, "visual", &mut v.geometry);
-        }
-        for c in &mut l.collision {
-            check(&name, "collision", &mut c.geometry);
-        }
-    }
-    warnings
 }

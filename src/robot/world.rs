@@ -81,8 +81,8 @@ impl RobotWorld {
             rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             ..Default::default()
         };
-        let mesh_dir = model.file.parent().unwrap_or(Path::new(".")).to_owned();
-        let robot = UrdfRobot::from_robot(&model.urdf, options, &mesh_dir);
+        // The model's mesh file names are already resolved paths.
+        let robot = UrdfRobot::from_robot(&model.urdf, options, Path::new(""));
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = (1.0 / rate_hz) as f32;

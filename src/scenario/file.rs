@@ -1,6 +1,8 @@
 //! The scenario file format (TOML). Every table rejects unknown fields; every field is
 //! documented in `docs/scenarios.md`. Units: metres, seconds, pixels, degrees in files.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::control::DepthSettings;
@@ -166,6 +168,24 @@ pub struct RobotSpec {
     pub torque_saturation_s: f64,
     #[serde(default = "default_settle")]
     pub settle_s: f64,
+    /// Moving joints off the chain (a gripper's fingers, passive joints) held rigid at
+    /// these positions: degrees for revolute and continuous joints, metres for prismatic
+    /// ones (default: 0).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub hold_joints: BTreeMap<String, f64>,
+    /// `package://NAME/…` mesh URIs: the folder of package NAME, relative to the scenario
+    /// file (searched before `ROS_PACKAGE_PATH`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub package_paths: BTreeMap<String, std::path::PathBuf>,
+    /// Masses (kg) of links, for links without `<inertial>` (or to correct one).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub link_masses: BTreeMap<String, f64>,
+    /// Density of the solid a link without `<inertial>` is taken to be (kg/m³).
+    #[serde(default = "default_link_density")]
+    pub link_density_kg_m3: f64,
+    /// Effort limit of a chain joint whose URDF gives `effort="0"` (unknown) or none (N m).
+    #[serde(default = "default_effort")]
+    pub default_effort_nm: f64,
 }
 
 fn default_armature() -> [f64; 6] {
@@ -197,6 +217,12 @@ fn default_saturation() -> f64 {
 }
 fn default_settle() -> f64 {
     0.3
+}
+fn default_link_density() -> f64 {
+    crate::robot::DEFAULT_DENSITY_KG_M3
+}
+fn default_effort() -> f64 {
+    crate::robot::DEFAULT_EFFORT_NM
 }
 
 /// `[camera]`: intrinsics of (2.26), image size, optional distortion (2.28)–(2.29).

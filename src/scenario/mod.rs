@@ -92,6 +92,9 @@ pub struct Scenario {
     pub controller_camera: Camera,
     /// The robot setup (`platform = "robot"`).
     pub robot: Option<RobotScenario>,
+    /// Non-fatal problems found at validation (the robot model's: replaced meshes, held
+    /// joints, masses from geometry, unknown effort limits); the summary's `warnings`.
+    pub warnings: Vec<String>,
 }
 
 impl Scenario {
@@ -101,7 +104,14 @@ impl Scenario {
             file: path.to_owned(),
             source,
         })?;
-        Self::from_toml(&text, path)
+        let s = Self::from_toml(&text, path)?;
+        // The warnings are the URDF's.
+        if let Some(r) = &s.robot {
+            for w in &s.warnings {
+                tracing::warn!("{}: {w}", r.config.model.file.display());
+            }
+        }
+        Ok(s)
     }
 
     /// Parse and validate scenario text; `path` names it in errors and gives the
@@ -301,9 +311,14 @@ impl Scenario {
                 errors: errs,
             });
         }
+        let warnings = robot
+            .as_ref()
+            .map(|r| r.config.model.warnings.clone())
+            .unwrap_or_default();
         Ok(Scenario {
             name,
             source: path.to_owned(),
+            warnings,
             goal_euler: file.poses.goal.euler,
             camera: camera.expect("checked"),
             points: points.expect("checked"),

@@ -8,7 +8,10 @@ use nalgebra::Isometry3;
 
 use super::file::ScenarioFile;
 use super::{fe, pose_of, FieldError};
-use crate::robot::{solve_ik, DlsSettings, JointVector, Kinematics, RobotConfig, RobotModel};
+use crate::robot::{
+    solve_ik, DlsSettings, JointVector, Kinematics, LoadOptions, PackagePaths, RobotConfig,
+    RobotModel, UrdfError,
+};
 
 /// A checked robot setup.
 #[derive(Debug, Clone)]
@@ -117,9 +120,49 @@ pub fn check_robot(
             }
         }
     }
-    let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&spec.urdf);
-    let model = match RobotModel::load(&urdf_path, &spec.base_link, &spec.tip_link) {
+    for (field, v) in [
+        ("robot.link_density_kg_m3", spec.link_density_kg_m3),
+        ("robot.default_effort_nm", spec.default_effort_nm),
+    ] {
+        ok &= positive(errs, field, v);
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut packages = PackagePaths::default();
+    for (name, folder) in &spec.package_paths {
+        let folder = dir.join(folder);
+        if !folder.is_dir() {
+            errs.push(fe(
+                &format!("robot.package_paths.{name}"),
+                format!("{} is not a folder", folder.display()),
+            ));
+            ok = false;
+        }
+        packages.packages.insert(name.clone(), folder);
+    }
+    if let Some(value) = std::env::var_os("ROS_PACKAGE_PATH") {
+        packages.search = PackagePaths::split_search_path(&value.to_string_lossy());
+    }
+    let options = LoadOptions {
+        hold_joints: spec.hold_joints.clone(),
+        packages,
+        link_masses: spec.link_masses.clone(),
+        density_kg_m3: spec.link_density_kg_m3,
+        default_effort_nm: spec.default_effort_nm,
+    };
+    let urdf_path = dir.join(&spec.urdf);
+    let model = match RobotModel::load_with(&urdf_path, &spec.base_link, &spec.tip_link, &options) {
         Ok(m) => m,
+        Err(UrdfError::Setting {
+            file,
+            setting,
+            reason,
+        }) => {
+            errs.push(fe(
+                &format!("robot.{setting}"),
+                format!("{}: {reason}", file.display()),
+            ));
+            return None;
+        }
         Err(e) => {
             errs.push(fe("robot.urdf", e.to_string()));
             return None;

@@ -343,6 +343,7 @@ impl<'a> Runner<'a> {
             wall_time_s,
             render: self.render.clone(),
             coaxial: front.coaxial_summary(&reached),
+            warnings: sc.warnings.clone(),
         }
     }
 }

@@ -1,0 +1,199 @@
+//! Mesh files of a URDF: where `<mesh filename>` points (`package://NAME/…`, `file://…`,
+//! or a path relative to the URDF's folder), and a stand-in box for a mesh that cannot be
+//! found or read (rapier itself would drop the shape without a word).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rapier3d_urdf::urdf_rs;
+
+/// Where `package://NAME/…` URIs are looked up.
+#[derive(Debug, Clone, Default)]
+pub struct PackagePaths {
+    /// `NAME` → the package's folder, searched first.
+    pub packages: BTreeMap<String, PathBuf>,
+    /// Folders each holding package folders named `NAME` (the `ROS_PACKAGE_PATH`
+    /// convention), searched in order; a folder that is itself named `NAME` is that
+    /// package.
+    pub search: Vec<PathBuf>,
+}
+
+impl PackagePaths {
+    /// The folders of a `ROS_PACKAGE_PATH`-style value (colon-separated, empty entries
+    /// skipped).
+    pub fn split_search_path(value: &str) -> Vec<PathBuf> {
+        value
+            .split(':')
+            .filter(|s| !s.is_empty())
+            .map(PathBuf::from)
+            .collect()
+    }
+
+    fn package(&self, name: &str) -> Result<PathBuf, String> {
+        if let Some(dir) = self.packages.get(name) {
+            return Ok(dir.clone());
+        }
+        for dir in &self.search {
+            let inside = dir.join(name);
+            if inside.is_dir() {
+                return Ok(inside);
+            }
+            if dir.file_name().is_some_and(|n| n == name) && dir.is_dir() {
+                return Ok(dir.clone());
+            }
+        }
+        let searched = if self.search.is_empty() {
+            "ROS_PACKAGE_PATH is not set".to_owned()
+        } else {
+            format!(
+                "not in ROS_PACKAGE_PATH ({})",
+                self.search
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(":")
+            )
+        };
+        Err(format!(
+            "package `{name}` not found: not in robot.package_paths, {searched}"
+        ))
+    }
+}
+
+/// The file a `<mesh filename>` names.
+pub(crate) fn resolve(
+    uri: &str,
+    urdf_dir: &Path,
+    packages: &PackagePaths,
+) -> Result<PathBuf, String> {
+    if let Some(rest) = uri.strip_prefix("package://") {
+        let (name, inner) = rest.split_once('/').unwrap_or((rest, ""));
+        if name.is_empty() {
+            return Err("`package://` names no package".into());
+        }
+        return Ok(packages.package(name)?.join(inner));
+    }
+    if let Some(rest) = uri.strip_prefix("file://") {
+        // `file:///abs/path`, or (leniently) `file://relative/path`.
+        return Ok(urdf_dir.join(rest));
+    }
+    if let Some((scheme, _)) = uri.split_once("://") {
+        if !scheme.is_empty()
+            && scheme
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '+')
+        {
+            return Err(format!(
+                "`{scheme}://` URIs are not supported (package://, file:// or a path)"
+            ));
+        }
+    }
+    Ok(urdf_dir.join(uri))
+}
+
+/// Why rapier's mesh loader cannot turn the file into a collision shape, if it cannot
+/// (rapier3d-urdf would then drop the shape without a word).
+fn read_problem(path: &Path) -> Option<String> {
+    let converter = rapier3d::geometry::MeshConverter::TriMesh;
+    let scale = rapier3d::math::Vector::splat(1.0);
+    match rapier3d_meshloader::load_from_path(path, &converter, scale) {
+        Err(e) => Some(format!("{} cannot be read: {e}", path.display())),
+        Ok(shapes) if shapes.is_empty() => Some(format!("{} holds no mesh", path.display())),
+        Ok(shapes) => shapes.into_iter().find_map(|s| {
+            s.err()
+                .map(|e| format!("{} is not a valid triangle mesh: {e}", path.display()))
+        }),
+    }
+}
+
+/// Every mesh's file name becomes the path it resolves to; meshes that cannot be found or
+/// read (unknown package, missing file, unknown format, unreadable or empty contents) are
+/// replaced by a small box so that the link keeps a shape. Each replacement is reported.
+pub(crate) fn resolve_meshes(
+    urdf: &mut urdf_rs::Robot,
+    urdf_dir: &Path,
+    packages: &PackagePaths,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    let mut check = |link: &str, what: &str, g: &mut urdf_rs::Geometry| {
+        let urdf_rs::Geometry::Mesh { filename, .. } = g else {
+            return;
+        };
+        let problem = match resolve(filename, urdf_dir, packages) {
+            Err(p) => Some(p),
+            Ok(path) => {
+                let ext = path
+                    .extension()
+                    .map(|e| e.to_string_lossy().to_lowercase())
+                    .unwrap_or_default();
+                let problem = if !matches!(ext.as_str(), "stl" | "obj" | "dae") {
+                    Some(format!("format `.{ext}` is not supported (stl, obj, dae)"))
+                } else if !path.is_file() {
+                    Some(format!("{} does not exist", path.display()))
+                } else {
+                    read_problem(&path)
+                };
+                if problem.is_none() {
+                    *filename = path.to_string_lossy().into_owned();
+                }
+                problem
+            }
+        };
+        if let Some(p) = problem {
+            warnings.push(format!(
+                "<link name=\"{link}\"> <{what}> mesh `{filename}`: {p}; replaced by a 5 cm box"
+            ));
+            *g = urdf_rs::Geometry::Box {
+                size: urdf_rs::Vec3([0.05, 0.05, 0.05]),
+            };
+        }
+    };
+    for l in &mut urdf.links {
+        let name = l.name.clone();
+        for v in &mut l.visual {
+            check(&name, "visual", &mut v.geometry);
+        }
+        for c in &mut l.collision {
+            check(&name, "collision", &mut c.geometry);
+        }
+    }
+    warnings
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uris_resolve_by_kind() {
+        let dir = Path::new("/robots/arm");
+        let mut p = PackagePaths::default();
+        p.packages
+            .insert("arm_support".into(), "/opt/arm_support".into());
+        assert_eq!(
+            resolve("package://arm_support/meshes/a.stl", dir, &p).unwrap(),
+            Path::new("/opt/arm_support/meshes/a.stl")
+        );
+        assert_eq!(
+            resolve("file:///m/a.stl", dir, &p).unwrap(),
+            Path::new("/m/a.stl")
+        );
+        assert_eq!(
+            resolve("meshes/a.stl", dir, &p).unwrap(),
+            Path::new("/robots/arm/meshes/a.stl")
+        );
+        let e = resolve("package://other/a.stl", dir, &p).unwrap_err();
+        assert!(e.contains("package `other` not found"), "{e}");
+        assert!(e.contains("ROS_PACKAGE_PATH is not set"), "{e}");
+        let e = resolve("http://example.com/a.stl", dir, &p).unwrap_err();
+        assert!(e.contains("`http://` URIs are not supported"), "{e}");
+    }
+
+    #[test]
+    fn the_search_path_splits_on_colons() {
+        assert_eq!(
+            PackagePaths::split_search_path("/a::/b:"),
+            vec![PathBuf::from("/a"), PathBuf::from("/b")]
+        );
+    }
+}
