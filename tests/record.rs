@@ -530,6 +530,24 @@ fn check_robot_mcap(name: &str, tag: &str) {
         .collect();
     assert!(robot.len() >= 7, "{} robot entities", robot.len());
     assert!(robot.iter().any(|e| e["frame_id"] == "link_2"));
+    // trace.csv: the joint columns, empty in the first row (before the arm's first
+    // control step), numbers in the others.
+    let trace = std::fs::read_to_string(&files.trace).unwrap();
+    let mut lines = trace.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in ["q1", "qref6", "qd3", "qdref2", "tau4", "qerr5", "sigma_min"] {
+        assert!(header.contains(&column), "no column {column}: {header:?}");
+    }
+    let q1 = header.iter().position(|c| *c == "q1").unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), steps);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    assert!(rows[0][q1..].iter().all(|c| c.is_empty()), "{:?}", rows[0]);
+    assert!(
+        rows[1][q1..].iter().all(|c| c.parse::<f64>().is_ok()),
+        "{:?}",
+        rows[1]
+    );
 }
 
 /// A coaxial-target run (thesis chapter 5) is recorded like the others: one camera

@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, Vector6};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use servocell::robot::{
-    pose_error, solve_ik, JointVector, Kinematics, RobotModel, RobotWorld, UrdfError,
+    pose_error, solve_ik, JointVector, Kinematics, LoadOptions, RobotModel, RobotWorld, UrdfError,
 };
 
 fn urdf() -> PathBuf {
@@ -212,4 +212,243 @@ fn readable_meshes_load_and_unreadable_ones_are_replaced_with_a_warning() {
         m.warnings[0]
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The test arm written as published URDFs are (`tests/data/robots/gripper_arm.urdf`).
+fn gripper_arm_path() -> PathBuf {
+    common::root().join("tests/data/robots/gripper_arm.urdf")
+}
+
+fn gripper_packages() -> servocell::robot::PackagePaths {
+    let mut p = servocell::robot::PackagePaths::default();
+    p.packages.insert(
+        "servocell_test_gripper".into(),
+        common::root().join("tests/data/robots/packages/servocell_test_gripper"),
+    );
+    p
+}
+
+fn load_gripper(options: &LoadOptions) -> Result<RobotModel, UrdfError> {
+    RobotModel::load_with(&gripper_arm_path(), "world", "flange", options)
+}
+
+fn warning<'a>(m: &'a RobotModel, part: &str) -> Option<&'a String> {
+    m.warnings.iter().find(|w| w.contains(part))
+}
+
+#[test]
+fn a_fixed_joint_with_a_zero_axis_and_a_limit_is_accepted() {
+    let good = std::fs::read_to_string(urdf()).unwrap();
+    let text = good.replacen(
+        "<parent link=\"link_6\"/><child link=\"flange\"/>",
+        "<parent link=\"link_6\"/><child link=\"flange\"/><axis xyz=\"0 0 0\"/><limit lower=\"1\" upper=\"-1\" effort=\"0\" velocity=\"0\"/>",
+        1,
+    );
+    assert_ne!(text, good);
+    let m = load_str(&text, "world", "flange").unwrap();
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    // A moving joint still needs its axis.
+    let text = good.replacen("<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 0 0\"/>", 1);
+    let e = load_str(&text, "world", "flange").unwrap_err();
+    assert!(e.to_string().contains("<axis xyz>"), "{e}");
+}
+
+#[test]
+fn joints_off_the_chain_are_held_rigid_with_a_warning() {
+    let mut options = LoadOptions {
+        packages: gripper_packages(),
+        ..Default::default()
+    };
+    let m = load_gripper(&options).unwrap();
+    assert_eq!(m.joints.len(), 6);
+    let w = warning(&m, "<joint name=\"finger_left_joint\" type=\"prismatic\">").unwrap();
+    assert!(
+        w.contains("not on the chain world → flange: held rigid at 0 m"),
+        "{w}"
+    );
+    // Held where asked, and the mimic follows.
+    options.hold_joints.insert("finger_left_joint".into(), 0.03);
+    let m = load_gripper(&options).unwrap();
+    let w = warning(&m, "<joint name=\"finger_right_joint\"").unwrap();
+    assert!(w.contains("held rigid at 0.03 m (its <mimic"), "{w}");
+    let mut world = RobotWorld::new(&m, &JointVector::repeat(1.0), 1000.0).unwrap();
+    let q = JointVector::new(0.1, -0.5, 0.4, 0.2, 0.3, -0.1);
+    world.set_configuration(&q);
+    let palm = world.link_pose("gripper_palm").unwrap();
+    let left = world.link_pose("finger_left").unwrap();
+    let right = world.link_pose("finger_right").unwrap();
+    let gap =
+        (palm.inverse() * left).translation.vector - (palm.inverse() * right).translation.vector;
+    assert!(
+        (gap.y - (0.01 + 2.0 * 0.03)).abs() < 1e-5,
+        "finger gap {gap}"
+    );
+    // The fingers' masses are carried by joint_a6.
+    assert!(m
+        .links
+        .iter()
+        .any(|l| l.link == "finger_left" && l.carrier == Some(5)));
+    // Bad values are refused by name.
+    for (name, v, reason) in [
+        ("finger_left_joint", 0.5, "outside the joint's limits"),
+        (
+            "no_such_joint",
+            0.0,
+            "there is no <joint name=\"no_such_joint\">",
+        ),
+        ("joint_a3", 0.0, "is on the chain"),
+        ("tool0-gripper_palm", 0.0, "is fixed"),
+    ] {
+        let mut o = options.clone();
+        o.hold_joints.clear();
+        o.hold_joints.insert(name.into(), v);
+        match load_gripper(&o).unwrap_err() {
+            UrdfError::Setting {
+                setting, reason: r, ..
+            } => {
+                assert_eq!(setting, format!("hold_joints.{name}"));
+                assert!(r.contains(reason), "{r}");
+            }
+            e => panic!("{e}"),
+        }
+    }
+}
+
+#[test]
+fn package_uris_resolve_through_package_paths_and_the_search_path() {
+    // package_paths.
+    let m = load_gripper(&LoadOptions {
+        packages: gripper_packages(),
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(warning(&m, "mesh").is_none(), "{:?}", m.warnings);
+    // ROS_PACKAGE_PATH: folders holding package folders.
+    let packages = servocell::robot::PackagePaths {
+        search: servocell::robot::PackagePaths::split_search_path(&format!(
+            "/nonexistent:{}",
+            common::root().join("tests/data/robots/packages").display()
+        )),
+        ..Default::default()
+    };
+    let m = load_gripper(&LoadOptions {
+        packages,
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(warning(&m, "mesh").is_none(), "{:?}", m.warnings);
+    let palm = m
+        .urdf
+        .links
+        .iter()
+        .find(|l| l.name == "gripper_palm")
+        .unwrap();
+    match &palm.visual[0].geometry {
+        rapier3d_urdf::urdf_rs::Geometry::Mesh { filename, .. } => {
+            assert!(Path::new(filename).is_file(), "{filename}");
+        }
+        g => panic!("the palm's mesh became {g:?}"),
+    }
+    // Unresolved: a warning, and a box instead.
+    let m = load_gripper(&LoadOptions::default()).unwrap();
+    let w = warning(
+        &m,
+        "mesh `package://servocell_test_gripper/meshes/palm.stl`",
+    )
+    .unwrap();
+    assert!(
+        w.contains("package `servocell_test_gripper` not found")
+            && w.contains("replaced by a 5 cm box"),
+        "{w}"
+    );
+}
+
+#[test]
+fn a_link_without_inertial_gets_its_geometrys_mass_with_a_warning() {
+    let packages = gripper_packages();
+    let m = load_gripper(&LoadOptions {
+        packages: packages.clone(),
+        ..Default::default()
+    })
+    .unwrap();
+    // The palm's collision box 0.08 × 0.12 × 0.06 m at 1000 kg/m³.
+    let palm = m.links.iter().find(|l| l.link == "gripper_palm").unwrap();
+    assert!((palm.mass - 0.576).abs() < 1e-4, "{}", palm.mass);
+    assert!((palm.com.z - 0.03).abs() < 1e-6);
+    let ixx = 0.576 / 12.0 * (0.12f64.powi(2) + 0.06f64.powi(2));
+    assert!(
+        (palm.inertia[(0, 0)] - ixx).abs() < 1e-6,
+        "{}",
+        palm.inertia
+    );
+    let w = warning(&m, "<link name=\"gripper_palm\"> has no <inertial>").unwrap();
+    assert!(
+        w.contains("0.576 kg from its collision geometry") && w.contains("1000 kg/m³"),
+        "{w}"
+    );
+    // Links without geometry stay massless frames, without a word.
+    assert!(warning(&m, "<link name=\"tool0\">").is_none());
+    // link_masses gives the mass (and scales the inertia).
+    let mut options = LoadOptions {
+        packages,
+        ..Default::default()
+    };
+    options.link_masses.insert("gripper_palm".into(), 1.152);
+    let m = load_gripper(&options).unwrap();
+    let palm = m.links.iter().find(|l| l.link == "gripper_palm").unwrap();
+    assert!((palm.mass - 1.152).abs() < 1e-9);
+    assert!((palm.inertia[(0, 0)] - 2.0 * ixx).abs() < 1e-6);
+    assert!(
+        warning(&m, "has no <inertial>").is_none(),
+        "{:?}",
+        m.warnings
+    );
+    options.link_masses.insert("no_such_link".into(), 1.0);
+    let e = load_gripper(&options).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("link_masses.no_such_link: there is no <link"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_effort_of_zero_gets_the_default_limit_with_a_warning() {
+    let m = load_gripper(&LoadOptions {
+        packages: gripper_packages(),
+        ..Default::default()
+    })
+    .unwrap();
+    let a6 = m.joints.iter().find(|j| j.name == "joint_a6").unwrap();
+    assert_eq!(a6.effort, servocell::robot::DEFAULT_EFFORT_NM);
+    let w = warning(&m, "<joint name=\"joint_a6\"> <limit effort=\"0\">").unwrap();
+    assert!(w.contains("limited to 10000 N m"), "{w}");
+    let a5 = m.joints.iter().find(|j| j.name == "joint_a5").unwrap();
+    assert_eq!(a5.effort, 250.0);
+    let m = load_gripper(&LoadOptions {
+        packages: gripper_packages(),
+        default_effort_nm: 300.0,
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(m.joints[5].effort, 300.0);
+}
+
+#[test]
+fn a_truncated_urdf_is_reported_with_its_line_and_column() {
+    let good = std::fs::read_to_string(urdf()).unwrap();
+    let cut = good.find("<joint name=\"joint_a3\"").unwrap() + 40;
+    let e = load_str(&good[..cut], "world", "flange")
+        .unwrap_err()
+        .to_string();
+    let line = good[..cut].matches('\n').count() + 1;
+    assert!(
+        e.starts_with(&format!("arm.urdf: malformed URDF: line {line}, column ")),
+        "{e}"
+    );
+    assert!(e.contains("inside <joint> opened at line"), "{e}");
+    // A tag closed by the wrong name: its position.
+    let bad = good.replacen("</link>", "</joint>", 1);
+    let e = load_str(&bad, "world", "flange").unwrap_err().to_string();
+    assert!(e.contains("malformed URDF: line "), "{e}");
 }

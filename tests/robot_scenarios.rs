@@ -342,3 +342,52 @@ fn exp02_on_rendered_images() {
     let s = Scenario::from_file(s.file, &path).unwrap_or_else(|e| panic!("{e}"));
     check_scenario("robot_exp02 (rendered)", &s);
 }
+
+/// The test arm written as published URDFs are, with a gripper off the chain held half
+/// open (`tests/data/gripper_arm.toml`): it converges, and its warnings are in the summary.
+#[test]
+fn an_arm_with_a_held_gripper_converges_and_reports_its_warnings() {
+    let path = common::root().join("tests/data/gripper_arm.toml");
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    check_scenario("gripper_arm", &s);
+    let sm = run(&s, &RunOptions::default()).summary;
+    let json = serde_json::to_value(&sm).unwrap();
+    let warnings: Vec<&str> = json["warnings"]
+        .as_array()
+        .expect("a warnings list")
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert_eq!(warnings.len(), 4, "{warnings:?}");
+    assert!(warnings
+        .iter()
+        .any(|w| w.contains("finger_left_joint") && w.contains("held rigid at 0.02 m")));
+    // The shipped arm has none, and its summary no `warnings` field.
+    let kr16 = Scenario::load(&scenario("robot_exp01")).unwrap();
+    assert!(kr16.warnings.is_empty(), "{:?}", kr16.warnings);
+}
+
+#[test]
+fn hold_joints_and_package_paths_are_checked_by_name() {
+    let path = common::root().join("tests/data/gripper_arm.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "hold_joints = { finger_left_joint = 0.02 }";
+    assert!(text.contains(anchor));
+    let bad = text.replace(anchor, "hold_joints = { finger_middle = 0.02 }");
+    let e = Scenario::from_toml(&bad, &path).unwrap_err().to_string();
+    assert!(
+        e.contains("field `robot.hold_joints.finger_middle`")
+            && e.contains("gripper_arm.urdf: there is no <joint name=\"finger_middle\">"),
+        "{e}"
+    );
+    let bad = text.replace(
+        "\"robots/packages/servocell_test_gripper\"",
+        "\"robots/packages/missing\"",
+    );
+    let e = Scenario::from_toml(&bad, &path).unwrap_err().to_string();
+    assert!(
+        e.contains("field `robot.package_paths.servocell_test_gripper`")
+            && e.contains("is not a folder"),
+        "{e}"
+    );
+}
