@@ -642,3 +642,64 @@ fn run_frames_writes_one_png_per_step_and_names_the_adapter() {
         "{stdout}"
     );
 }
+
+/// `package://` meshes found through `ROS_PACKAGE_PATH`; the warnings are printed on
+/// stderr at load and listed in summary.json.
+#[test]
+fn ros_package_path_resolves_package_meshes_and_warnings_are_shown() {
+    let root = common::root().join("tests/data");
+    let text = std::fs::read_to_string(root.join("gripper_arm.toml")).unwrap();
+    let urdf = root.join("robots/gripper_arm.urdf");
+    let text = text
+        .replace(
+            "\"robots/gripper_arm.urdf\"",
+            &format!("{:?}", urdf.to_str().unwrap()),
+        )
+        .lines()
+        .filter(|l| !l.starts_with("package_paths"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let dir = tmpdir("ros-package-path");
+    let scenario = dir.join("gripper.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let run = |env: Option<&Path>, out: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_servocell"));
+        c.args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--no-mcap",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(dir.join(out))
+        .env_remove("ROS_PACKAGE_PATH")
+        .env_remove("RUST_LOG");
+        if let Some(p) = env {
+            c.env("ROS_PACKAGE_PATH", format!("/nonexistent:{}", p.display()));
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        (stderr(&o), summary)
+    };
+    let (err, summary) = run(Some(&root.join("robots/packages")), "found");
+    assert!(!err.contains("palm.stl"), "{err}");
+    assert!(err.contains("held rigid at 0.02 m"), "{err}");
+    let warnings = summary["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 4, "{warnings:?}");
+    let (err, summary) = run(None, "missing");
+    assert!(
+        err.contains("package `servocell_test_gripper` not found"),
+        "{err}"
+    );
+    let warnings = summary["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("replaced by a 5 cm box")),
+        "{warnings:?}"
+    );
+}
