@@ -486,10 +486,10 @@ EXPERIMENTS = [
 # loses a point at 15° and times out rendered at 15.6°).
 MIN_REAIM_DEG = {"robot_exp00_no_planning": 7.0, "robot_exp06": 5.0, "robot_exp09": 0.5,
                  **{f"robot_calib_{p:02d}": 16.0 for p in (0, 10, 20, 30, 40)}}
-MIN_REAIM_WHY = {"robot_exp00_no_planning": "and up to 6° from it end `joint_limit` on A2",
-                 "robot_exp09": "loses a point along the path, the target at the margins' bound",
-                 "robot_exp06": "lose a point on rendered images, the target at the margins' bound",
-                 **{f"robot_calib_{p:02d}": "loses a point at 40 %, the target at the margins' bound"
+MIN_REAIM_WHY = {"robot_exp00_no_planning": "the printed pose and up to 6° end `joint_limit` on A2",
+                 "robot_exp06": "the target at the margins' bound, a point leaves the rendered image",
+                 "robot_exp09": "the target at the margins' bound, a point leaves the image",
+                 **{f"robot_calib_{p:02d}": "calib_40 loses a point, or times out rendered"
                     for p in (0, 10, 20, 30, 40)}}
 CALIB = [
     (0, (1120.10, 1120.19, 342.05, 199.57)),
@@ -515,9 +515,9 @@ def placement_comment(name, g, init):
     t = g["task"]
     (ei, oi, zi), (eg, og, zg), (ea, oa, za) = g["views"]
     if g["min_reaim"] > 0.0:
-        reaim = (f"# camera, from the initial attitude turned {g['min_reaim']:.1f}° towards the target (smaller\n"
-                 f"# re-aims: {MIN_REAIM_WHY[name]}): re-aim {g['ang']:.1f}° (thesis initial RPY\n"
-                 f"# {list(init[1])});")
+        reaim = (f"# camera, searched from the initial attitude turned {g['min_reaim']:.1f}° towards the axis start\n"
+                 f"# (smaller re-aims: {MIN_REAIM_WHY[name]}): re-aim\n"
+                 f"# {g['ang']:.1f}° (thesis initial RPY {list(init[1])});")
     elif g["ang"] > 0.0:
         reaim = (f"# camera. No pose does for the printed views: the initial attitude is re-aimed by\n"
                  f"# the smallest rotation that allows one, {g['ang']:.1f}° (thesis initial RPY {list(init[1])});")
