@@ -131,16 +131,17 @@ fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
     assert_eq!(expect.check(&sm), Ok(()));
 }
 
-/// Experiment V with `[robot] min_singular_value = 0.13`: the arm's smallest singular
-/// value along the run is 0.124 (with 0.15 the run ends in its first steps), so it
-/// stops 1.6 s in as `kinematic_singularity`, with the value, the bound and the time.
+/// Experiment V with `[robot] min_singular_value = 0.21`: the arm's smallest singular
+/// value along the run is 0.203 (with 0.25 the run ends while the arm moves into the
+/// views), so it stops 2.9 s in as `kinematic_singularity`, with the value, the bound and
+/// the time.
 #[test]
 fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
     let path = scenario("robot_exp05");
     let text = std::fs::read_to_string(&path).unwrap();
     let anchor = "camera_link = \"camera_link\"\n";
     assert!(text.contains(anchor), "robot_exp05 layout changed");
-    let text = text.replace(anchor, &format!("{anchor}min_singular_value = 0.13\n"));
+    let text = text.replace(anchor, &format!("{anchor}min_singular_value = 0.21\n"));
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(
@@ -156,7 +157,7 @@ fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
         sm.sim_time_s
     );
     assert!(
-        sm.status_detail.contains("< 1.3e-1"),
+        sm.status_detail.contains("< 2.1e-1"),
         "{}",
         sm.status_detail
     );
