@@ -16,16 +16,20 @@ orientation for which the printed initial, goal and auxiliary views all see ever
 DEPTH_RANGE_M, and face the target (its normal within MAX_OBLIQUITY_DEG of the line to
 each camera). The target need not be on any optical axis. Where no pose satisfies the
 printed views, the initial attitude is re-aimed by the smallest rotation (position kept;
-bisection on the angle) for which one does; the goal pose is kept. The auxiliary view is
-the goal view turned AUX_DEG about the target towards its normal. Each file states the re-aim angle
-and the distance of its task (initial-to-goal camera motion) to the thesis'.
-`place_target` takes any target's points and any camera poses.
+bisection on the angle) for which one does; the goal pose is kept. Where that placement
+does not converge, the search starts from a larger re-aim (MIN_REAIM_DEG, found by
+running the scenarios). The auxiliary view is the goal view turned AUX_DEG about the
+target towards its normal. Each file states the re-aim angle and the distance of its
+task (initial-to-goal camera motion) to the thesis'. `place_target` takes any target's
+points and any camera poses.
 
 Experiments I and V use the goal t_y = -0.6 instead of the printed +0.6 (GOAL_Y_NOTE);
-experiment I as printed is written to tests/data/ as the test of a `joint_limit` end.
+experiment I as printed is written to tests/data/ as the test of a `joint_limit` end, with
+the target on the goal camera's optical axis (`solve_axis`).
 
 Run from the repository root: python3 scenarios/robot_open/generate_robot_scenarios.py
-(prints the table of docs/results.md, "Target placement and lost numbers").
+(prints the table of docs/results.md, "Target placement and lost numbers"); scenario names
+as arguments write only those.
 """
 import math
 import sys
@@ -292,8 +296,7 @@ def log_rot(r):
 def task_views(pi, ri, pg, rg, mount):
     """The views of one experiment as a function of the target pose and of the re-aim
     parameters: the initial camera (flange attitude turned by the re-aim), the goal camera
-    and the auxiliary one (the goal flange pose turned AUX_DEG about the target's x axis,
-    through the target's origin)."""
+    and the auxiliary one (the goal flange pose turned by `aux_turn`)."""
     cg, rcg = camera(pg, rg, mount)
 
     def views(p, r, e, alpha):
@@ -598,11 +601,6 @@ def solve_axis(init, goal):
     cg, rcg = camera(pg, rg)
     return dict(p=target, r=rt, ri=ra, ang=ang, dist=math.sqrt(dot(sub(target, cg), sub(target, cg))),
                 pa=add(target, mv(q, sub(pg, target))), ra=mm(q, rg))
-
-
-def tasks():
-    """Every distinct task: the experiments and §6.2.4."""
-    return [(e[3], e[4]) for e in EXPERIMENTS] + [(K_INIT, K_GOAL)]
 
 
 ONLY = sys.argv[1:]  # scenario names: write only these
