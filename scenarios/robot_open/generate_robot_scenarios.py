@@ -603,10 +603,11 @@ def solve_axis(init, goal):
                 pa=add(target, mv(q, sub(pg, target))), ra=mm(q, rg))
 
 
-ONLY = sys.argv[1:]  # scenario names: write only these
+ONLY = []  # scenario names: write only these (main: the command line's)
 
 
 def main():
+    ONLY[:] = sys.argv[1:]
     print("| scenario | axis re-aim | re-aim | rotation axis / now / thesis (deg) | "
           "translation axis / now / thesis (m) | off thesis (deg, mm) | worst slack (px) |")
     for e in EXPERIMENTS:
