@@ -114,6 +114,17 @@ impl Ellipse {
     }
 }
 
+/// The ellipse the unit tests of the conics share.
+#[cfg(test)]
+pub(crate) fn test_ellipse() -> Ellipse {
+    Ellipse {
+        centre: Vector2::new(312.4, 205.7),
+        semi_major: 40.0,
+        semi_minor: 22.0,
+        angle: 0.6,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -121,12 +132,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn ellipse() -> Ellipse {
-        Ellipse {
-            centre: Vector2::new(312.4, 205.7),
-            semi_major: 40.0,
-            semi_minor: 22.0,
-            angle: 0.6,
-        }
+        test_ellipse()
     }
 
     #[test]

@@ -203,12 +203,7 @@ mod tests {
     }
 
     fn ellipse() -> Ellipse {
-        Ellipse {
-            centre: Vector2::new(312.4, 205.7),
-            semi_major: 40.0,
-            semi_minor: 22.0,
-            angle: 0.6,
-        }
+        crate::geometry::conic::ellipse::test_ellipse()
     }
 
     #[test]
