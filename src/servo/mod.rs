@@ -132,24 +132,30 @@ fn offline_stage(
             let mut views = front.views().to_vec();
             // The loop starts where the last view was taken.
             views.sort_by_key(|v| *v == View::Initial);
-            for view in views {
-                let q = match view {
-                    View::Goal => &r.q_goal,
-                    View::Initial => &r.q_initial,
-                    View::Auxiliary => r
-                        .q_auxiliary
-                        .as_ref()
-                        .expect("validated: a front-end asks for the views the scenario has"),
-                };
-                robot.move_to(q).map_err(|f| {
-                    Ending::new(
-                        crate::outcome::Status::from(&f),
-                        format!("moving the robot to the {} view: {f}", view.name()),
-                    )
-                })?;
-                front.acquire(view, &robot.target_from_camera())?;
-            }
+            let acquire = || -> Result<(), Ending> {
+                for view in views {
+                    let q = match view {
+                        View::Goal => &r.q_goal,
+                        View::Initial => &r.q_initial,
+                        View::Auxiliary => r
+                            .q_auxiliary
+                            .as_ref()
+                            .expect("validated: a front-end asks for the views the scenario has"),
+                    };
+                    robot.move_to(q).map_err(|f| {
+                        Ending::new(
+                            crate::outcome::Status::from(&f),
+                            format!("moving the robot to the {} view: {f}", view.name()),
+                        )
+                    })?;
+                    front.acquire(view, &robot.target_from_camera())?;
+                }
+                Ok(())
+            };
+            let acquired = acquire();
+            // The summary of a run that ends here is the arm's, where it stopped.
             run.platform = Box::new(robot);
+            acquired?;
         }
     }
     let prepared = front.prepare(planning)?;
