@@ -30,9 +30,9 @@ pub(super) struct Runner<'a> {
     max_tracking_px: f64,
     max_after_plan_px: f64,
     final_rms_px: f64,
-    /// The depth estimates and true depths of the last step.
-    depth_estimates: Option<Vec<f64>>,
-    depth_true: Vec<f64>,
+    /// The depth estimates of the last measured step and the camera pose they were
+    /// estimated at (the summary's depth errors).
+    last_depths: Option<(Vec<f64>, Isometry3<f64>)>,
     /// The depth filter's relative model error and withheld time (s).
     depth_model_error: f64,
     depth_withheld_s: f64,
@@ -57,8 +57,7 @@ impl<'a> Runner<'a> {
             max_tracking_px: 0.0,
             max_after_plan_px: 0.0,
             final_rms_px: f64::NAN,
-            depth_estimates: None,
-            depth_true: Vec::new(),
+            last_depths: None,
             depth_model_error: f64::NAN,
             depth_withheld_s: 0.0,
             render: None,
@@ -207,14 +206,6 @@ impl<'a> Runner<'a> {
             self.final_rms_px = rms;
             let out = law.compute(&frame.x, &x_d, &x_d_dot, &depths);
             self.timing.control_s += control_start.elapsed().as_secs_f64();
-            let camera_from_target = pose.inverse();
-            self.depth_true.clear();
-            self.depth_true.extend(
-                front
-                    .feature_points()
-                    .iter()
-                    .map(|p| (camera_from_target * p).z),
-            );
             if record_steps {
                 let record = StepRecord {
                     time_s: t,
@@ -226,7 +217,7 @@ impl<'a> Runner<'a> {
                         .map(|o| o.twist)
                         .unwrap_or_else(|_| nalgebra::Vector6::zeros()),
                     depth_estimates: depths.clone(),
-                    depth_true: self.depth_true.clone(),
+                    depth_true: true_depths(front.feature_points(), &pose),
                     target_from_camera: pose,
                     joints: self.platform.joint_sample(),
                 };
@@ -237,7 +228,7 @@ impl<'a> Runner<'a> {
                     self.trace.push(record);
                 }
             }
-            self.depth_estimates = Some(depths);
+            self.last_depths = Some((depths, pose));
             let out = match out {
                 Ok(o) => o,
                 Err(ControlError::Singular { condition, limit }) => {
@@ -308,14 +299,14 @@ impl<'a> Runner<'a> {
             (Some(r), Some(tip)) => final_error(&r.world_from_goal_tip, &tip, EulerConvention::Rpy),
             _ => final_error(&sc.target_from_goal, &reached, sc.goal_euler),
         };
-        let mut depth = front.depth_summary(self.depth_estimates.as_deref());
+        let mut depth = front.depth_summary(self.last_depths.as_ref().map(|(d, _)| d.as_slice()));
         depth.adaptive = sc.depth().adaptive;
         depth.model_error = self.depth_model_error;
         depth.correction_withheld_s = self.depth_withheld_s;
-        depth.final_depth_error_max_m = match &self.depth_estimates {
-            Some(estimates) => estimates
+        depth.final_depth_error_max_m = match &self.last_depths {
+            Some((estimates, pose)) => estimates
                 .iter()
-                .zip(&self.depth_true)
+                .zip(true_depths(front.feature_points(), pose))
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max),
             None => f64::NAN,
@@ -346,4 +337,10 @@ impl<'a> Runner<'a> {
             warnings: sc.warnings.clone(),
         }
     }
+}
+
+/// The true depths `Z` of `points` (target frame) seen from `target_from_camera`.
+fn true_depths(points: &[nalgebra::Point3<f64>], target_from_camera: &Isometry3<f64>) -> Vec<f64> {
+    let camera_from_target = target_from_camera.inverse();
+    points.iter().map(|p| (camera_from_target * p).z).collect()
 }
