@@ -95,6 +95,7 @@ impl RunBench {
 
 /// Run `scenario` `repeats` times (no recorders) and keep the fastest.
 pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> RunBench {
+    let offline_views = crate::servo::front_end(scenario, options).views().len();
     let mut best: Option<RunBench> = None;
     for _ in 0..repeats.max(1) {
         let out = run(scenario, options);
@@ -107,7 +108,7 @@ pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> Run
             sim_time_s: out.summary.sim_time_s,
             timing: out.timing,
             repeats: repeats.max(1),
-            offline_views: crate::servo::front_end(scenario, options).views().len(),
+            offline_views,
         };
         if best
             .as_ref()
