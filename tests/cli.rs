@@ -24,6 +24,15 @@ fn variant_of_sim1(tag: &str, from: &str, to: &str) -> PathBuf {
     path
 }
 
+/// `sim_nonplanar.toml` with the first `from` replaced by `to`.
+fn variant_of_nonplanar(tag: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scenario("sim_nonplanar.toml")).unwrap();
+    assert!(text.contains(from), "sim_nonplanar has no `{from}`");
+    let path = tmpdir(tag).join("bad.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    path
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -293,6 +302,86 @@ fn bad_inputs_name_file_field_and_reason() {
             }
         }
     }
+}
+
+#[test]
+fn bad_nonplanar_targets_name_file_field_and_reason() {
+    let text = std::fs::read_to_string(scenario("sim_nonplanar.toml")).unwrap();
+    let start = text.find("points = [").unwrap();
+    let end = start + text[start..].find("]\n\n").unwrap() + 2;
+    let with_points = |tag: &str, points: &[[f64; 3]]| -> PathBuf {
+        let list: Vec<String> = points
+            .iter()
+            .map(|p| format!("[{}, {}, {}]", p[0], p[1], p[2]))
+            .collect();
+        let path = tmpdir(tag).join("bad.toml");
+        let body = format!(
+            "{}points = [{}]\n{}",
+            &text[..start],
+            list.join(", "),
+            &text[end..]
+        );
+        std::fs::write(&path, body).unwrap();
+        path
+    };
+    // Nine points of one face, not collinear.
+    let flat: Vec<[f64; 3]> = (0..9)
+        .map(|j| {
+            let j = j as f64;
+            [0.1, -0.08 + 0.02 * j, 0.01 * ((j * j) % 7.0) - 0.03]
+        })
+        .collect();
+    let cases = [
+        (
+            with_points("np_few", &[[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1], [0.1, 0.05, 0.02]]),
+            &["target.points", "at least 8 points", "§3.3.1.1"][..],
+        ),
+        (
+            with_points("np_coplanar", &flat),
+            &["target.points", "one plane", "kind = \"planar\""][..],
+        ),
+        (
+            variant_of_nonplanar("np_rendered", "kind = \"projected\"", "kind = \"rendered\""),
+            &["sensing.kind", "projected"][..],
+        ),
+        (
+            variant_of_nonplanar(
+                "np_no_parallax",
+                "position_m = [0.65, 0.1625, 0.2925]\neuler = \"zyz\"\nangles_deg = [-165.9638, 113.5844, 35.0]",
+                "position_m = [0.3575, 0.325, 0.39]\neuler = \"zyz\"\nangles_deg = [-137.7263, 128.9107, 30.0]",
+            ),
+            &["target.points", "parallax"][..],
+        ),
+    ];
+    for (path, needles) in cases {
+        let o = servocell(&["validate", path.to_str().unwrap()]);
+        let err = stderr(&o);
+        let tag = path.display();
+        assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
+        assert!(!err.contains("panicked"), "{tag}: {err}");
+        assert!(err.contains(path.to_str().unwrap()), "{tag}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{tag}: message lacks `{n}`: {err}");
+        }
+    }
+    // An auxiliary view is accepted, said to be unused.
+    let path = variant_of_nonplanar(
+        "np_auxiliary",
+        "[sensing]",
+        "[poses.auxiliary]\nposition_m = [0.5, 0.3, 0.4]\neuler = \"zyz\"\nangles_deg = [-150.0, 120.0, 0.0]\n\n[sensing]",
+    );
+    let out_dir = path.parent().unwrap().join("out");
+    let o = servocell(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "auxiliary: {err}");
+    assert!(err.contains("poses.auxiliary is not used"), "{err}");
+    let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    assert!(summary.contains("poses.auxiliary is not used"), "{summary}");
 }
 
 #[test]

@@ -121,3 +121,29 @@ fn same_seed_same_summary_except_wall_time() {
     b["wall_time_s"] = 0.into();
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_non_planar_target_converges_from_two_views() {
+    let out = run_checked("sim_nonplanar.toml");
+    let s = &out.summary;
+    assert_eq!(s.status, Status::Converged);
+    assert!(s.final_error.translation_norm_mm < 0.1, "{}", s.one_line());
+    assert!(s.final_error.rotation_angle_deg < 0.01, "{}", s.one_line());
+    assert_tracking(&out, 1.0);
+    // Exact views: the virtual-plane reconstruction is exact, every depth too, and the
+    // two planes' triples are disjoint.
+    let rec = s.reconstruction.as_ref().unwrap();
+    assert!(
+        rec.rotation_error_deg < 1e-8 && rec.normal_error_deg < 1e-8,
+        "{rec:?}"
+    );
+    let planes = rec.virtual_planes.as_ref().unwrap();
+    assert!(planes.scaled_depth_error_max_percent < 1e-8);
+    assert!(planes.rotation_disagreement_deg < 1e-8);
+    let [a, b] = planes.planes.map(|p| p.triple);
+    assert!(a.iter().all(|j| !b.contains(j)), "{a:?} {b:?}");
+    // The depth filter ends on the true depths and the true scale of the first plane.
+    assert!(s.depth.final_depth_error_max_m < 1e-6, "{:?}", s.depth);
+    assert!(s.depth.scale_error_percent.abs() < 1e-3, "{:?}", s.depth);
+    assert!(s.plan.feasible == Some(true));
+}

@@ -1,8 +1,16 @@
-//! The front-end of planar point targets (thesis §4.3): the off-line stage ("Off-Line
-//! Steps" 1–5: the goal, auxiliary and initial views, the two-view geometry — pixel
-//! homography → Euclidean homography → decomposition → disambiguation — and the
-//! planned image trajectories), and each frame the target's points measured by the
-//! sensor and normalized with the controller's camera model.
+//! The front-end of point targets (thesis §4.3): the off-line stage ("Off-Line Steps"
+//! 1–5: the views, the two-view geometry and the planned image trajectories), and each
+//! frame the target's points measured by the sensor and normalized with the
+//! controller's camera model.
+//!
+//! A planar target (`kind = "planar"`) is reconstructed from the goal, auxiliary and
+//! initial views: pixel homography → Euclidean homography → decomposition →
+//! disambiguation by the auxiliary view (§3.3.1–§3.3.3). A non-planar one
+//! (`kind = "points"`) from the goal and initial views alone: the homographies of two
+//! virtual planes through triples of its points (§3.3.1.1), each decomposed, the
+//! solution whose rotation both planes share (§3.3.3), and every point's depth
+//! triangulated; its path is planned with the first virtual plane and each point
+//! follows it at its own depth ([`ImagePlan::with_scaled_depths`]).
 
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 
@@ -13,23 +21,81 @@ use crate::geometry::{rotation_angle, Camera};
 use crate::observe::{CameraImage, ImageEllipse};
 use crate::outcome::{
     stream_seed, DepthSummary, LostFeature, PlanSummary, ReconstructionSummary, Status,
+    VirtualPlanesSummary,
 };
 use crate::planning::{
-    choose_plan, HelixVariant, ImagePlan, PlanChoice, PlanningError, QuinticTimeLaw, ReferencePath,
+    choose_plan_at_depths, HelixVariant, ImagePlan, PlanChoice, PlanningError, QuinticTimeLaw,
+    ReferencePath,
 };
 use crate::render::{BackendChoice, RenderInfo};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, TargetKind};
 use crate::sensing::{
     FeatureLost, ProjectedSensor, RenderedSensor, SensingError, SensingKind, Sensor, SensorBusy,
 };
-use crate::twoview::{self, MotionKind, PlanarOptions, PlanarReconstruction, TwoViewError};
+use crate::twoview::{
+    self, Decomposition, GeneralReconstruction, MotionKind, PlanarOptions, PlanarReconstruction,
+    TwoViewError,
+};
 
-/// Pixel coordinates of the target points in the three views (same order).
+/// Pixel coordinates of the target points in the views (same order).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Views {
     pub initial: Vec<Vector2<f64>>,
     pub goal: Vec<Vector2<f64>>,
+    /// Empty for a non-planar target (not taken).
     pub auxiliary: Vec<Vector2<f64>>,
+}
+
+/// The two-view geometry of a point target.
+#[derive(Debug, Clone)]
+pub enum PointGeometry {
+    /// A planar target, disambiguated by the auxiliary view (§3.3.3).
+    Planar(PlanarReconstruction),
+    /// A non-planar target: two virtual planes (§3.3.1.1, §3.3.3).
+    General(GeneralReconstruction),
+}
+
+impl PointGeometry {
+    /// The chosen `{R_i^f, ts_i^f, n_i}` (of the first virtual plane for a non-planar
+    /// target).
+    pub fn solution(&self) -> &Decomposition {
+        match self {
+            PointGeometry::Planar(r) => &r.solution,
+            PointGeometry::General(r) => &r.solution,
+        }
+    }
+
+    /// `ζ_j = Z_i^j / d_i` of every point.
+    pub fn scaled_depths_initial(&self) -> &[f64] {
+        match self {
+            PointGeometry::Planar(r) => &r.scaled_depths_initial,
+            PointGeometry::General(r) => &r.scaled_depths_initial,
+        }
+    }
+
+    pub fn motion(&self) -> MotionKind {
+        match self {
+            PointGeometry::Planar(r) => r.motion,
+            PointGeometry::General(r) => r.motion,
+        }
+    }
+
+    /// The scaled depths the plan needs: `None` for points on the plane of `n_i`.
+    fn plan_depths(&self) -> Option<&[f64]> {
+        match self {
+            PointGeometry::Planar(_) => None,
+            PointGeometry::General(r) => Some(&r.scaled_depths_initial),
+        }
+    }
+
+    /// The reference triple of the plane of `n_i` (a non-planar target's first virtual
+    /// plane).
+    pub fn plane_triple(&self) -> Option<[usize; 3]> {
+        match self {
+            PointGeometry::Planar(_) => None,
+            PointGeometry::General(r) => Some(r.reference[0]),
+        }
+    }
 }
 
 /// What the off-line stage produced.
@@ -40,7 +106,7 @@ pub struct OfflineTask {
     pub initial_normalized: Vec<Vector2<f64>>,
     /// Undistorted normalized points of the goal view: `x_f`.
     pub goal_normalized: Vec<Vector2<f64>>,
-    pub reconstruction: PlanarReconstruction,
+    pub reconstruction: PointGeometry,
     /// The chosen plan, `None` when planning is disabled.
     pub plan: Option<PlanChoice>,
     /// Wall time (s) of the reconstruction and of the planning.
@@ -150,34 +216,43 @@ pub fn prepare_views(
     let camera = &scenario.controller_camera;
     let initial_normalized = normalize_points(camera, &initial, "initial")?;
     let goal_normalized = normalize_points(camera, &goal, "goal")?;
-    let aux_normalized = normalize_points(camera, &auxiliary, "auxiliary")?;
     // The reconstruction works on undistorted points: map them back to ideal pixels.
     let k = &camera.intrinsics;
     let ideal = |m: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
         m.iter().map(|p| k.normalized_to_pixel(*p)).collect()
     };
-    let options = PlanarOptions {
-        accept_ambiguous_pure_rotation_normal: true,
-        ..Default::default()
-    };
     let started = std::time::Instant::now();
-    let reconstruction = twoview::reconstruct_planar_with(
-        k,
-        &ideal(&initial_normalized),
-        &ideal(&goal_normalized),
-        &ideal(&aux_normalized),
-        &options,
-    )?;
+    let reconstruction = if scenario.file.target.kind == TargetKind::Points {
+        PointGeometry::General(twoview::reconstruct_general(
+            k,
+            &ideal(&initial_normalized),
+            &ideal(&goal_normalized),
+        )?)
+    } else {
+        let aux_normalized = normalize_points(camera, &auxiliary, "auxiliary")?;
+        let options = PlanarOptions {
+            accept_ambiguous_pure_rotation_normal: true,
+            ..Default::default()
+        };
+        PointGeometry::Planar(twoview::reconstruct_planar_with(
+            k,
+            &ideal(&initial_normalized),
+            &ideal(&goal_normalized),
+            &ideal(&aux_normalized),
+            &options,
+        )?)
+    };
     let reconstruction_s = started.elapsed().as_secs_f64();
     let started = std::time::Instant::now();
     let plan = if plan {
         let spec = scenario.planner();
-        let sol = &reconstruction.solution;
-        Some(choose_plan(
+        let sol = reconstruction.solution();
+        Some(choose_plan_at_depths(
             &sol.rotation_initial_from_goal(),
             &sol.ts_initial_from_goal(),
             &sol.normal_initial,
             &initial_normalized,
+            reconstruction.plan_depths(),
             QuinticTimeLaw::new(spec.duration_s)?,
             camera,
             spec.fov_margin_px,
@@ -223,6 +298,21 @@ pub struct PointsFrontEnd<'a> {
     auxiliary: Option<Vec<Vector2<f64>>>,
     initial: Option<Vec<Vector2<f64>>>,
     task: Option<OfflineTask>,
+}
+
+impl PointsFrontEnd<'_> {
+    /// Ground truth of the plane the reconstruction's `n_i` and `d_i` refer to: the
+    /// target's plane, or a non-planar target's first virtual plane once chosen.
+    fn true_plane(&self) -> (Vector3<f64>, f64) {
+        match self
+            .task
+            .as_ref()
+            .and_then(|t| t.reconstruction.plane_triple())
+        {
+            Some(triple) => self.scenario.true_initial_plane_through(triple),
+            None => self.scenario.true_initial_plane(),
+        }
+    }
 }
 
 impl<'a> PointsFrontEnd<'a> {
@@ -299,7 +389,11 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
     }
 
     fn views(&self) -> &'static [View] {
-        &[View::Goal, View::Auxiliary, View::Initial]
+        if self.scenario.file.target.kind == TargetKind::Points {
+            &[View::Goal, View::Initial]
+        } else {
+            &[View::Goal, View::Auxiliary, View::Initial]
+        }
     }
 
     fn acquire(&mut self, view: View, target_from_camera: &Isometry3<f64>) -> Result<(), Ending> {
@@ -315,8 +409,10 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
     }
 
     fn prepare(&mut self, planning: bool) -> Result<Prepared, Ending> {
+        let needs_auxiliary = self.views().contains(&View::Auxiliary);
+        let auxiliary = self.auxiliary.take().or((!needs_auxiliary).then(Vec::new));
         let (Some(initial), Some(goal), Some(auxiliary)) =
-            (self.initial.take(), self.goal.take(), self.auxiliary.take())
+            (self.initial.take(), self.goal.take(), auxiliary)
         else {
             return Err(Ending::new(
                 Status::SensingFailed,
@@ -331,7 +427,9 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
         let task = prepare_views(self.scenario, views, planning)
             .map_err(|e| Ending::new(e.status(), e.to_string()))?;
         let sc = self.scenario;
-        let (_, d_i) = sc.true_initial_plane();
+        self.task = Some(task);
+        let (_, d_i) = self.true_plane();
+        let task = self.task.take().expect("just set");
         let scale = PathScale {
             target_from_initial: sc.target_from_initial,
             d_i,
@@ -349,7 +447,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
         let prepared = Prepared {
             reference,
             initial: task.initial_normalized.clone(),
-            scaled_depths: task.reconstruction.scaled_depths_initial.clone(),
+            scaled_depths: task.reconstruction.scaled_depths_initial().to_vec(),
             timing: OfflineTiming {
                 reconstruction_s: task.reconstruction_s,
                 planning_s: task.planning_s,
@@ -461,7 +559,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             },
         )?;
         std::fs::create_dir_all(dir.join("variants"))?;
-        let sol = &task.reconstruction.solution;
+        let sol = task.reconstruction.solution();
         for v in HelixVariant::ALL {
             let path = ReferencePath::new(
                 &sol.rotation_initial_from_goal(),
@@ -469,14 +567,17 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
                 &sol.normal_initial,
                 v,
             );
-            let plan = ImagePlan::new(path, choice.plan.time_law, &task.initial_normalized);
+            let mut plan = ImagePlan::new(path, choice.plan.time_law, &task.initial_normalized);
+            if let Some(z) = task.reconstruction.plan_depths() {
+                plan = plan.with_scaled_depths(z);
+            }
             let variant = Reference::planned(
                 plan,
                 task.goal_normalized.clone(),
                 reference.camera().clone(),
                 PathScale {
                     target_from_initial: self.scenario.target_from_initial,
-                    d_i: self.scenario.true_initial_plane().1,
+                    d_i: self.true_plane().1,
                 },
             );
             plan_files::write_image_trajectories(
@@ -537,13 +638,13 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
         let sc = self.scenario;
         let initial_from_goal = sc.target_from_initial.inverse() * sc.target_from_goal;
         let r_true = initial_from_goal.rotation.to_rotation_matrix().into_inner();
-        let (n_true, d_i) = sc.true_initial_plane();
+        let (n_true, d_i) = self.true_plane();
         let ts_true = initial_from_goal.translation.vector / d_i;
-        let sol = &o.reconstruction.solution;
+        let sol = o.reconstruction.solution();
         let r_est = sol.rotation_initial_from_goal();
         let ts_est = sol.ts_initial_from_goal();
-        Some(ReconstructionSummary {
-            motion: match o.reconstruction.motion {
+        let mut summary = ReconstructionSummary {
+            motion: match o.reconstruction.motion() {
                 MotionKind::General => "general",
                 MotionKind::PureRotation => "pure_rotation",
                 MotionKind::PureTranslation => "pure_translation",
@@ -556,17 +657,50 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             } else {
                 ts_est.norm()
             },
-            disambiguation_margin_deg: o.reconstruction.normal_margin_rad.map(f64::to_degrees),
-            normal_consistency_deg: o.reconstruction.normal_angle_error_rad.map(f64::to_degrees),
-            candidates: o.reconstruction.candidates,
-            transfer_rms_px: o.reconstruction.transfer_rms_px,
-            normal_ambiguous: o.reconstruction.normal_ambiguous,
-        })
+            disambiguation_margin_deg: None,
+            normal_consistency_deg: None,
+            candidates: 0,
+            transfer_rms_px: 0.0,
+            normal_ambiguous: false,
+            virtual_planes: None,
+        };
+        match &o.reconstruction {
+            PointGeometry::Planar(rec) => {
+                summary.disambiguation_margin_deg = rec.normal_margin_rad.map(f64::to_degrees);
+                summary.normal_consistency_deg = rec.normal_angle_error_rad.map(f64::to_degrees);
+                summary.candidates = rec.candidates;
+                summary.transfer_rms_px = rec.transfer_rms_px;
+                summary.normal_ambiguous = rec.normal_ambiguous;
+            }
+            PointGeometry::General(rec) => {
+                summary.candidates = 1 + rec.runner_up_disagreement_rad.is_some() as usize;
+                summary.disambiguation_margin_deg = rec
+                    .runner_up_disagreement_rad
+                    .map(|r| (r - rec.rotation_disagreement_rad).to_degrees());
+                let initial_from_target = sc.target_from_initial.inverse();
+                let depth_error = sc
+                    .points
+                    .iter()
+                    .zip(&rec.scaled_depths_initial)
+                    .map(|(p, z)| {
+                        let truth = (initial_from_target * p).z / d_i;
+                        100.0 * ((z - truth) / truth).abs()
+                    })
+                    .fold(0.0, f64::max);
+                summary.virtual_planes = Some(VirtualPlanesSummary {
+                    planes: rec.conditioning,
+                    rotation_disagreement_deg: rec.rotation_disagreement_rad.to_degrees(),
+                    runner_up_disagreement_deg: rec.runner_up_disagreement_rad.map(f64::to_degrees),
+                    scaled_depth_error_max_percent: depth_error,
+                });
+            }
+        }
+        Some(summary)
     }
 
     fn depth_summary(&self, estimates: Option<&[f64]>) -> DepthSummary {
         let sc = self.scenario;
-        let (_, true_scale) = sc.true_initial_plane();
+        let (_, true_scale) = self.true_plane();
         let points: Vec<Vector3<f64>> = sc.points.iter().map(|p| p.coords).collect();
         let target_size_true_m = max_pairwise(&points);
         let mut summary = DepthSummary {
@@ -585,26 +719,45 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             return summary;
         };
         let rec = &o.reconstruction;
-        let h = rec.homography;
-        // ζ_f = ζ_i (H m̃_i)_3 (from (3.16)); at the goal Ẑ_j / ζ_f^j estimates d_i.
-        let ratios: Vec<f64> = o
-            .initial_normalized
+        let sol = rec.solution();
+        let zeta_i = rec.scaled_depths_initial();
+        // ζ_f = Z_f / d_i of each point, from the scaled motion (3.16):
+        // `ζ_f m̃_f = ζ_i R_i^f m̃_i + ts_i^f`; on a plane `ζ_f = ζ_i (H m̃_i)_3`. At the
+        // goal `Ẑ_j / ζ_f^j` estimates d_i.
+        let zeta_f: Vec<f64> = match rec {
+            PointGeometry::Planar(p) => o
+                .initial_normalized
+                .iter()
+                .zip(zeta_i)
+                .map(|(m, zeta)| zeta * (p.homography * crate::geometry::homogeneous(*m)).z)
+                .collect(),
+            PointGeometry::General(_) => o
+                .initial_normalized
+                .iter()
+                .zip(zeta_i)
+                .map(|(m, zeta)| {
+                    (sol.rotation_goal_from_initial * crate::geometry::homogeneous(*m) * *zeta
+                        + sol.ts_goal_from_initial)
+                        .z
+                })
+                .collect(),
+        };
+        let ratios: Vec<f64> = zeta_f
             .iter()
-            .zip(&rec.scaled_depths_initial)
             .zip(estimates.unwrap_or_default())
-            .map(|((m, zeta), z)| z / (zeta * (h * crate::geometry::homogeneous(*m)).z))
+            .map(|(zf, z)| z / zf)
             .collect();
         let scale_estimate = ratios.iter().sum::<f64>() / ratios.len().max(1) as f64;
         let scaled_points: Vec<_> = o
             .initial_normalized
             .iter()
-            .zip(&rec.scaled_depths_initial)
+            .zip(zeta_i)
             .map(|(m, zeta)| crate::geometry::homogeneous(*m) * *zeta)
             .collect();
         summary.scale_estimate = scale_estimate;
         summary.scale_error_percent = 100.0 * (scale_estimate - true_scale) / true_scale;
         summary.target_size_estimate_m = max_pairwise(&scaled_points) * scale_estimate;
-        summary.observable = rec.solution.ts_initial_from_goal().norm() > 1e-6;
+        summary.observable = sol.ts_initial_from_goal().norm() > 1e-6;
         summary
     }
 }

@@ -15,7 +15,7 @@ pub use status::Status;
 pub use step::StepRecord;
 pub use summary::{
     CoaxialSummary, DepthSummary, ImageErrorSummary, LostFeature, PlanSummary,
-    ReconstructionSummary, Summary,
+    ReconstructionSummary, Summary, VirtualPlanesSummary,
 };
 pub use timing::RunTiming;
 

@@ -130,6 +130,26 @@ pub struct ReconstructionSummary {
     /// Pure rotation whose plane normal the views could not determine: the more
     /// fronto-parallel candidate was used for the initial depths only.
     pub normal_ambiguous: bool,
+    /// A non-planar target's two virtual planes (thesis §3.3.1.1, §3.3.3); the fields
+    /// above then refer to the first (`normal_error_deg`: its normal, `transfer_rms_px`:
+    /// its homography on its three points).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub virtual_planes: Option<VirtualPlanesSummary>,
+}
+
+/// The virtual planes of a non-planar target's reconstruction.
+#[derive(Debug, Clone, Serialize)]
+pub struct VirtualPlanesSummary {
+    /// Each plane's reference triple and the conditioning of its system (3.31), the
+    /// criterion that chose it.
+    pub planes: [crate::twoview::TripleConditioning; 2],
+    /// Angle between the rotations of the matched solutions of the two planes (deg).
+    pub rotation_disagreement_deg: f64,
+    /// The same for the runner-up candidate (deg): the disambiguation margin.
+    pub runner_up_disagreement_deg: Option<f64>,
+    /// Largest relative error of the triangulated scaled depths `Z_i / d_i` against
+    /// ground truth (%).
+    pub scaled_depth_error_max_percent: f64,
 }
 
 /// Depth estimation and the scale it reveals (thesis §6.1.2.1).

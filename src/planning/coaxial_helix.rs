@@ -238,6 +238,14 @@ impl HomographyPath for CoaxialPath {
     fn scaled_pose(&self, s: f64) -> Isometry3<f64> {
         CoaxialPath::scaled_pose(self, s)
     }
+
+    fn motion(&self, s: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        (self.rotation.at(s), self.helix.at(s))
+    }
+
+    fn motion_derivative(&self, s: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        (self.rotation.derivative(s), self.helix.derivative(s))
+    }
 }
 
 /// The planned camera centre against the singular planes of Fig. 5.5: `π_r` (the

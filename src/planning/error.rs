@@ -26,6 +26,15 @@ pub enum PlanningError {
         "initial point {index} is not on the visible side of the plane: n_i^T m_i = {value} (must be > 0)"
     )]
     PointNotOnPlane { index: usize, value: f64 },
+    /// A point off the features' plane must be in front of the initial camera: its
+    /// scaled depth `ζ = Z_i / d_i` positive and finite.
+    #[error(
+        "initial point {index} has scaled depth Z_i/d_i = {value} (must be positive and finite)"
+    )]
+    InvalidDepth { index: usize, value: f64 },
+    /// One scaled depth per point.
+    #[error("{depths} scaled depths for {points} points")]
+    DepthCount { depths: usize, points: usize },
     /// The camera model cannot be used for the field-of-view prediction.
     #[error("camera: {0}")]
     InvalidCamera(String),

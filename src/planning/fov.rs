@@ -181,10 +181,38 @@ pub fn choose_plan(
     margin_px: f64,
     requested: VariantChoice,
 ) -> Result<PlanChoice, PlanningError> {
-    validate(r_f_i, ts_f_i, n_i, m_i, camera, margin_px)?;
+    choose_plan_at_depths(
+        r_f_i, ts_f_i, n_i, m_i, None, time_law, camera, margin_px, requested,
+    )
+}
+
+/// [`choose_plan`] for points that need not lie on the plane of `n_i` (a non-planar
+/// target's, thesis §3.3.1.1, planned with its virtual plane): `zeta` holds their
+/// scaled depths `Z_i / d_i` ([`ImagePlan::with_scaled_depths`]); `None`: every point
+/// on the plane, as [`choose_plan`]. With depths, the plane test of the points becomes
+/// `ζ > 0`.
+#[allow(clippy::too_many_arguments)]
+pub fn choose_plan_at_depths(
+    r_f_i: &Matrix3<f64>,
+    ts_f_i: &Vector3<f64>,
+    n_i: &Vector3<f64>,
+    m_i: &[Vector2<f64>],
+    zeta: Option<&[f64]>,
+    time_law: QuinticTimeLaw,
+    camera: &Camera,
+    margin_px: f64,
+    requested: VariantChoice,
+) -> Result<PlanChoice, PlanningError> {
+    validate(r_f_i, ts_f_i, n_i, m_i, zeta, camera, margin_px)?;
     let plans: Vec<ImagePlan> = HelixVariant::ALL
         .iter()
-        .map(|v| ImagePlan::new(ReferencePath::new(r_f_i, ts_f_i, n_i, *v), time_law, m_i))
+        .map(|v| {
+            let plan = ImagePlan::new(ReferencePath::new(r_f_i, ts_f_i, n_i, *v), time_law, m_i);
+            match zeta {
+                Some(z) => plan.with_scaled_depths(z),
+                None => plan,
+            }
+        })
         .collect();
     let reports: Vec<FovReport> = plans
         .iter()
@@ -211,6 +239,7 @@ fn validate(
     ts: &Vector3<f64>,
     n: &Vector3<f64>,
     m_i: &[Vector2<f64>],
+    zeta: Option<&[f64]>,
     camera: &Camera,
     margin_px: f64,
 ) -> Result<(), PlanningError> {
@@ -245,10 +274,29 @@ fn validate(
     if m_i.is_empty() {
         return Err(PlanningError::NoPoints);
     }
-    for (index, m) in m_i.iter().enumerate() {
-        let value = n.dot(&homogeneous(*m));
-        if value <= 0.0 {
-            return Err(PlanningError::PointNotOnPlane { index, value });
+    match zeta {
+        None => {
+            for (index, m) in m_i.iter().enumerate() {
+                let value = n.dot(&homogeneous(*m));
+                if value <= 0.0 {
+                    return Err(PlanningError::PointNotOnPlane { index, value });
+                }
+            }
+        }
+        Some(z) => {
+            if z.len() != m_i.len() {
+                return Err(PlanningError::DepthCount {
+                    depths: z.len(),
+                    points: m_i.len(),
+                });
+            }
+            if let Some((index, &value)) = z
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+            {
+                return Err(PlanningError::InvalidDepth { index, value });
+            }
         }
     }
     camera

@@ -32,8 +32,8 @@ mod fixtures;
 
 pub use error::PlanningError;
 pub use fov::{
-    choose_plan, planned_margin, predict_fov, FovReport, PlanChoice, PlannedMargin,
-    BEHIND_CAMERA_MARGIN_PX,
+    choose_plan, choose_plan_at_depths, planned_margin, predict_fov, FovReport, PlanChoice,
+    PlannedMargin, BEHIND_CAMERA_MARGIN_PX,
 };
 pub use helix::{HelixCase, HelixParameters, ReferenceTranslation, SUBCASE_TOL};
 pub use reference::ReferencePath;

@@ -19,6 +19,11 @@ pub trait HomographyPath {
     /// The planned camera pose at `s` as `initial_from_planned`, its translation in
     /// units of `d_i` (the distance of the initial camera from the features' plane).
     fn scaled_pose(&self, s: f64) -> Isometry3<f64>;
+    /// The planned scaled motion `(R_d(s), ts_d(s))`: the planned camera's orientation
+    /// and origin in `C_i` (the origin in units of `d_i`).
+    fn motion(&self, s: f64) -> (Matrix3<f64>, Vector3<f64>);
+    /// `(dR_d/ds, dts_d/ds)`.
+    fn motion_derivative(&self, s: f64) -> (Matrix3<f64>, Vector3<f64>);
 }
 
 impl HomographyPath for ReferencePath {
@@ -31,10 +36,23 @@ impl HomographyPath for ReferencePath {
     fn scaled_pose(&self, s: f64) -> Isometry3<f64> {
         ReferencePath::scaled_pose(self, s)
     }
+    fn motion(&self, s: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        (self.rotation(s), self.translation(s))
+    }
+    fn motion_derivative(&self, s: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        (self.rotation_derivative(s), self.translation_derivative(s))
+    }
 }
 
 /// A complete off-line plan: the reference path, the time law and the initial image
-/// points. Eq. (4.43): `m̃_d(t) ∝ H_d(s(t)) m̃_i` for each point.
+/// points. Eq. (4.43): `m̃_d(t) ∝ H_d(s(t)) m̃_i` for each point of the features'
+/// plane.
+///
+/// Points off that plane (a non-planar target, thesis §3.3.1.1, whose path is planned
+/// with the virtual plane's `n_i` and `d_i`) carry their scaled depths `ζ = Z_i / d_i`
+/// ([`Self::with_scaled_depths`]): the scaled point `ζ m̃_i` in `C_i` is seen from the
+/// planned camera at `q = R_dᵀ (ζ m̃_i − ts_d)` (the rigid motion of (3.16) without the
+/// plane), which is `ζ H_d m̃_i` for a point of the plane (`n_iᵀ ζ m̃_i = 1`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImagePlan<P = ReferencePath> {
     /// The reference motion and homography `H_d(s)`.
@@ -43,6 +61,9 @@ pub struct ImagePlan<P = ReferencePath> {
     pub time_law: QuinticTimeLaw,
     /// Homogeneous normalized initial points `m̃_i = [x, y, 1]`.
     pub initial_points: Vec<Vector3<f64>>,
+    /// The points' scaled depths `ζ_j = Z_j / d_i` when they are not all on the
+    /// features' plane; `None`: every point on it.
+    pub scaled_depths: Option<Vec<f64>>,
 }
 
 impl<P: HomographyPath> ImagePlan<P> {
@@ -52,6 +73,42 @@ impl<P: HomographyPath> ImagePlan<P> {
             path,
             time_law,
             initial_points: m_i.iter().map(|m| homogeneous(*m)).collect(),
+            scaled_depths: None,
+        }
+    }
+
+    /// The plan of points at the scaled depths `zeta` (one per point, `ζ_j = Z_j / d_i`
+    /// in `C_i`), on the features' plane or off it.
+    pub fn with_scaled_depths(mut self, zeta: &[f64]) -> Self {
+        debug_assert_eq!(zeta.len(), self.initial_points.len());
+        self.scaled_depths = Some(zeta.to_vec());
+        self
+    }
+
+    /// `q_j(s)` and `dq_j/ds` of every point: `H_d m̃_i` on the plane (up to the
+    /// point's scale), `R_dᵀ (ζ m̃_i − ts_d)` off it.
+    fn mapped_with_derivative(&self, s: f64) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        match &self.scaled_depths {
+            None => {
+                let h = self.path.homography(s);
+                let dh = self.path.homography_derivative(s);
+                self.initial_points
+                    .iter()
+                    .map(|m| (h * m, dh * m))
+                    .collect()
+            }
+            Some(zeta) => {
+                let (r, ts) = self.path.motion(s);
+                let (dr, dts) = self.path.motion_derivative(s);
+                self.initial_points
+                    .iter()
+                    .zip(zeta)
+                    .map(|(m, z)| {
+                        let p = m * *z - ts;
+                        (r.transpose() * p, dr.transpose() * p - r.transpose() * dts)
+                    })
+                    .collect()
+            }
         }
     }
 
@@ -65,10 +122,23 @@ impl<P: HomographyPath> ImagePlan<P> {
         self.time_law.duration()
     }
 
-    /// `q = H_d(s) m̃_i` for every point.
-    fn mapped(&self, s: f64) -> impl Iterator<Item = Vector3<f64>> + '_ {
-        let h = self.path.homography(s);
-        self.initial_points.iter().map(move |m| h * m)
+    /// `q = H_d(s) m̃_i` for every point (off the plane: `R_dᵀ (ζ m̃_i − ts_d)`).
+    fn mapped(&self, s: f64) -> Vec<Vector3<f64>> {
+        match &self.scaled_depths {
+            None => {
+                let h = self.path.homography(s);
+                self.initial_points.iter().map(|m| h * m).collect()
+            }
+            Some(zeta) => {
+                let (r, ts) = self.path.motion(s);
+                let rt = r.transpose();
+                self.initial_points
+                    .iter()
+                    .zip(zeta)
+                    .map(|(m, z)| rt * (m * *z - ts))
+                    .collect()
+            }
+        }
     }
 
     /// Eq. (4.43): the planned normalized points `m_d(t)`, the perspective division of
@@ -76,6 +146,7 @@ impl<P: HomographyPath> ImagePlan<P> {
     /// [`Self::depth_ratios`]) this is the mirrored projection.
     pub fn features(&self, t: f64) -> Vec<Vector2<f64>> {
         self.mapped(self.time_law.s(t))
+            .into_iter()
             .map(|q| Vector2::new(q.x / q.z, q.y / q.z))
             .collect()
     }
@@ -86,13 +157,9 @@ impl<P: HomographyPath> ImagePlan<P> {
     pub fn feature_velocities(&self, t: f64) -> Vec<Vector2<f64>> {
         let s = self.time_law.s(t);
         let s_dot = self.time_law.s_dot(t);
-        let h = self.path.homography(s);
-        let dh = self.path.homography_derivative(s);
-        self.initial_points
-            .iter()
-            .map(|m| {
-                let q = h * m;
-                let dq = dh * m;
+        self.mapped_with_derivative(s)
+            .into_iter()
+            .map(|(q, dq)| {
                 let z2 = q.z * q.z;
                 Vector2::new(dq.x * q.z - q.x * dq.z, dq.y * q.z - q.y * dq.z) * (s_dot / z2)
             })
@@ -103,9 +170,14 @@ impl<P: HomographyPath> ImagePlan<P> {
     /// initial depth. From (3.16) applied to the planned view: a plane point
     /// `P_i = Z_i m̃_i` has `P_d = R_dᵀ(P_i − d_i ts_d) = Z_i H_d m̃_i` (using
     /// `n_iᵀP_i = d_i`), so the third component of `H_d m̃_i` is `Z_d / Z_i`. Positive
-    /// means the point is in front of the planned camera.
+    /// means the point is in front of the planned camera. Off the plane,
+    /// `q_z = Z_d / d_i`, so the ratio is `q_z / ζ`.
     pub fn depth_ratios(&self, t: f64) -> Vec<f64> {
-        self.mapped(self.time_law.s(t)).map(|q| q.z).collect()
+        let q = self.mapped(self.time_law.s(t));
+        match &self.scaled_depths {
+            None => q.iter().map(|q| q.z).collect(),
+            Some(zeta) => q.iter().zip(zeta).map(|(q, z)| q.z / z).collect(),
+        }
     }
 
     /// Eq. (4.42): `x_d(t) = [m_d1ᵀ … m_dnᵀ]ᵀ ∈ ℝ^{2n}`.
@@ -188,6 +260,74 @@ mod tests {
                         assert!((md - features[j]).norm() < 1e-9 * (1.0 + md.norm()));
                     }
                 }
+            }
+        }
+    }
+
+    /// Points off the plane, at their own scaled depths: at every time they are the
+    /// projections of the 3D points `ζ m̃_i` seen from the planned scaled camera, they
+    /// end on their goal images, and points of the plane given their depths follow the
+    /// homography's trajectories.
+    #[test]
+    fn points_at_their_own_depths_follow_the_planned_camera() {
+        let sim = simulation_ii();
+        // Points in front of and behind the plane along the initial rays.
+        let zeta: Vec<f64> = sim
+            .m_i
+            .iter()
+            .enumerate()
+            .map(|(j, m)| (1.0 + 0.3 * (j as f64 - 1.5)) / sim.n_i.dot(&homogeneous(*m)))
+            .collect();
+        let on_plane: Vec<f64> = sim
+            .m_i
+            .iter()
+            .map(|m| 1.0 / sim.n_i.dot(&homogeneous(*m)))
+            .collect();
+        // C_f in C_i: R_f^i, ts_f^i; a scaled point P in C_i is R_f^iᵀ (P − ts_f^i) in C_f.
+        let goal: Vec<Vector2<f64>> = sim
+            .m_i
+            .iter()
+            .zip(&zeta)
+            .map(|(m, z)| {
+                let q = sim.r_f_i.transpose() * (homogeneous(*m) * *z - sim.ts_f_i);
+                Vector2::new(q.x / q.z, q.y / q.z)
+            })
+            .collect();
+        for v in HelixVariant::ALL {
+            let p = plan(&sim, v, 10.0).with_scaled_depths(&zeta);
+            for (a, b) in p.features(10.0).iter().zip(&goal) {
+                assert!((a - b).norm() < 1e-12, "{v}: {a} vs {b}");
+            }
+            for (a, b) in p.features(0.0).iter().zip(&sim.m_i) {
+                assert!((a - b).norm() < 1e-15);
+            }
+            for k in 0..=10 {
+                let t = k as f64;
+                let cam = p.path.scaled_pose(p.time_law.s(t));
+                let (ratios, features) = (p.depth_ratios(t), p.features(t));
+                for (j, m) in p.initial_points.iter().enumerate() {
+                    let pd = cam.inverse() * Point3::from(m * zeta[j]);
+                    assert!((pd.z / zeta[j] - ratios[j]).abs() < 1e-12, "{v} t={t}");
+                    let md = Vector2::new(pd.x / pd.z, pd.y / pd.z);
+                    assert!((md - features[j]).norm() < 1e-9 * (1.0 + md.norm()));
+                }
+                let flat = plan(&sim, v, 10.0);
+                let at_depths = plan(&sim, v, 10.0).with_scaled_depths(&on_plane);
+                for (a, b) in flat.features(t).iter().zip(at_depths.features(t)) {
+                    assert!((a - b).norm() < 1e-12, "{v} t={t}");
+                }
+                for (a, b) in flat.x_d_dot(t).iter().zip(at_depths.x_d_dot(t).iter()) {
+                    assert!(
+                        (a - b).abs() < 1e-11 * (1.0 + a.abs()),
+                        "{v} t={t}: {a} vs {b}"
+                    );
+                }
+            }
+            // The velocities off the plane against finite differences.
+            let h = 1e-6;
+            for t in [2.5, 5.0, 7.5] {
+                let fd = (p.x_d(t + h) - p.x_d(t - h)) / (2.0 * h);
+                assert!((fd - p.x_d_dot(t)).norm() < 1e-6, "{v} t={t}");
             }
         }
     }

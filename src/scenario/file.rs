@@ -249,6 +249,9 @@ pub struct CameraSpec {
 pub enum TargetKind {
     /// Coplanar points in the plane z = 0 of the target frame.
     Planar,
+    /// Points in 3D, not all in one plane, at least 8: the virtual-plane method of
+    /// thesis §3.3.1.1 (two views; the second virtual plane disambiguates, §3.3.3).
+    Points,
     /// A solid of revolution about the z axis of the target frame: two coaxial circles
     /// and a reference point on the first (thesis chapter 5).
     Coaxial,
@@ -295,7 +298,8 @@ pub struct PoseSpec {
 pub struct PosesSpec {
     pub initial: PoseSpec,
     pub goal: PoseSpec,
-    /// The third view that disambiguates the planar decomposition (§3.3.3).
+    /// The third view that disambiguates the planar decomposition (§3.3.3); not used by
+    /// `points` targets.
     pub auxiliary: Option<PoseSpec>,
 }
 

@@ -13,7 +13,7 @@ pub use scene::{
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::control::DepthSettings;
 use crate::geometry::{Camera, EulerConvention, Intrinsics};
@@ -92,9 +92,12 @@ pub struct Scenario {
     pub controller_camera: Camera,
     /// The robot setup (`platform = "robot"`).
     pub robot: Option<RobotScenario>,
-    /// Non-fatal problems found at validation (the robot model's: replaced meshes, held
-    /// joints, masses from geometry, unknown effort limits); the summary's `warnings`.
+    /// Non-fatal problems found at validation, the scenario file's own first, then the
+    /// robot model's (replaced meshes, held joints, masses from geometry, unknown effort
+    /// limits); the summary's `warnings`.
     pub warnings: Vec<String>,
+    /// How many of `warnings` are the scenario file's own.
+    own_warnings: usize,
 }
 
 impl Scenario {
@@ -105,9 +108,12 @@ impl Scenario {
             source,
         })?;
         let s = Self::from_toml(&text, path)?;
-        // The warnings are the URDF's.
+        let (own, urdf) = s.warnings.split_at(s.own_warnings);
+        for w in own {
+            tracing::warn!("{}: {w}", path.display());
+        }
         if let Some(r) = &s.robot {
-            for w in &s.warnings {
+            for w in urdf {
                 tracing::warn!("{}: {w}", r.config.model.file.display());
             }
         }
@@ -178,6 +184,18 @@ impl Scenario {
                 robot = Some(r.robot);
             }
         }
+        let mut warnings = Vec::new();
+        if file.poses.auxiliary.is_some() && file.target.kind == TargetKind::Points {
+            warnings.push(
+                "poses.auxiliary is not used by `points` targets: the second virtual plane chooses between the decompositions (thesis §3.3.3)".to_owned(),
+            );
+        }
+        if file.target.kind == TargetKind::Points && file.sensing.kind == SensingKind::Rendered {
+            errs.push(fe(
+                "sensing.kind",
+                "`rendered` sensing draws dot boards and solids of revolution; a `points` target is sensed `projected`".into(),
+            ));
+        }
         if file.poses.auxiliary.is_none() && file.target.kind == TargetKind::Planar {
             errs.push(fe(
                 "poses.auxiliary",
@@ -220,7 +238,7 @@ impl Scenario {
                         "`rendered` sensing draws the reference point on the lid, the upper circle: list the upper circle first (it carries P_r)".into(),
                     ));
                 }
-            } else if let Some(points) = &points {
+            } else if let (Some(points), TargetKind::Planar) = (&points, file.target.kind) {
                 let m = file.render.marker_point;
                 if m >= points.len() {
                     errs.push(fe(
@@ -305,20 +323,31 @@ impl Scenario {
                 }
             }
         }
+        if let (Some(camera), Some(points), Some(initial), Some(goal), TargetKind::Points, true) = (
+            &camera,
+            &points,
+            initial,
+            goal,
+            file.target.kind,
+            errs.is_empty(),
+        ) {
+            check_general_views(camera, points, &initial, &goal, &mut errs);
+        }
         if !errs.is_empty() {
             return Err(ScenarioError::Invalid {
                 file: path.to_owned(),
                 errors: errs,
             });
         }
-        let warnings = robot
-            .as_ref()
-            .map(|r| r.config.model.warnings.clone())
-            .unwrap_or_default();
+        let own_warnings = warnings.len();
+        if let Some(r) = &robot {
+            warnings.extend(r.config.model.warnings.iter().cloned());
+        }
         Ok(Scenario {
             name,
             source: path.to_owned(),
             warnings,
+            own_warnings,
             goal_euler: file.poses.goal.euler,
             camera: camera.expect("checked"),
             points: points.expect("checked"),
@@ -346,6 +375,21 @@ impl Scenario {
             self.target_from_initial.rotation.inverse() * n_target,
             c.z.abs(),
         )
+    }
+
+    /// Ground truth of the plane through the target points `triple` (a non-planar
+    /// target's virtual plane, thesis §3.3.1.1) seen from the initial camera: its unit
+    /// normal `n_i` in `C_i` with `n_iᵀ P = d_i > 0` on the plane, and `d_i` (m).
+    pub fn true_initial_plane_through(&self, triple: [usize; 3]) -> (Vector3<f64>, f64) {
+        let initial_from_target = self.target_from_initial.inverse();
+        let [a, b, c] = triple.map(|j| initial_from_target * self.points[j]);
+        let mut n = (b - a).cross(&(c - a)).normalize();
+        let mut d = n.dot(&a.coords);
+        if d < 0.0 {
+            n = -n;
+            d = -d;
+        }
+        (n, d)
     }
 
     pub fn planner(&self) -> &PlannerSpec {
@@ -546,10 +590,23 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
     if errs.len() > before {
         return None;
     }
-    if points.len() < 4 {
+    let needed = if t.kind == TargetKind::Points {
+        crate::twoview::general::GENERAL_MIN_POINTS
+    } else {
+        4
+    };
+    if points.len() < needed {
+        let why = if t.kind == TargetKind::Points {
+            " (the virtual-plane method of thesis §3.3.1.1: three points define the plane, five more its homography)"
+        } else {
+            ""
+        };
         errs.push(fe(
             "target.points",
-            format!("at least 4 points are needed, got {}", points.len()),
+            format!(
+                "at least {needed} points are needed{why}, got {}",
+                points.len()
+            ),
         ));
         return None;
     }
@@ -569,6 +626,22 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
             }
         }
     }
+    if t.kind == TargetKind::Points {
+        let flatness = coplanarity(&points);
+        if flatness < 1e-6 {
+            errs.push(fe(
+                "target.points",
+                format!(
+                    "all {} points lie in one plane (out-of-plane spread {flatness:.1e} of the target's size): use kind = \"planar\" with the points in z = 0",
+                    points.len()
+                ),
+            ));
+            return None;
+        }
+        // The virtual-plane method needs no general position beyond its triples
+        // (checked on the views).
+        return Some(points);
+    }
     // No three points collinear (§4.3: "without any point collinear with other two").
     for a in 0..points.len() {
         for b in a + 1..points.len() {
@@ -587,6 +660,63 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
         }
     }
     Some(points)
+}
+
+/// How far points are from lying in one plane: the smallest singular value of their
+/// centred coordinates over the largest (0: coplanar).
+fn coplanarity(points: &[Point3<f64>]) -> f64 {
+    let n = points.len() as f64;
+    let mean = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
+    let mut m = nalgebra::Matrix3::zeros();
+    for p in points {
+        let d = p.coords - mean;
+        m += d * d.transpose();
+    }
+    let s = m.symmetric_eigenvalues();
+    let (lo, hi) = (s.min().max(0.0), s.max());
+    if hi > 0.0 {
+        (lo / hi).sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// The two views of a `points` target (thesis §3.3.1.1) must allow the virtual-plane
+/// reconstruction on exact data: triples non-collinear in both views, parallax (a
+/// translation between the views), no critical configuration.
+fn check_general_views(
+    camera: &Camera,
+    points: &[Point3<f64>],
+    initial: &Isometry3<f64>,
+    goal: &Isometry3<f64>,
+    errs: &mut Vec<FieldError>,
+) {
+    let s = ProjectedSensor::new(camera.clone(), points.to_vec(), 0.0, 0);
+    let (Ok(p_i), Ok(p_f)) = (s.project_exact(initial), s.project_exact(goal)) else {
+        return; // reported by the visibility check
+    };
+    // Ideal (undistorted) pixels, as the off-line stage reconstructs from.
+    let k = &camera.intrinsics;
+    let ideal = |p: &[Vector2<f64>]| -> Option<Vec<Vector2<f64>>> {
+        p.iter()
+            .map(|x| {
+                camera
+                    .pixel_to_normalized(*x)
+                    .ok()
+                    .map(|m| k.normalized_to_pixel(m))
+            })
+            .collect()
+    };
+    let (Some(p_i), Some(p_f)) = (ideal(&p_i), ideal(&p_f)) else {
+        return;
+    };
+    if let Err(e) = crate::twoview::reconstruct_general(k, &p_i, &p_f) {
+        let reason = match e {
+            crate::twoview::TwoViewError::NoParallax => "the initial and goal views see the points under one homography (no translation between them, or the points coplanar): the virtual-plane method needs parallax".to_owned(),
+            e => format!("the virtual-plane reconstruction fails on these two exact views: {e}"),
+        };
+        errs.push(fe("target.points", reason));
+    }
 }
 
 fn check_pose(p: &PoseSpec, field: &str, errs: &mut Vec<FieldError>) -> Option<Isometry3<f64>> {

@@ -229,6 +229,39 @@ pub fn virtual_plane_homography(
     p_f: &[Vector2<f64>],
     reference: [usize; 3],
 ) -> Result<Matrix3<f64>, TwoViewError> {
+    virtual_plane(p_i, p_f, reference).map(|v| v.homography)
+}
+
+/// How well the cubic system (3.31) of a reference triple determines its null vector
+/// `x`: the larger [`Self::rank_margin`] and the smaller [`Self::null_separation`],
+/// the less a pixel of noise moves `x` (its perturbation is about
+/// `‖noise‖ / σ6`: σ6 is the smallest singular value of the rank-6 part).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TripleConditioning {
+    /// The reference triple (indices of the points defining the virtual plane).
+    pub triple: [usize; 3],
+    /// `σ6 / σ1` of `C` in (3.31) (0: the system has rank below 6).
+    pub rank_margin: f64,
+    /// `σ7 / σ6` of `C` (0 on exact data; the noise's share of the null vector).
+    pub null_separation: f64,
+    /// The product of the triple's two image triangle areas (px⁴), the thesis' choice.
+    pub area_product_px4: f64,
+}
+
+/// The homography of a virtual plane with the conditioning of its system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VirtualPlane {
+    /// `G_i^f` (‖G‖_F = 1, det G > 0).
+    pub homography: Matrix3<f64>,
+    pub conditioning: TripleConditioning,
+}
+
+/// [`virtual_plane_homography`] with the conditioning of (3.31).
+pub fn virtual_plane(
+    p_i: &[Vector2<f64>],
+    p_f: &[Vector2<f64>],
+    reference: [usize; 3],
+) -> Result<VirtualPlane, TwoViewError> {
     check_pair(
         "the virtual-plane homography",
         GENERAL_MIN_POINTS,
@@ -304,7 +337,81 @@ pub fn virtual_plane_homography(
     let g = svd_b.v_t.as_ref().expect("V requested").row(2).transpose();
     let g_tilde = Matrix3::from_diagonal(&g); // (3.27)
     let g_n = b_f * g_tilde * m_i; // inverse of (3.26), M_f⁻¹ = b_f
-    denormalize(&g_n, &t_i, &t_f)
+    let [a, b, c] = reference;
+    Ok(VirtualPlane {
+        homography: denormalize(&g_n, &t_i, &t_f)?,
+        conditioning: TripleConditioning {
+            triple: reference,
+            rank_margin: s[5] / s[0],
+            null_separation: s[6] / s[5],
+            area_product_px4: area2(p_i[a], p_i[b], p_i[c]) * area2(p_f[a], p_f[b], p_f[c]) / 4.0,
+        },
+    })
+}
+
+/// At most this many reference triples, the largest by area product, are tried for
+/// each virtual plane in [`reconstruct_general`].
+pub const TRIPLE_CANDIDATES: usize = 12;
+
+/// The triples `(a, b, c)` of the points `allowed`, non-collinear in both views, in
+/// decreasing order of their area product (the thesis' criterion), at most `limit`.
+fn candidate_triples(
+    p_i: &[Vector2<f64>],
+    p_f: &[Vector2<f64>],
+    allowed: impl Fn(usize) -> bool,
+    limit: usize,
+) -> Vec<[usize; 3]> {
+    let idx: Vec<usize> = (0..p_i.len().min(p_f.len()))
+        .filter(|&j| allowed(j))
+        .collect();
+    let mut all: Vec<(f64, [usize; 3])> = Vec::new();
+    for (x, &a) in idx.iter().enumerate() {
+        for (y, &b) in idx.iter().enumerate().skip(x + 1) {
+            for &c in idx.iter().skip(y + 1) {
+                if flatness(p_i[a], p_i[b], p_i[c]) < COLLINEAR_TOL
+                    || flatness(p_f[a], p_f[b], p_f[c]) < COLLINEAR_TOL
+                {
+                    continue;
+                }
+                let score = area2(p_i[a], p_i[b], p_i[c]) * area2(p_f[a], p_f[b], p_f[c]);
+                all.push((score, [a, b, c]));
+            }
+        }
+    }
+    all.sort_by(|p, q| q.0.total_cmp(&p.0).then(p.1.cmp(&q.1)));
+    all.truncate(limit);
+    all.into_iter().map(|(_, t)| t).collect()
+}
+
+/// §3.3.1.1, "selecting different feature points combinations": among the
+/// [`TRIPLE_CANDIDATES`] triples of largest area product (of the points `allowed`),
+/// the virtual plane whose system (3.31) is best conditioned (largest `σ6 / σ1`; ties
+/// to the larger area product). The error of the first candidate when none works.
+pub fn best_conditioned_plane(
+    p_i: &[Vector2<f64>],
+    p_f: &[Vector2<f64>],
+    allowed: impl Fn(usize) -> bool,
+) -> Result<VirtualPlane, TwoViewError> {
+    let candidates = candidate_triples(p_i, p_f, allowed, TRIPLE_CANDIDATES);
+    let mut best: Option<VirtualPlane> = None;
+    let mut first_error = None;
+    for t in candidates {
+        match virtual_plane(p_i, p_f, t) {
+            Ok(v) => {
+                if best.is_none_or(|b| v.conditioning.rank_margin > b.conditioning.rank_margin) {
+                    best = Some(v);
+                }
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    best.ok_or_else(|| {
+        first_error.unwrap_or(TwoViewError::Degenerate {
+            reason: "no three points are non-collinear in both views".into(),
+        })
+    })
 }
 
 /// The reason (3.31) failed: one homography fits every point (no parallax) or not.
@@ -336,6 +443,11 @@ pub struct GeneralReconstruction {
     pub solution_second_plane: Decomposition,
     /// The reference triples of the two virtual planes.
     pub reference: [[usize; 3]; 2],
+    /// The conditioning of the two planes' systems (3.31) (the triples chosen by it).
+    pub conditioning: [TripleConditioning; 2],
+    /// `ζ_j = Z_i^j / d_i` of every point, `d_i` the distance of the initial camera from
+    /// the first virtual plane ([`triangulate_scaled_depths`]).
+    pub scaled_depths_initial: Vec<f64>,
     /// The Euclidean homographies `H_i^f` of the two virtual planes.
     pub homographies: [nalgebra::Matrix3<f64>; 2],
     /// General or pure translation (rotation angle below [`PURE_TRANSLATION_TOL_RAD`]).
@@ -349,13 +461,17 @@ pub struct GeneralReconstruction {
 /// §3.3.3, first bullet: structure from motion for a non-planar target, `n ≥ 8` pixel
 /// correspondences, with [`MIN_ROTATION_MARGIN_RAD`].
 ///
-/// Runs the virtual-plane method twice — on the reference triple of largest area product
-/// and on the best triple disjoint from it — then (3.42)–(3.51) (the sign test on each
-/// plane's three reference points, the only points known to lie on it), the
-/// decomposition, the corrected positive-depth test (3.67) on the reference points, and
-/// keeps the solution of the first plane whose `R_i^f` agrees best with one of the
-/// second plane's. Errors as [`virtual_plane_homography`], plus
-/// [`TwoViewError::Ambiguous`] when the runner-up rotation agrees within the margin.
+/// Runs the virtual-plane method on two planes — the first the best conditioned of the
+/// triples of largest area product ([`best_conditioned_plane`]), the second the triple
+/// disjoint from it that best separates the first plane's candidates — each with
+/// (3.42)–(3.51) (the sign test on the plane's three reference points, the only points
+/// known to lie on it), the decomposition, the corrected positive-depth test (3.67) on
+/// the reference points and then on every triangulated point in both views; it keeps
+/// the solution of the first plane whose `R_i^f` agrees best with one of the second
+/// plane's (§3.3.3) and triangulates every point's scaled depth with it. Errors as
+/// [`virtual_plane_homography`], plus [`TwoViewError::Ambiguous`] when the runner-up
+/// rotation agrees within the margin, and [`TwoViewError::Degenerate`] when a point
+/// triangulates behind the initial camera.
 pub fn reconstruct_general(
     k: &Intrinsics,
     p_i: &[Vector2<f64>],
@@ -369,16 +485,15 @@ pub fn reconstruct_general(
         p_f,
         "goal",
     )?;
-    let first = best_reference_triple(p_i, p_f).expect("n ≥ 8");
-    let second = best_reference_triple_where(p_i, p_f, |j| !first.contains(&j)).expect("n ≥ 8");
     let m = |p: &[Vector2<f64>]| -> Vec<Vector3<f64>> {
         p.iter()
             .map(|x| homogeneous(k.pixel_to_normalized(*x)))
             .collect()
     };
     let (m_i, m_f) = (m(p_i), m(p_f));
-    let run = |reference: [usize; 3]| -> Result<(Matrix3<f64>, Vec<Decomposition>), TwoViewError> {
-        let g = virtual_plane_homography(p_i, p_f, reference)?;
+    let run = |plane: &VirtualPlane| -> Result<(Matrix3<f64>, Vec<Decomposition>), TwoViewError> {
+        let reference = plane.conditioning.triple;
+        let g = plane.homography;
         let ri: Vec<_> = reference.iter().map(|&j| m_i[j]).collect();
         let rf: Vec<_> = reference.iter().map(|&j| m_f[j]).collect();
         let h = euclidean_homography(&g, k, &ri, &rf)?;
@@ -389,13 +504,97 @@ pub fn reconstruct_general(
                 if kept.is_empty() {
                     Err(TwoViewError::NoPhysicalSolution { view: "initial" })
                 } else {
-                    Ok((h, kept))
+                    Ok((h, in_front_of_both(kept, &m_i, &m_f)))
                 }
             }
         }
     };
-    let (h1, c1) = run(first)?;
-    let (h2, c2) = run(second)?;
+    let plane1 = best_conditioned_plane(p_i, p_f, |_| true)?;
+    let first = plane1.conditioning.triple;
+    let (h1, c1) = run(&plane1)?;
+    // The second plane: among the candidate triples disjoint from the first, the one
+    // that separates the first plane's candidates best (largest margin between the
+    // matched rotation and the runner-up; ties to the better conditioned).
+    let mut second: Option<(f64, VirtualPlane, Matrix3<f64>, Vec<Decomposition>)> = None;
+    let mut second_error = None;
+    for t in candidate_triples(p_i, p_f, |j| !first.contains(&j), TRIPLE_CANDIDATES) {
+        let attempt = virtual_plane(p_i, p_f, t).and_then(|v| run(&v).map(|(h, c)| (v, h, c)));
+        match attempt {
+            Ok((plane, h, c2)) => {
+                let matches = rotation_matches(&c1, &c2);
+                let margin = matches
+                    .get(1)
+                    .map(|r| r.0 - matches[0].0)
+                    .unwrap_or(f64::INFINITY);
+                let better = second.as_ref().is_none_or(|(m, p, _, _)| {
+                    margin > *m
+                        || (margin == *m
+                            && plane.conditioning.rank_margin > p.conditioning.rank_margin)
+                });
+                if better {
+                    second = Some((margin, plane, h, c2));
+                }
+            }
+            Err(e) => {
+                second_error.get_or_insert(e);
+            }
+        }
+    }
+    let Some((_, plane2, h2, c2)) = second else {
+        return Err(second_error.unwrap_or(TwoViewError::Degenerate {
+            reason: "no second virtual plane: fewer than three points off the first triple are non-collinear in both views".into(),
+        }));
+    };
+    let second = plane2.conditioning.triple;
+    let rot_dist = |a: &Decomposition, b: &Decomposition| {
+        rotation_angle(&(a.rotation_goal_from_initial * b.rotation_initial_from_goal()))
+    };
+    let matches = rotation_matches(&c1, &c2);
+    let (best, x, y) = matches[0];
+    let runner_up = matches.get(1).map(|m| m.0);
+    if let Some(&(ru, r, _)) = matches.get(1) {
+        let coincide = rot_dist(&c1[x], &c1[r]) < MIN_ROTATION_MARGIN_RAD;
+        if ru - best < MIN_ROTATION_MARGIN_RAD && !coincide {
+            return Err(TwoViewError::Ambiguous {
+                best_rad: best,
+                runner_up_rad: ru,
+                min_margin_rad: MIN_ROTATION_MARGIN_RAD,
+            });
+        }
+    }
+    let solution = c1[x];
+    let scaled_depths_initial = triangulate_scaled_depths(&solution, &m_i, &m_f);
+    if let Some((j, z)) = scaled_depths_initial
+        .iter()
+        .enumerate()
+        .find(|(_, z)| !(z.is_finite() && **z > 0.0))
+    {
+        return Err(TwoViewError::Degenerate {
+            reason: format!(
+                "point {j} triangulates at scaled depth {z:.3e} (behind the initial camera or on the baseline)"
+            ),
+        });
+    }
+    Ok(GeneralReconstruction {
+        solution,
+        solution_second_plane: c2[y],
+        reference: [first, second],
+        conditioning: [plane1.conditioning, plane2.conditioning],
+        scaled_depths_initial,
+        homographies: [h1, h2],
+        motion: if is_pure_translation(&solution, PURE_TRANSLATION_TOL_RAD) {
+            MotionKind::PureTranslation
+        } else {
+            MotionKind::General
+        },
+        rotation_disagreement_rad: best,
+        runner_up_disagreement_rad: runner_up,
+    })
+}
+
+/// For each candidate of the first plane `(angle, index, matched index)` of the
+/// closest rotation among `c2`'s, sorted by angle.
+fn rotation_matches(c1: &[Decomposition], c2: &[Decomposition]) -> Vec<(f64, usize, usize)> {
     let rot_dist = |a: &Decomposition, b: &Decomposition| {
         rotation_angle(&(a.rotation_goal_from_initial * b.rotation_initial_from_goal()))
     };
@@ -413,32 +612,59 @@ pub fn reconstruct_general(
         })
         .collect();
     matches.sort_by(|p, q| p.0.total_cmp(&q.0));
-    let (best, x, y) = matches[0];
-    let runner_up = matches.get(1).map(|m| m.0);
-    if let Some(&(ru, r, _)) = matches.get(1) {
-        let coincide = rot_dist(&c1[x], &c1[r]) < MIN_ROTATION_MARGIN_RAD;
-        if ru - best < MIN_ROTATION_MARGIN_RAD && !coincide {
-            return Err(TwoViewError::Ambiguous {
-                best_rad: best,
-                runner_up_rad: ru,
-                min_margin_rad: MIN_ROTATION_MARGIN_RAD,
-            });
-        }
-    }
-    let solution = c1[x];
-    Ok(GeneralReconstruction {
-        solution,
-        solution_second_plane: c2[y],
-        reference: [first, second],
-        homographies: [h1, h2],
-        motion: if is_pure_translation(&solution, PURE_TRANSLATION_TOL_RAD) {
-            MotionKind::PureTranslation
-        } else {
-            MotionKind::General
-        },
-        rotation_disagreement_rad: best,
-        runner_up_disagreement_rad: runner_up,
-    })
+    matches
+}
+
+/// The positive-depth test of (3.51) on every point, not only the plane's three: the
+/// candidates whose triangulated points ([`triangulate_scaled_depths`]) are all in
+/// front of both cameras; when none is, those with the most points in front (the
+/// caller's final depth check then reports the point).
+fn in_front_of_both(
+    candidates: Vec<Decomposition>,
+    m_i: &[Vector3<f64>],
+    m_f: &[Vector3<f64>],
+) -> Vec<Decomposition> {
+    let in_front = |d: &Decomposition| -> usize {
+        triangulate_scaled_depths(d, m_i, m_f)
+            .iter()
+            .zip(m_i)
+            .filter(|(z, m)| {
+                let goal_depth =
+                    (d.rotation_goal_from_initial * *m * **z + d.ts_goal_from_initial).z;
+                **z > 0.0 && goal_depth > 0.0
+            })
+            .count()
+    };
+    let counts: Vec<usize> = candidates.iter().map(in_front).collect();
+    let most = counts.iter().copied().max().unwrap_or(0);
+    candidates
+        .into_iter()
+        .zip(counts)
+        .filter(|(_, c)| *c == most)
+        .map(|(d, _)| d)
+        .collect()
+}
+
+/// The scaled depths `ζ_j = Z_i^j / d_i` of points seen at the normalized homogeneous
+/// `m̃_i`, `m̃_f` by the scaled motion of `solution`: the rigid motion (3.16) of the
+/// point `ζ m̃_i` gives `m̃_f ∝ ζ R_i^f m̃_i + ts_i^f`, so with `a = m̃_f ∧ R_i^f m̃_i`,
+/// `b = m̃_f ∧ ts_i^f`: `ζ a = −b`, solved in least squares, `ζ = −aᵀb / aᵀa` (NaN
+/// for a point on the baseline, `a = 0`).
+pub fn triangulate_scaled_depths(
+    solution: &Decomposition,
+    m_i: &[Vector3<f64>],
+    m_f: &[Vector3<f64>],
+) -> Vec<f64> {
+    let r = solution.rotation_goal_from_initial;
+    let ts = solution.ts_goal_from_initial;
+    m_i.iter()
+        .zip(m_f)
+        .map(|(mi, mf)| {
+            let a = mf.cross(&(r * mi));
+            let b = mf.cross(&ts);
+            -a.dot(&b) / a.dot(&a)
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -35,7 +35,9 @@ pub use dlt::{pixel_homography, transfer_rms};
 pub use error::TwoViewError;
 pub use euclidean::{euclidean_homography, euclidean_homography_normalized};
 pub use general::{
-    best_reference_triple, reconstruct_general, virtual_plane_homography, GeneralReconstruction,
+    best_conditioned_plane, best_reference_triple, reconstruct_general, triangulate_scaled_depths,
+    virtual_plane, virtual_plane_homography, GeneralReconstruction, TripleConditioning,
+    VirtualPlane,
 };
 pub use planar::{
     reconstruct_planar, reconstruct_planar_with, PlanarOptions, PlanarReconstruction,

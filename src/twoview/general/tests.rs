@@ -157,6 +157,20 @@ fn general_reconstruction_recovers_the_motion() {
         );
         assert!(rec.rotation_disagreement_rad < 1e-8);
         assert_eq!(rec.motion, MotionKind::General);
+        // Every point's scaled depth, triangulated with the solution.
+        let d = (a.coords - ci.translation.vector).dot(&(ci.rotation * truth.normal_initial));
+        let inv = ci.inverse();
+        for (j, (x, z)) in pts.iter().zip(&rec.scaled_depths_initial).enumerate() {
+            let z_true = (inv * x).z / d;
+            assert!(
+                (z - z_true).abs() < 1e-9 * z_true,
+                "trial {trial}, point {j}: ζ {z} against {z_true}"
+            );
+        }
+        for (p, c) in rec.reference.iter().zip(&rec.conditioning) {
+            assert_eq!(*p, c.triple);
+            assert!(c.rank_margin > CUBIC_RANK_TOL && c.null_separation < 1e-6);
+        }
         if let Some(m) = rec.runner_up_disagreement_rad {
             margins.push(m);
         }
@@ -217,3 +231,140 @@ fn no_parallax_and_bad_input_are_reported() {
         })
     );
 }
+
+/// Errors of one reconstruction against the truth: rotation (deg), translation
+/// direction (deg), largest relative scaled-depth error (%).
+fn errors(
+    sol: &Decomposition,
+    truth: &Decomposition,
+    depths: &[f64],
+    true_depths: &[f64],
+) -> [f64; 3] {
+    let r = rotation_angle(&(sol.rotation_goal_from_initial * truth.rotation_initial_from_goal()));
+    let t = sol.ts_goal_from_initial.angle(&truth.ts_goal_from_initial);
+    let z = depths
+        .iter()
+        .zip(true_depths)
+        .map(|(a, b)| 100.0 * ((a - b) / b).abs())
+        .fold(0.0, f64::max);
+    [r.to_degrees(), t.to_degrees(), z]
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// 0.5 px of noise on 12 points, the general method against the planar one (DLT and an
+/// auxiliary view) on a planar target of the same number of points seen from the same
+/// kind of views (0.8–1.6 m, a 0.4 m target); the medians over 200 scenes are the
+/// figures of docs/nonplanar.md. Measured (seed 31): general rotation
+/// 7.07°, translation direction 7.76°, largest depth error 7.2 %, no failure; planar
+/// 2.86°, 3.55°, 1.6 %, 2 failures. The bounds leave 50 % of room.
+#[test]
+fn with_half_a_pixel_of_noise_the_general_method_stays_within_its_measured_bounds() {
+    use crate::twoview::synthetic::{noisy, random_planar_target};
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let k = k61();
+    let sigma = 0.5;
+    let n = 12;
+    let (mut g_err, mut p_err): (Vec<[f64; 3]>, Vec<[f64; 3]>) = (Vec::new(), Vec::new());
+    let mut failures = [0usize; 2];
+    while g_err.len() + failures[0] < 200 {
+        // The general target: 12 points in the 0.4 × 0.4 × 0.3 m box.
+        let pts: Vec<Point3<f64>> = (0..n)
+            .map(|_| {
+                Point3::new(
+                    rng.random_range(-0.2..0.2),
+                    rng.random_range(-0.2..0.2),
+                    rng.random_range(-0.15..0.15),
+                )
+            })
+            .collect();
+        let ci = random_view(&mut rng, (0.8, 1.6), 50.0);
+        let cf = random_view(&mut rng, (0.8, 1.6), 50.0);
+        let ca = random_view(&mut rng, (0.8, 1.6), 50.0);
+        if (ci.translation.vector - cf.translation.vector).norm() < 0.1 {
+            continue;
+        }
+        let planar = random_planar_target(&mut rng, n);
+        let (Some(p_i), Some(p_f), Some(q_i), Some(q_f), Some(q_a)) = (
+            project_all(&ci, &pts),
+            project_all(&cf, &pts),
+            project_all(&ci, &planar),
+            project_all(&cf, &planar),
+            project_all(&ca, &planar),
+        ) else {
+            continue;
+        };
+        let inv = ci.inverse();
+        match reconstruct_general(
+            &k,
+            &noisy(&mut rng, &p_i, sigma),
+            &noisy(&mut rng, &p_f, sigma),
+        ) {
+            Ok(rec) => {
+                let [a, b, c] = rec.reference[0].map(|j| pts[j]);
+                let truth = plane_truth(&ci, &cf, (b - a).cross(&(c - a)), a);
+                let d =
+                    (a.coords - ci.translation.vector).dot(&(ci.rotation * truth.normal_initial));
+                let z: Vec<f64> = pts.iter().map(|x| (inv * x).z / d).collect();
+                g_err.push(errors(
+                    &rec.solution,
+                    &truth,
+                    &rec.scaled_depths_initial,
+                    &z,
+                ));
+            }
+            Err(_) => failures[0] += 1,
+        }
+        match crate::twoview::reconstruct_planar(
+            &k,
+            &noisy(&mut rng, &q_i, sigma),
+            &noisy(&mut rng, &q_f, sigma),
+            &noisy(&mut rng, &q_a, sigma),
+        ) {
+            Ok(rec) => {
+                let truth = plane_truth(&ci, &cf, Vector3::z(), Point3::origin());
+                let d = -ci
+                    .translation
+                    .vector
+                    .dot(&(ci.rotation * truth.normal_initial));
+                let z: Vec<f64> = planar.iter().map(|x| (inv * x).z / d).collect();
+                p_err.push(errors(
+                    &rec.solution,
+                    &truth,
+                    &rec.scaled_depths_initial,
+                    &z,
+                ));
+            }
+            Err(_) => failures[1] += 1,
+        }
+    }
+    let med = |e: &[[f64; 3]], k: usize| median(&mut e.iter().map(|x| x[k]).collect::<Vec<_>>());
+    let g = [med(&g_err, 0), med(&g_err, 1), med(&g_err, 2)];
+    let p = [med(&p_err, 0), med(&p_err, 1), med(&p_err, 2)];
+    eprintln!(
+        "0.5 px, 12 points, medians over {} / {} scenes: general rotation {:.3}°, translation direction {:.3}°, depths {:.2} % ({} failed); planar {:.3}°, {:.3}°, {:.2} % ({} failed)",
+        g_err.len(), p_err.len(), g[0], g[1], g[2], failures[0], p[0], p[1], p[2], failures[1]
+    );
+    for (what, value, bound) in [
+        ("general rotation (deg)", g[0], GENERAL_BOUNDS[0]),
+        (
+            "general translation direction (deg)",
+            g[1],
+            GENERAL_BOUNDS[1],
+        ),
+        ("general scaled depths (%)", g[2], GENERAL_BOUNDS[2]),
+    ] {
+        assert!(value <= bound, "{what}: median {value:.3} above {bound}");
+    }
+    assert!(
+        failures[0] <= 20,
+        "{} of 200 general reconstructions failed",
+        failures[0]
+    );
+}
+
+/// Bounds of the medians of [`with_half_a_pixel_of_noise_the_general_method_stays_within_its_measured_bounds`].
+const GENERAL_BOUNDS: [f64; 3] = [10.6, 11.6, 10.8];
