@@ -352,6 +352,18 @@ fn bad_nonplanar_targets_name_file_field_and_reason() {
             ),
             &["target.points", "parallax"][..],
         ),
+        (
+            variant_of_nonplanar("np_box_off", "max_m = [0.1, 0.1, 0.1]", "max_m = [0.1, 0.1, 0.12]"),
+            &["target.points[8]", "on no face of target.boxes"][..],
+        ),
+        (
+            variant_of_nonplanar("np_box_empty", "max_m = [0.1, 0.1, 0.1]", "max_m = [0.1, -0.1, 0.1]"),
+            &["target.boxes[0]", "below max_m"][..],
+        ),
+        (
+            variant_of_nonplanar("np_box_edge", "[0.100, -0.060, -0.050]", "[0.100, -0.060, -0.100]"),
+            &["target.points[0]", "on an edge"][..],
+        ),
     ];
     for (path, needles) in cases {
         let o = servocell(&["validate", path.to_str().unwrap()]);

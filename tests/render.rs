@@ -74,7 +74,7 @@ fn dot_centroids(camera: Camera, spacing: f64, radius: f64, poses: &[Isometry3<f
         })
         .collect();
     let mut scene = Scene::empty();
-    scene.board = Some(Board::around(&pts, radius, spacing));
+    scene.boards = vec![Board::around(&pts, radius, spacing)];
     scene.light = flat_light();
     let board_level = (0.9f64 * 255.0).round();
     let scene = r.upload(&scene).unwrap();
@@ -194,7 +194,8 @@ fn circle_silhouette_matches_the_projected_conic() {
         let radius = 0.08;
         let mut scene = Scene::empty();
         scene.light = flat_light();
-        scene.board = Some(Board {
+        scene.boards = vec![Board {
+            pose: Isometry3::identity(),
             min: Vector2::new(-0.2, -0.2),
             max: Vector2::new(0.2, 0.2),
             colour: [0.9; 3],
@@ -205,7 +206,7 @@ fn circle_silhouette_matches_the_projected_conic() {
             }],
             marker: None,
             marker_colour: [0.0; 3],
-        });
+        }];
         let scene = r.upload(&scene).unwrap();
         let far = camera.intrinsics.fx > 1000.0;
         let s = if far { 2.0 } else { 1.0 };
@@ -546,4 +547,61 @@ fn coaxial_scenarios_render_their_solid_of_revolution() {
         mark[0] > 60 && mark[0] as u32 > 4 * mark[1] as u32,
         "the stripe is {mark:?}, not the red mark"
     );
+}
+
+/// A non-planar target's solid (`[[target.boxes]]` of `sim_nonplanar.toml`, a cube with
+/// dots on three faces): every dot of a face turned to the camera is drawn where its
+/// centre projects, and the dots of faces turned away are hidden by the cube itself.
+#[test]
+fn the_dots_of_a_solid_are_drawn_on_its_faces_and_hidden_behind_it() {
+    use servocell::vision::{DotDetector, DotSettings, Window};
+    let s = common::load("sim_nonplanar.toml");
+    let Some(mut r) = common::scenario_renderer(&s) else {
+        return;
+    };
+    let mut scene = servocell::scenario::scenario_scene(&s);
+    scene.light = flat_light(); // every face as bright: one threshold for all dots
+    let gpu = r.upload(&scene).unwrap();
+    // The goal view sees the three dotted faces; from the far corner (−x, −y, −z) the
+    // cube hides them all, and from −x, +y, +z only the +y and +z faces are seen.
+    let far = pose_looking_at([-0.45, -0.4, -0.5], [0.0; 3], [0.0, 0.0, 1.0]);
+    let side = pose_looking_at([-0.5, 0.45, 0.4], [0.0; 3], [0.0, 0.0, 1.0]);
+    for (pose, visible) in [
+        (s.target_from_goal, (0..12).collect::<Vec<usize>>()),
+        (far, vec![]),
+        (side, (4..12).collect()),
+    ] {
+        let img = r.render(&gpu, &pose).unwrap().clone();
+        let mut dots = Vec::new();
+        DotDetector::new(DotSettings::default()).detect(&img, &Window::full(&img), &mut dots);
+        dots.retain(|d| !d.at_image_border);
+        let camera_from_target = pose.inverse();
+        for j in 0..12 {
+            let p = s
+                .camera
+                .project(&(camera_from_target * s.points[j]))
+                .unwrap();
+            let nearest = dots
+                .iter()
+                .map(|d| (d.centre - p).norm())
+                .fold(f64::INFINITY, f64::min);
+            if visible.contains(&j) {
+                assert!(
+                    nearest < 0.35,
+                    "point {j}: nearest dot {nearest:.3} px away"
+                );
+            } else {
+                assert!(
+                    nearest > 3.0,
+                    "hidden point {j} has a dot {nearest:.3} px away"
+                );
+            }
+        }
+        assert_eq!(
+            dots.len(),
+            visible.len(),
+            "{:?}",
+            dots.iter().map(|d| d.centre).collect::<Vec<_>>()
+        );
+    }
 }

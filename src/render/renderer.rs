@@ -368,7 +368,7 @@ impl Renderer {
             mark: [0.0; 4],
             mark_end: [0.0; 4],
         };
-        if let Some(board) = &scene.board {
+        for board in &scene.boards {
             let mut d = base(board.colour, MATERIAL_BOARD);
             d.paint_colour = rgba(board.dot_colour);
             d.mark_colour = rgba(board.marker_colour);
@@ -378,12 +378,7 @@ impl Renderer {
                 .iter()
                 .map(|d| [d.centre.x, d.centre.y, d.radius])
                 .collect();
-            draws.push(self.make_draw(
-                &board.mesh(),
-                Isometry3::identity(),
-                d,
-                Some((dots, board.marker)),
-            ));
+            draws.push(self.make_draw(&board.mesh(), board.pose, d, Some((dots, board.marker))));
         }
         if let Some(lathe) = &scene.lathe {
             let mesh = lathe

@@ -39,10 +39,14 @@ pub struct Dot {
     pub radius: f64,
 }
 
-/// A planar board in z = 0 of T carrying dots (the target points).
+/// A planar board carrying dots (the target points): in z = 0 of its own frame, placed
+/// in T by `pose` (the identity for a planar target; a face of a solid for a
+/// non-planar one). It is seen from the −z side of its frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Board {
-    /// Corners `(x0, y0)`, `(x1, y1)` of the board rectangle in T.
+    /// `target_from_board`.
+    pub pose: Isometry3<f64>,
+    /// Corners `(x0, y0)`, `(x1, y1)` of the board rectangle in the board's frame.
     pub min: Vector2<f64>,
     pub max: Vector2<f64>,
     pub colour: Rgb,
@@ -76,6 +80,7 @@ impl Board {
         }
         let pad = Vector2::repeat(radius + margin);
         Board {
+            pose: Isometry3::identity(),
             min: min - pad,
             max: max + pad,
             colour: [0.9, 0.9, 0.9],
@@ -238,7 +243,8 @@ pub struct PosedMesh {
 pub struct Scene {
     pub background: Rgb,
     pub light: Light,
-    pub board: Option<Board>,
+    /// The dot boards: one for a planar target, the faces of a non-planar one's solid.
+    pub boards: Vec<Board>,
     pub lathe: Option<Lathe>,
     pub meshes: Vec<PosedMesh>,
 }
@@ -249,7 +255,7 @@ impl Scene {
         Scene {
             background: [0.25, 0.25, 0.25],
             light: Light::default(),
-            board: None,
+            boards: Vec::new(),
             lathe: None,
             meshes: Vec::new(),
         }
@@ -258,7 +264,7 @@ impl Scene {
     /// The board carrying `points` as dots of `radius` (m).
     pub fn planar(points: &[Point3<f64>], radius: f64) -> Scene {
         Scene {
-            board: Some(Board::around(points, radius, 3.0 * radius)),
+            boards: vec![Board::around(points, radius, 3.0 * radius)],
             ..Scene::empty()
         }
     }
@@ -273,7 +279,7 @@ impl Scene {
 
     /// Every reason this scene cannot be drawn.
     pub fn check(&self) -> Result<(), String> {
-        if let Some(b) = &self.board {
+        for b in &self.boards {
             if b.dots.len() > MAX_DOTS {
                 return Err(format!(
                     "a board carries at most {MAX_DOTS} dots, got {}",

@@ -278,6 +278,46 @@ pub struct TargetSpec {
     pub points_per_rim: Option<usize>,
     /// The target frame T in W (robot scenarios).
     pub pose_in_world: Option<PoseSpec>,
+    /// `points` targets: the solid carrying the dots, a union of boxes aligned with T's
+    /// axes (`[[target.boxes]]`); every point lies on a face of one. Absent: each point
+    /// is drawn as a small sphere.
+    pub boxes: Option<Vec<BoxSpec>>,
+}
+
+/// `[[target.boxes]]`: a box aligned with the axes of T.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// The corner of smallest coordinates (m).
+    pub min_m: [f64; 3],
+    /// The corner of largest coordinates (m).
+    pub max_m: [f64; 3],
+}
+
+impl BoxSpec {
+    /// The six faces: `(axis, sign)` of the outward normal `sign · e_axis`.
+    pub const FACES: [(usize, f64); 6] = [
+        (0, -1.0),
+        (0, 1.0),
+        (1, -1.0),
+        (1, 1.0),
+        (2, -1.0),
+        (2, 1.0),
+    ];
+
+    /// Whether `p` lies on the face `(axis, sign)` (within `tol` of its plane, inside
+    /// its rectangle).
+    pub fn face_holds(&self, (axis, sign): (usize, f64), p: &[f64; 3], tol: f64) -> bool {
+        let plane = if sign > 0.0 {
+            self.max_m[axis]
+        } else {
+            self.min_m[axis]
+        };
+        (p[axis] - plane).abs() <= tol
+            && (0..3)
+                .filter(|&k| k != axis)
+                .all(|k| p[k] >= self.min_m[k] - tol && p[k] <= self.max_m[k] + tol)
+    }
 }
 
 /// One camera pose w.r.t. the target frame.

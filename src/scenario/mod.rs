@@ -21,8 +21,9 @@ use crate::platform::PlatformKind;
 use crate::sensing::{ProjectedSensor, SensingKind};
 
 pub use file::{
-    CameraSpec, ControlSpec, ExpectSpec, IntrinsicsSpec, PlannerSpec, PoseSpec, RenderSpec,
-    RobotSpec, ScenarioFile, SelfCalibrationSpec, SensingSpec, StopSpec, TargetKind, TargetSpec,
+    BoxSpec, CameraSpec, ControlSpec, ExpectSpec, IntrinsicsSpec, PlannerSpec, PoseSpec,
+    RenderSpec, RobotSpec, ScenarioFile, SelfCalibrationSpec, SensingSpec, StopSpec, TargetKind,
+    TargetSpec,
 };
 
 /// One problem with one field.
@@ -185,6 +186,9 @@ impl Scenario {
             }
         }
         let mut warnings = Vec::new();
+        if let (Some(boxes), Some(points)) = (&file.target.boxes, &points) {
+            check_boxes(file.target.kind, boxes, points, &mut errs);
+        }
         if file.poses.auxiliary.is_some() && file.target.kind == TargetKind::Points {
             warnings.push(
                 "poses.auxiliary is not used by `points` targets: the second virtual plane chooses between the decompositions (thesis §3.3.3)".to_owned(),
@@ -660,6 +664,56 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
         }
     }
     Some(points)
+}
+
+/// `[[target.boxes]]`: `points` targets only, each box non-empty and finite, every point
+/// on a face of one.
+fn check_boxes(
+    kind: TargetKind,
+    boxes: &[file::BoxSpec],
+    points: &[Point3<f64>],
+    errs: &mut Vec<FieldError>,
+) {
+    if kind != TargetKind::Points {
+        errs.push(fe(
+            "target.boxes",
+            "the solid carrying the dots is for `points` targets".into(),
+        ));
+        return;
+    }
+    for (b, spec) in boxes.iter().enumerate() {
+        let finite = spec.min_m.iter().chain(&spec.max_m).all(|v| v.is_finite());
+        if !finite || (0..3).any(|k| spec.min_m[k] >= spec.max_m[k]) {
+            errs.push(fe(
+                &format!("target.boxes[{b}]"),
+                format!(
+                    "min_m must be below max_m on every axis, both finite; got {:?} and {:?}",
+                    spec.min_m, spec.max_m
+                ),
+            ));
+            return;
+        }
+    }
+    for (j, p) in points.iter().enumerate() {
+        let p = [p.x, p.y, p.z];
+        let faces = |b: &file::BoxSpec| {
+            file::BoxSpec::FACES
+                .iter()
+                .filter(|f| b.face_holds(**f, &p, 1e-6))
+                .count()
+        };
+        if boxes.iter().any(|b| faces(b) > 1) {
+            errs.push(fe(
+                &format!("target.points[{j}]"),
+                format!("{p:?} is on an edge of target.boxes: a dot is drawn inside one face"),
+            ));
+        } else if boxes.iter().all(|b| faces(b) == 0) {
+            errs.push(fe(
+                &format!("target.points[{j}]"),
+                format!("{p:?} is on no face of target.boxes: a dot is drawn on a face"),
+            ));
+        }
+    }
 }
 
 /// How far points are from lying in one plane: the smallest singular value of their

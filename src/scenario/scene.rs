@@ -9,11 +9,11 @@ use crate::sensing::{RenderedSensor, VisionSettings};
 use crate::vision::PlanarLayout;
 use nalgebra::Isometry3;
 
-use super::file::RenderSpec;
+use super::file::{BoxSpec, RenderSpec, TargetKind};
 use super::Scenario;
 use crate::coaxial::CoaxialTarget;
 use crate::render::Mesh;
-use crate::render::{Band, Board, Lathe, Light, Mark, PosedMesh, Scene};
+use crate::render::{Band, Board, Dot, Lathe, Light, Mark, PosedMesh, Scene};
 
 /// Colour of the reference-point mark of a coaxial target (luminance ≈ 0.28, between the
 /// dark bands and the light body).
@@ -99,10 +99,23 @@ pub const STRIPE_HALF_WIDTH: f64 = 0.1;
 /// side onto a planar one.
 fn scenario_light(s: &Scenario) -> Light {
     let r = &s.file.render;
-    let direction = match (r.light_direction, &s.coaxial) {
-        (Some(d), _) => Vector3::from(d),
-        (None, Some(_)) => Vector3::new(0.0, 0.0, -1.0),
-        (None, None) => Light::default().direction,
+    let direction = match (r.light_direction, &s.coaxial, s.file.target.kind) {
+        (Some(d), _, _) => Vector3::from(d),
+        (None, Some(_), _) => Vector3::new(0.0, 0.0, -1.0),
+        // From the side of the initial and goal cameras, onto the solid's centre.
+        (None, None, TargetKind::Points) => {
+            let c = points_centre(&s.points);
+            let eye = 0.5
+                * (s.target_from_initial.translation.vector
+                    + s.target_from_goal.translation.vector);
+            let d = c - eye;
+            if d.norm() > 0.0 {
+                d + Vector3::new(0.1, 0.15, 0.0) * d.norm()
+            } else {
+                Light::default().direction
+            }
+        }
+        (None, None, _) => Light::default().direction,
     };
     Light {
         direction,
@@ -120,7 +133,7 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
         return Scene {
             background: r.background,
             light,
-            board: None,
+            boards: Vec::new(),
             lathe: Some(coaxial_lathe(t, r)),
             meshes: Vec::new(),
         };
@@ -128,6 +141,28 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
     let radius = r
         .dot_radius_m
         .unwrap_or_else(|| Board::default_radius(&s.points));
+    if s.file.target.kind == TargetKind::Points {
+        let mut meshes = occluder_meshes(s);
+        let boards = match &s.file.target.boxes {
+            Some(boxes) => solid_boards(s, boxes, radius),
+            None => {
+                meshes.extend(s.points.iter().map(|p| PosedMesh {
+                    mesh: Mesh::sphere(radius, 32),
+                    target_from_mesh: Isometry3::from(p.coords),
+                    colour: r.dot_colour,
+                    lit: true,
+                }));
+                Vec::new()
+            }
+        };
+        return Scene {
+            background: r.background,
+            light,
+            boards,
+            lathe: None,
+            meshes,
+        };
+    }
     let margin = r.board_margin_m.unwrap_or(3.0 * radius);
     let mut board = Board::around(&s.points, radius, margin);
     board.colour = r.board_colour;
@@ -137,10 +172,66 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
     Scene {
         background: r.background,
         light,
-        board: Some(board),
+        boards: vec![board],
         lathe: None,
         meshes: occluder_meshes(s),
     }
+}
+
+/// The centroid of the points.
+fn points_centre(p: &[nalgebra::Point3<f64>]) -> Vector3<f64> {
+    p.iter().map(|q| q.coords).sum::<Vector3<f64>>() / p.len().max(1) as f64
+}
+
+/// The faces of a non-planar target's solid (`[[target.boxes]]`) as boards, each
+/// carrying the dots of the points on it (in the board's frame, whose −z side faces
+/// out of the box) and the marker if it is one of them.
+fn solid_boards(s: &Scenario, boxes: &[BoxSpec], radius: f64) -> Vec<Board> {
+    let r = &s.file.render;
+    let mut boards = Vec::new();
+    for b in boxes {
+        let (lo, hi) = (Vector3::from(b.min_m), Vector3::from(b.max_m));
+        let centre = 0.5 * (lo + hi);
+        let half = 0.5 * (hi - lo);
+        for (axis, sign) in BoxSpec::FACES {
+            let outward = Vector3::ith(axis, sign);
+            // Board frame: z into the box, x along the next axis, y = z × x.
+            let z = -outward;
+            let x = Vector3::ith((axis + 1) % 3, 1.0);
+            let y = z.cross(&x);
+            let rot = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
+            let origin = centre + outward * half[axis];
+            let pose = Isometry3::from_parts(
+                nalgebra::Translation3::from(origin),
+                nalgebra::UnitQuaternion::from_rotation_matrix(&rot),
+            );
+            let (u, v) = (half[(axis + 1) % 3], half[(axis + 2) % 3]);
+            let mut board = Board {
+                pose,
+                min: nalgebra::Vector2::new(-u, -v),
+                max: nalgebra::Vector2::new(u, v),
+                colour: r.board_colour,
+                dot_colour: r.dot_colour,
+                dots: Vec::new(),
+                marker: None,
+                marker_colour: r.marker_colour,
+            };
+            for (j, p) in s.points.iter().enumerate() {
+                if b.face_holds((axis, sign), &[p.x, p.y, p.z], 1e-6) {
+                    let q = pose.inverse() * p;
+                    if j == r.marker_point {
+                        board.marker = Some(board.dots.len());
+                    }
+                    board.dots.push(Dot {
+                        centre: q.xy().coords,
+                        radius,
+                    });
+                }
+            }
+            boards.push(board);
+        }
+    }
+    boards
 }
 
 /// Colour of an occluder (a light grey: it hides dots without looking like one).
