@@ -392,3 +392,9 @@ fn hold_joints_and_package_paths_are_checked_by_name() {
         "{e}"
     );
 }
+
+/// A non-planar target on the arm (§3.3.1.1, two views; projected sensing).
+#[test]
+fn nonplanar() {
+    check("robot_nonplanar");
+}
