@@ -353,6 +353,14 @@ fn bad_nonplanar_targets_name_file_field_and_reason() {
             &["target.points", "parallax"][..],
         ),
         (
+            variant_of_nonplanar(
+                "np_hidden",
+                "position_m = [0.65, 0.1625, 0.2925]",
+                "position_m = [0.65, 0.1625, 0.08]",
+            ),
+            &["poses.initial", "target point 8", "hidden by the target's own solid"][..],
+        ),
+        (
             variant_of_nonplanar("np_box_off", "max_m = [0.1, 0.1, 0.1]", "max_m = [0.1, 0.1, 0.12]"),
             &["target.points[8]", "on no face of target.boxes"][..],
         ),

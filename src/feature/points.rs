@@ -188,6 +188,7 @@ pub fn acquisition_sensor(scenario: &Scenario) -> ProjectedSensor {
         sigma,
         stream_seed(scenario.file.seed, 0),
     )
+    .with_solid(scenario.solid())
 }
 
 fn acquire(
@@ -333,7 +334,8 @@ impl<'a> PointsFrontEnd<'a> {
                         scenario.sensing().pixel_noise_px,
                         stream_seed(scenario.file.seed, 1),
                     )
-                    .with_occluder(scenario.file.occluder),
+                    .with_occluder(scenario.file.occluder)
+                    .with_solid(scenario.solid()),
                 ),
             },
         };

@@ -308,7 +308,8 @@ impl Scenario {
             ];
             for (field, pose) in views {
                 if let Some(pose) = pose {
-                    let s = ProjectedSensor::new(camera.clone(), points.clone(), 0.0, 0);
+                    let s = ProjectedSensor::new(camera.clone(), points.clone(), 0.0, 0)
+                        .with_solid(solid_of(&file.target));
                     if let Err(lost) = s.project_exact(&pose) {
                         errs.push(fe(
                             field,
@@ -318,7 +319,9 @@ impl Scenario {
                                 match lost.reason {
                                     crate::sensing::LossReason::OutOfView => "outside the image",
                                     crate::sensing::LossReason::BehindCamera => "behind the camera",
-                                    // Projection alone never occludes or merges.
+                                    crate::sensing::LossReason::Occluded =>
+                                        "hidden by the target's own solid (target.boxes)",
+                                    // Projection never merges.
                                     r => r.describe(),
                                 }
                             ),
@@ -394,6 +397,11 @@ impl Scenario {
             d = -d;
         }
         (n, d)
+    }
+
+    /// The solid carrying a non-planar target's points (`[[target.boxes]]`), if any.
+    pub fn solid(&self) -> Option<crate::sensing::Solid> {
+        solid_of(&self.file.target)
     }
 
     pub fn planner(&self) -> &PlannerSpec {
@@ -664,6 +672,12 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
         }
     }
     Some(points)
+}
+
+fn solid_of(t: &TargetSpec) -> Option<crate::sensing::Solid> {
+    t.boxes
+        .as_ref()
+        .map(|b| crate::sensing::Solid::new(b.iter().map(|b| (b.min_m, b.max_m))))
 }
 
 /// `[[target.boxes]]`: `points` targets only, each box non-empty and finite, every point

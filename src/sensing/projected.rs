@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{FeatureLost, LossReason, Occluder, SensingError, Sensor, SensorBusy};
+use super::{FeatureLost, LossReason, Occluder, SensingError, Sensor, SensorBusy, Solid};
 use crate::geometry::Camera;
 
 /// Projects target points (target frame) into the camera.
@@ -20,6 +20,8 @@ pub struct ProjectedSensor {
     busy: SensorBusy,
     /// An occluder crossing the view, and the simulation time (none off-line).
     occluder: Option<(Occluder, Option<f64>)>,
+    /// The solid carrying the points, which hides those it covers.
+    solid: Option<Solid>,
 }
 
 impl ProjectedSensor {
@@ -34,7 +36,15 @@ impl ProjectedSensor {
             rng: ChaCha8Rng::seed_from_u64(seed),
             busy: SensorBusy::default(),
             occluder: None,
+            solid: None,
         }
+    }
+
+    /// With the solid that carries the points: a point it hides is lost as occluded,
+    /// in every view.
+    pub fn with_solid(mut self, solid: Option<Solid>) -> Self {
+        self.solid = solid;
+        self
     }
 
     /// With an occluder crossing the view during the run (not in the off-line views).
@@ -49,6 +59,7 @@ impl ProjectedSensor {
         target_from_camera: &Isometry3<f64>,
     ) -> Result<Vec<Vector2<f64>>, FeatureLost> {
         let camera_from_target = target_from_camera.inverse();
+        let eye = Point3::from(target_from_camera.translation.vector);
         self.points
             .iter()
             .enumerate()
@@ -62,6 +73,12 @@ impl ProjectedSensor {
                     return Err(FeatureLost {
                         feature: j,
                         reason: LossReason::OutOfView,
+                    });
+                }
+                if self.solid.as_ref().is_some_and(|s| s.hides(&eye, p)) {
+                    return Err(FeatureLost {
+                        feature: j,
+                        reason: LossReason::Occluded,
                     });
                 }
                 Ok(px)
