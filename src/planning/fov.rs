@@ -22,8 +22,28 @@ pub const FOV_SAMPLES: usize = 1001;
 /// Tolerance of the input checks of [`choose_plan`]: `‖RᵀR − I‖`, `| |n_i| − 1 |`.
 pub const INPUT_TOL: f64 = 1e-6;
 
-/// Minimum margins closer than this (pixels) count as a tie in the automatic choice.
-pub const MARGIN_TIE_PX: f64 = 1e-6;
+/// Two minimum margins count as a tie in the automatic choice when they differ by at
+/// most this many pixels ...
+///
+/// Half a pixel: the margins are sampled ([`FOV_SAMPLES`]), which misses up to about
+/// 0.5 px of a minimum between samples, and they are predicted from views measured to a
+/// fraction of a pixel; a smaller difference says nothing about which plan keeps the
+/// points better in view (the variants of a pure rotation about the optical axis, which
+/// sweep the same image circle, differ by 1e-4 px of sampling alone).
+pub const MARGIN_TIE_PX: f64 = 0.5;
+
+/// ... or by at most this fraction of the larger margin (2 px of a 200 px margin).
+pub const MARGIN_TIE_REL: f64 = 0.01;
+
+/// Motions ([`FovReport::motion`]) within this relative difference are equal (a
+/// variant without effect on a motion, e.g. the convexity flip of a pure rotation,
+/// builds the same motion up to rounding).
+pub const MOTION_TIE_REL: f64 = 1e-6;
+
+/// Whether two minimum margins tie ([`MARGIN_TIE_PX`], [`MARGIN_TIE_REL`]).
+pub fn margins_tie(a: f64, b: f64) -> bool {
+    (a - b).abs() <= MARGIN_TIE_PX.max(MARGIN_TIE_REL * a.abs().max(b.abs()))
+}
 
 /// What one variant's planned image trajectories do w.r.t. the image borders.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -44,6 +64,14 @@ pub struct FovReport {
     pub feasible: bool,
     /// Length of the scaled translation path (units of `d_i`).
     pub path_length_scaled: f64,
+    /// Total rotation angle of the planned motion, `θ` of (4.53) (after (4.78) for the
+    /// long way), radians.
+    pub rotation_angle_rad: f64,
+    /// The total motion that breaks ties of margin: `θ + L / d_i`, the rotation angle
+    /// (rad) plus the scaled path length. One radian weighs as one `d_i` of translation:
+    /// turning by `θ` moves a point of the plane in front of the camera (at about `d_i`)
+    /// along an arc of about `θ d_i`, as a translation of `θ d_i` would.
+    pub motion: f64,
     /// The margin required for feasibility, in pixels.
     pub required_margin_px: f64,
     /// Number of time samples evaluated.
@@ -125,6 +153,8 @@ pub fn predict_fov(plan: &ImagePlan, camera: &Camera, samples: usize, margin_px:
         min_depth_ratio: m.min_depth_ratio,
         feasible: m.min_depth_ratio > 0.0 && m.min_margin_px >= margin_px,
         path_length_scaled: plan.path.path_length_scaled(),
+        rotation_angle_rad: plan.path.reference_rotation().angle(),
+        motion: plan.path.reference_rotation().angle() + plan.path.path_length_scaled(),
         required_margin_px: margin_px,
         samples: samples.max(2),
         helix: plan.path.parameters(),
@@ -163,9 +193,10 @@ impl PlanChoice {
 /// Build the plan for every helix variant, predict their fields of view and pick one.
 ///
 /// `Auto` takes, among the variants that keep all points in front of the camera and at
-/// least `margin_px` inside the image, the one with the largest minimum margin (ties
-/// within [`MARGIN_TIE_PX`] go to the shorter scaled path, then to the order of
-/// [`HelixVariant::ALL`]). When no variant is feasible it returns the one with the
+/// least `margin_px` inside the image, the one with the largest minimum margin; the
+/// variants whose margin ties with the largest ([`margins_tie`]) go to the smallest total
+/// motion ([`FovReport::motion`]: rotation angle plus scaled path length), then to the
+/// order of [`HelixVariant::ALL`]. When no variant is feasible it returns the one with the
 /// largest margin, reported infeasible (the caller decides whether to refuse). `Fixed`
 /// is honoured whatever the prediction. The inputs are checked first: finite values, a
 /// proper rotation, a unit normal, at least one point, every point on the visible side of
@@ -191,12 +222,19 @@ pub fn choose_plan(
         .map(|p| predict_fov(p, camera, FOV_SAMPLES, margin_px))
         .collect();
     let thesis_rule = ThesisRule::evaluate(r_f_i, ts_f_i, n_i);
-    let auto = auto_pick(&reports);
+    let (auto, tied) = auto_pick(&reports);
     let chosen = match requested {
         VariantChoice::Auto => auto,
         VariantChoice::Fixed(v) => HelixVariant::ALL.iter().position(|x| *x == v).unwrap_or(0),
     };
-    let reason = explain(requested, chosen, auto, &reports, &thesis_rule, camera);
+    let reason = explain(
+        requested,
+        chosen,
+        (auto, &tied),
+        &reports,
+        &thesis_rule,
+        camera,
+    );
     let plan = plans.into_iter().nth(chosen).expect("one plan per variant");
     Ok(PlanChoice {
         plan,
@@ -264,31 +302,80 @@ fn validate(
     Ok(())
 }
 
-/// `a` ranks before `b`: larger margin, then (within [`MARGIN_TIE_PX`]) shorter path.
-fn better(a: &FovReport, b: &FovReport) -> bool {
-    if a.min_margin_px > b.min_margin_px + MARGIN_TIE_PX {
-        return true;
-    }
-    let tie = (a.min_margin_px - b.min_margin_px).abs() <= MARGIN_TIE_PX;
-    let len_tol = 1e-9 * b.path_length_scaled.max(1.0);
-    tie && a.path_length_scaled < b.path_length_scaled - len_tol
-}
-
-/// Index of the automatic choice among `reports` (in the order of `HelixVariant::ALL`,
-/// so that replacing only on a strictly better report breaks remaining ties by order).
-fn auto_pick(reports: &[FovReport]) -> usize {
+/// The automatic choice among `reports` (in the order of `HelixVariant::ALL`): its
+/// index, and the candidates that tied on margin (itself included).
+///
+/// The candidates are the feasible variants (all of them when none is). Among those
+/// whose margin ties with the largest margin ([`margins_tie`]), the smallest motion
+/// wins; motions within [`MOTION_TIE_REL`] go to the first in order. The tie set is
+/// taken against the one largest margin, so the choice does not depend on the order
+/// the variants are compared in.
+fn auto_pick(reports: &[FovReport]) -> (usize, Vec<usize>) {
     let any_feasible = reports.iter().any(|r| r.feasible);
+    let candidates: Vec<usize> = (0..reports.len())
+        .filter(|&i| !any_feasible || reports[i].feasible)
+        .collect();
+    let best_margin = candidates
+        .iter()
+        .map(|&i| reports[i].min_margin_px)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let tied: Vec<usize> = candidates
+        .into_iter()
+        .filter(|&i| margins_tie(reports[i].min_margin_px, best_margin))
+        .collect();
     let mut best: Option<usize> = None;
-    for (i, r) in reports.iter().enumerate() {
-        if any_feasible && !r.feasible {
-            continue;
-        }
+    for &i in &tied {
         best = match best {
-            Some(b) if !better(r, &reports[b]) => Some(b),
+            Some(b) if !shorter(&reports[i], &reports[b]) => Some(b),
             _ => Some(i),
         };
     }
-    best.unwrap_or(0)
+    (best.unwrap_or(0), tied)
+}
+
+/// `a`'s motion is shorter than `b`'s by more than [`MOTION_TIE_REL`].
+fn shorter(a: &FovReport, b: &FovReport) -> bool {
+    a.motion < b.motion - MOTION_TIE_REL * b.motion.abs().max(1e-12)
+}
+
+/// How a tie of margins was broken, in words (empty without a tie): by the motion when
+/// it differed, else by the order of [`HelixVariant::ALL`].
+fn tie_text(c: &FovReport, tied: &[usize], reports: &[FovReport]) -> String {
+    if tied.len() < 2 {
+        return String::new();
+    }
+    let largest = tied
+        .iter()
+        .map(|&i| reports[i].min_margin_px.abs())
+        .fold(0.0, f64::max);
+    let tol = MARGIN_TIE_PX.max(MARGIN_TIE_REL * largest);
+    let others: Vec<&FovReport> = tied
+        .iter()
+        .map(|&i| &reports[i])
+        .filter(|r| r.variant != c.variant)
+        .collect();
+    let by_motion = others.iter().all(|r| shorter(c, r));
+    let ways: Vec<String> = std::iter::once(c)
+        .chain(others.iter().copied())
+        .map(|r| {
+            format!(
+                "{} {:.1}° + {:.3} d_i",
+                r.variant,
+                r.rotation_angle_rad.to_degrees(),
+                r.path_length_scaled
+            )
+        })
+        .collect();
+    let broken = if by_motion {
+        "the smallest motion (rotation + translation, 1 rad as 1 d_i)"
+    } else {
+        "the smallest motion, then the order original, convexity_flip, long_way, long_way_convexity_flip (equal motions)"
+    };
+    format!(
+        "; {} variants tie on margin (within {tol:.2} px), broken by {broken}: {}",
+        tied.len(),
+        ways.join(", ")
+    )
 }
 
 fn margin_text(r: &FovReport) -> String {
@@ -303,7 +390,7 @@ fn margin_text(r: &FovReport) -> String {
 fn explain(
     requested: VariantChoice,
     chosen: usize,
-    auto: usize,
+    (auto, tied): (usize, &[usize]),
     reports: &[FovReport],
     thesis: &ThesisRule,
     camera: &Camera,
@@ -316,23 +403,18 @@ fn explain(
     let image = format!("{}x{} image", camera.width, camera.height);
     let head = match requested {
         VariantChoice::Auto if c.feasible => {
-            let ties = reports
-                .iter()
-                .filter(|r| {
-                    r.feasible
-                        && r.variant != c.variant
-                        && (r.min_margin_px - c.min_margin_px).abs() <= MARGIN_TIE_PX
-                })
-                .count();
-            let tie = if ties > 0 { " (tie broken by path length, then order)" } else { "" };
+            let tie = tie_text(c, tied, reports);
             format!(
                 "auto: chose {} because it keeps all points in front of the camera and at least {} px inside the {image} with the largest minimum margin, {:.1} px ({worst}){tie}",
                 c.variant, c.required_margin_px, c.min_margin_px
             )
         }
         VariantChoice::Auto => format!(
-            "auto: NO helix variant keeps all points in front of the camera and {} px inside the {image}; {} is the least bad, minimum margin {:.1} px ({worst}); the plan is infeasible",
-            c.required_margin_px, c.variant, c.min_margin_px
+            "auto: NO helix variant keeps all points in front of the camera and {} px inside the {image}; {} is the least bad, minimum margin {:.1} px ({worst}){}; the plan is infeasible",
+            c.required_margin_px,
+            c.variant,
+            c.min_margin_px,
+            tie_text(c, tied, reports)
         ),
         VariantChoice::Fixed(v) => {
             let verdict = if c.feasible { "feasible" } else { "INFEASIBLE" };
@@ -486,23 +568,85 @@ mod tests {
     }
 
     #[test]
-    fn ties_go_to_the_shorter_path_then_to_the_order_of_all() {
+    fn ties_go_to_the_smaller_motion_then_to_the_order_of_all() {
         let c = choose(&simulation_i(), 0.0, VariantChoice::Auto);
         let mut reports = c.reports.clone();
         for r in &mut reports {
             r.feasible = true;
             r.min_margin_px = 10.0;
+            r.motion = 1.0;
         }
-        // Original and convexity flip have the same length; the long way is longer.
-        assert_eq!(auto_pick(&reports), 0);
-        reports[1].path_length_scaled = reports[0].path_length_scaled * 0.5;
-        assert_eq!(auto_pick(&reports), 1);
-        reports[3].min_margin_px = 10.5;
-        assert_eq!(auto_pick(&reports), 3);
+        // Equal margins and motions: the order of ALL.
+        assert_eq!(auto_pick(&reports).0, 0);
+        // A margin larger by less than the tolerance still ties: the smaller motion wins.
+        reports[1].motion = 0.5;
+        reports[0].min_margin_px = 10.0 + 0.9 * MARGIN_TIE_PX;
+        assert_eq!(auto_pick(&reports), (1, vec![0, 1, 2, 3]));
+        // A margin larger by more than the tolerance wins whatever its motion.
+        reports[3].min_margin_px = 10.0 + 3.0 * MARGIN_TIE_PX;
+        reports[3].motion = 9.0;
+        assert_eq!(auto_pick(&reports), (3, vec![3]));
+        // Infeasible variants are not candidates while a feasible one exists.
         reports[3].feasible = false;
-        assert_eq!(auto_pick(&reports), 1);
+        assert_eq!(auto_pick(&reports).0, 1);
+        // The tolerance is relative for large margins: 1 % of 300 px.
+        for r in &mut reports {
+            r.feasible = true;
+            r.min_margin_px = 300.0;
+        }
+        reports[2].min_margin_px = 302.5;
+        reports[2].motion = 2.0;
+        assert_eq!(auto_pick(&reports).0, 1);
+        reports[2].min_margin_px = 304.0;
+        assert_eq!(auto_pick(&reports).0, 2);
     }
 
+    /// The camera turns by `deg` about its optical axis in front of a square (the
+    /// classic task of ViSP's and Corke's tutorials): every variant sweeps the points
+    /// round the same image circle, so the margins tie and the shortest way is chosen,
+    /// with the reason saying so.
+    fn optical_axis_rotation(deg: f64) -> PlanChoice {
+        // The fixture's 0.4 m square from 2 m (in the 640×480 image of (6.1)).
+        let sim = crate::planning::fixtures::two_view(
+            [0.0, 0.0, -2.0],
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, -2.0],
+            [deg, 0.0, 0.0],
+        );
+        choose(&sim, 10.0, VariantChoice::Auto)
+    }
+
+    #[test]
+    fn pure_rotations_about_the_optical_axis_take_the_shortest_way() {
+        for deg in [90.0, 150.0, -150.0] {
+            let c = optical_axis_rotation(deg);
+            assert_eq!(
+                c.plan.path.variant(),
+                HelixVariant::Original,
+                "{}",
+                c.reason
+            );
+            let turned = c.chosen().rotation_angle_rad.to_degrees();
+            assert!(
+                (turned - f64::abs(deg)).abs() < 1e-6,
+                "{deg}°: turns {turned}°"
+            );
+            let long = report(&c, HelixVariant::LongWay);
+            assert!((long.rotation_angle_rad.to_degrees() - (360.0 - f64::abs(deg))).abs() < 1e-6);
+            // The margins differ by sampling only, far below the tolerance.
+            assert!((long.min_margin_px - c.chosen().min_margin_px).abs() < 0.05);
+            assert!(
+                c.reason.contains("4 variants tie on margin"),
+                "{}",
+                c.reason
+            );
+            assert!(
+                c.reason.contains("broken by the smallest motion"),
+                "{}",
+                c.reason
+            );
+        }
+    }
     #[test]
     fn identical_variants_of_a_pure_translation_resolve_to_original() {
         let m_i: Vec<Vector2<f64>> = [(-0.1, -0.1), (0.1, -0.1), (0.1, 0.1), (-0.1, 0.1)]
@@ -525,7 +669,12 @@ mod tests {
             .reports
             .iter()
             .all(|r| r.min_margin_px == c.reports[0].min_margin_px));
-        assert!(c.reason.contains("tie broken"), "{}", c.reason);
+        assert!(
+            c.reason.contains("4 variants tie on margin"),
+            "{}",
+            c.reason
+        );
+        assert!(c.reason.contains("then the order"), "{}", c.reason);
         assert!(c.reason.contains("no helix"), "{}", c.reason);
     }
 
