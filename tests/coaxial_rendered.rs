@@ -139,7 +139,7 @@ fn rendered_views_self_calibrate_the_camera_and_the_loop_reaches_the_goal() {
 
 /// Camera noise (σ = 1 grey level on every pixel): `K̂` within 0.47 %, and the loop,
 /// whose instantaneous image error stays at the noise's level, is seen to converge by
-/// the error averaged over the settling time (`stop.mean_over_settle`).
+/// the error averaged over the settling time (`control::convergence`).
 #[test]
 fn rendered_views_with_camera_noise_calibrate_and_converge_by_the_mean_error() {
     let Some(out) = run_rendered("coaxial_rendered_noise.toml", 0.01) else {

@@ -338,10 +338,13 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
 #[test]
 fn a_run_that_ends_early_leaves_a_finalized_mcap() {
     // The commanded twist exceeds the speed limit within the first steps (at t = 0 the
-    // planned error and velocity are zero): `diverged`.
-    let s = sim1_with("rate_hz = 60.0", "rate_hz = 60.0\nmax_linear_speed = 1e-6");
+    // planned error and velocity are zero), and the limit stops the run: `speed_limit`.
+    let s = sim1_with(
+        "rate_hz = 60.0",
+        "rate_hz = 60.0\nmax_linear_speed = 1e-6\non_limit = \"stop\"",
+    );
     let (output, files, dir) = record(&s, "early", false);
-    assert_eq!(output.summary.status, Status::Diverged);
+    assert_eq!(output.summary.status, Status::SpeedLimit);
     let steps = output.trace.len();
     assert!((1..=3).contains(&steps), "{steps} steps");
     let log = read_mcap(&files.mcap.unwrap().0);

@@ -243,6 +243,20 @@ fn calib_40_without_the_model_check_diverges() {
         "{}",
         out.summary.status_detail
     );
+    // The criterion: a depth estimate ran to the filter's bound (depth.max_depth).
+    assert!(
+        out.summary.status_detail.contains("depth.max_depth"),
+        "{}",
+        out.summary.status_detail
+    );
+    // The estimates of d_i and the target's size mean nothing there: null, with why.
+    let depth = &out.summary.depth;
+    assert!(depth.scale_estimate.is_nan() && depth.target_size_estimate_m.is_nan());
+    assert!(depth
+        .estimates_withheld
+        .as_deref()
+        .unwrap()
+        .contains("diverged"));
 }
 
 /// The shipped calib_40 runs the default adaptive filter: its model check finds the

@@ -3,6 +3,7 @@
 use nalgebra::{DMatrix, DVector, Matrix6, Vector2, Vector6};
 
 use super::interaction::stacked_interaction;
+use super::Gain;
 use crate::geometry::Twist;
 
 /// Why no twist could be computed.
@@ -18,15 +19,16 @@ pub enum ControlError {
     InvalidInput(String),
 }
 
-/// Eq. (4.32): `w = Ĵ⁺ (k e + ẋ_d)` with `e = x_d − x` (4.31) and
+/// Eq. (4.32): `w = Ĵ⁺ (k e + ẋ_d)` with `e = x_d − x` (4.31), the gain `k` constant
+/// or adaptive (`k = λ(‖e‖∞)`, [`Gain`]), and
 /// `Ĵ⁺ = (ĴᵀĴ)⁻¹ Ĵᵀ`, the left pseudo-inverse of the interaction matrix built from the
 /// measured points and the estimated depths.
 ///
 /// Without planning, `x_d = x_f` and `ẋ_d = 0` (the classic IBVS baseline).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IbvsLaw {
-    /// The positive gain `k` (1/s).
-    pub gain: f64,
+    /// The positive gain `k` (1/s), or ViSP's adaptive `λ(‖e‖∞)`.
+    pub gain: Gain,
     /// Largest condition number of `Ĵ` accepted before reporting a singularity.
     pub max_condition: f64,
 }
@@ -42,12 +44,15 @@ pub struct ControlOutput {
     /// and 6 times it), or the 2-norm one itself when that bound exceeds
     /// `max_condition`.
     pub condition: f64,
+    /// The gain `k` used (1/s).
+    pub gain: f64,
 }
 
 impl IbvsLaw {
+    /// The law with a constant gain `k`.
     pub fn new(gain: f64) -> Self {
         Self {
-            gain,
+            gain: Gain::Constant(gain),
             max_condition: 1e8,
         }
     }
@@ -83,7 +88,6 @@ impl IbvsLaw {
             }
         }
         let mut error = DVector::zeros(2 * n);
-        let mut rhs = DVector::zeros(2 * n);
         for j in 0..n {
             let e = x_d[j] - x[j];
             if !(e.x.is_finite() && e.y.is_finite() && x_d_dot[j].iter().all(|v| v.is_finite())) {
@@ -93,8 +97,12 @@ impl IbvsLaw {
             }
             error[2 * j] = e.x;
             error[2 * j + 1] = e.y;
-            rhs[2 * j] = self.gain * e.x + x_d_dot[j].x;
-            rhs[2 * j + 1] = self.gain * e.y + x_d_dot[j].y;
+        }
+        let gain = self.gain.value(error.amax());
+        let mut rhs = DVector::zeros(2 * n);
+        for j in 0..n {
+            rhs[2 * j] = gain * error[2 * j] + x_d_dot[j].x;
+            rhs[2 * j + 1] = gain * error[2 * j + 1] + x_d_dot[j].y;
         }
         let jac = stacked_interaction(x, depths);
         let (twist, condition) = self.solve(jac, rhs)?;
@@ -102,6 +110,7 @@ impl IbvsLaw {
             twist,
             error,
             condition,
+            gain,
         })
     }
 

@@ -33,7 +33,7 @@ use crate::outcome::{
 use crate::planning::coaxial_helix::{
     singular_planes, AxisLine, CoaxialPath, HelixAxisChoice, SingularPlanes,
 };
-use crate::planning::{planned_margin, ImagePlan, QuinticTimeLaw};
+use crate::planning::{planned_margin, ImagePlan};
 use crate::render::{BackendChoice, RenderInfo};
 use crate::scenario::Scenario;
 use crate::sensing::{SensingKind, SensorBusy};
@@ -53,7 +53,8 @@ struct Settings {
     offline_noise_px: f64,
     online_noise_px: f64,
     seed: u64,
-    duration_s: f64,
+    /// `planner.duration_s`: a law, or the shortest within the speed limits.
+    plan_time: Result<crate::planning::PlanTime, crate::planning::PlanningError>,
     axis: HelixAxisChoice,
     fov_margin_px: f64,
     /// `self_calibration.principal_point_prior_px`: the refinement's prior on the
@@ -74,7 +75,7 @@ impl Settings {
                 .unwrap_or(sensing.pixel_noise_px),
             online_noise_px: sensing.pixel_noise_px,
             seed: sc.file.seed,
-            duration_s: planner.duration_s,
+            plan_time: sc.plan_time(),
             axis: planner.helix_axis,
             fov_margin_px: planner.fov_margin_px,
             principal_point_prior: sc.file.self_calibration.as_ref().and_then(|c| {
@@ -353,7 +354,10 @@ fn offline(
         .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?;
         let path = CoaxialPath::new(&r_f_i, &ts, &sol.normal_initial, axis, settings.axis)
             .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?;
-        let law = QuinticTimeLaw::new(settings.duration_s)
+        let (law, _) = settings
+            .plan_time
+            .clone()
+            .and_then(|time| time.law_for(&path))
             .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?;
         let p = ImagePlan::new(path, law, &initial_normalized);
         singular = Some(singular_planes(&path, &rec.centres_scaled, 400));
@@ -361,7 +365,7 @@ fn offline(
         camera_hat.intrinsics = k;
         camera_hat.distortion = None;
         margin = Some(planned_margin(&p, &camera_hat, MARGIN_SAMPLES).min_margin_px);
-        let end = p.features(settings.duration_s);
+        let end = p.features(p.duration());
         offsets = [
             initial_seen
                 .iter()
@@ -614,7 +618,7 @@ impl FeatureFrontEnd for CoaxialFrontEnd<'_> {
                     m >= self.settings.fov_margin_px && o.singular.is_none_or(|s| s.clear())
                 })
             }),
-            duration_s: planning.then_some(self.settings.duration_s),
+            duration_s: off.and_then(|o| o.plan.as_ref().map(|p| p.duration())),
             reason: "coaxial helix of §5.1.3.2 about the requested axis; margins predicted with the self-calibrated K".to_owned(),
             helix: None,
             variants: Vec::new(),
@@ -686,6 +690,7 @@ impl FeatureFrontEnd for CoaxialFrontEnd<'_> {
             observable: true,
             model_error: f64::NAN,
             correction_withheld_s: 0.0,
+            estimates_withheld: None,
         }
     }
 

@@ -15,7 +15,7 @@ use crate::outcome::{
     stream_seed, DepthSummary, LostFeature, PlanSummary, ReconstructionSummary, Status,
 };
 use crate::planning::{
-    choose_plan, HelixVariant, ImagePlan, PlanChoice, PlanningError, QuinticTimeLaw, ReferencePath,
+    choose_plan, HelixVariant, ImagePlan, PlanChoice, PlanningError, ReferencePath,
 };
 use crate::render::{BackendChoice, RenderInfo};
 use crate::scenario::Scenario;
@@ -178,7 +178,7 @@ pub fn prepare_views(
             &sol.ts_initial_from_goal(),
             &sol.normal_initial,
             &initial_normalized,
-            QuinticTimeLaw::new(spec.duration_s)?,
+            scenario.plan_time()?,
             camera,
             spec.fov_margin_px,
             spec.variant,
@@ -580,6 +580,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             observable: false,
             model_error: f64::NAN,
             correction_withheld_s: 0.0,
+            estimates_withheld: None,
         };
         let Some(o) = &self.task else {
             return summary;

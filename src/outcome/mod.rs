@@ -14,7 +14,7 @@ pub use pose_error::{final_error, FinalError};
 pub use status::Status;
 pub use step::StepRecord;
 pub use summary::{
-    CoaxialSummary, DepthSummary, ImageErrorSummary, LostFeature, PlanSummary,
+    CoaxialSummary, ControlSummary, DepthSummary, ImageErrorSummary, LostFeature, PlanSummary,
     ReconstructionSummary, Summary,
 };
 pub use timing::RunTiming;

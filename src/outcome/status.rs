@@ -8,15 +8,15 @@ use crate::platform::PlatformFault;
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Status {
-    /// After the planned duration the RMS image error stayed below `stop.image_rms_px`
-    /// for `stop.settle_s`.
+    /// After the planned duration the image error averaged over `stop.settle_s` was below
+    /// `stop.image_rms_px`, up to its scatter (`control::convergence`).
     Converged,
     /// `stop.max_time_s` was reached first.
     Timeout,
     /// A feature left the image or went behind the camera (`lost_feature` says which).
     FeaturesLost,
-    /// The commanded twist exceeded `control.max_linear_speed` or `max_angular_speed`,
-    /// or became non-finite.
+    /// What diverges: the control input or the twist became non-finite, or a depth
+    /// estimate ran to a bound of the depth filter (`control::divergence`).
     Diverged,
     /// The interaction matrix lost rank (condition number above `control.max_condition`).
     Singular,
@@ -36,10 +36,13 @@ pub enum Status {
     /// The sensor could not produce a measurement: the camera image could not be
     /// rendered, or its dots could not be labelled with the target's points.
     SensingFailed,
+    /// The commanded twist exceeded `control.max_linear_speed` or `max_angular_speed`
+    /// with `control.on_limit = "stop"`.
+    SpeedLimit,
 }
 
 /// Every status with its name, in declaration order: the one source of the names.
-const TABLE: [(Status, &str); 12] = [
+const TABLE: [(Status, &str); 13] = [
     (Status::Converged, "converged"),
     (Status::Timeout, "timeout"),
     (Status::FeaturesLost, "features_lost"),
@@ -52,6 +55,7 @@ const TABLE: [(Status, &str); 12] = [
     (Status::TorqueLimit, "torque_limit"),
     (Status::RobotSetupFailed, "robot_setup_failed"),
     (Status::SensingFailed, "sensing_failed"),
+    (Status::SpeedLimit, "speed_limit"),
 ];
 
 impl Status {

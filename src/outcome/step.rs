@@ -15,7 +15,9 @@ pub struct StepRecord {
     pub measured_px: Vec<[f64; 2]>,
     /// Planned pixels of every point.
     pub planned_px: Vec<[f64; 2]>,
-    /// The commanded camera twist.
+    /// The commanded camera twist, as sent to the platform: within the speed limits
+    /// (`control.on_limit = "saturate"`), or as the law computed it (`"stop"`, where a
+    /// twist beyond the limits ends the run).
     pub twist: Twist,
     pub depth_estimates: Vec<f64>,
     pub depth_true: Vec<f64>,

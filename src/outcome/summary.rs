@@ -25,6 +25,8 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robot: Option<crate::platform::TrackingSummary>,
     pub image_error_px: ImageErrorSummary,
+    /// The gain and the speed limits as the loop met them.
+    pub control: ControlSummary,
     pub plan: PlanSummary,
     pub reconstruction: Option<ReconstructionSummary>,
     pub depth: DepthSummary,
@@ -89,6 +91,23 @@ pub struct ImageErrorSummary {
     pub max_after_plan: f64,
 }
 
+/// The control law as the loop ran it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControlSummary {
+    /// `constant` or `adaptive` (`control.gain`).
+    pub gain: String,
+    /// The gain of the first and the last step (1/s).
+    pub gain_first: f64,
+    pub gain_last: f64,
+    /// `saturate` or `stop` (`control.on_limit`).
+    pub on_limit: String,
+    /// Steps whose commanded twist was scaled into the speed limits, and their time (s).
+    pub saturated_steps: u64,
+    pub saturated_s: f64,
+    /// The smallest factor a twist was scaled by (1: never beyond the limits).
+    pub smallest_speed_scale: f64,
+}
+
 /// The plan that was executed.
 #[derive(Debug, Clone, Serialize)]
 pub struct PlanSummary {
@@ -137,12 +156,14 @@ pub struct ReconstructionSummary {
 pub struct DepthSummary {
     pub adaptive: bool,
     /// Estimate of the unknown distance `d_i` of the initial camera from the target
-    /// plane (m), from the final depth estimates.
+    /// plane (m), from the final depth estimates (which estimate it at the goal):
+    /// `null` when the run did not end there (`estimates_withheld` says why).
     pub scale_estimate: f64,
     /// The true `d_i` (m).
     pub true_scale: f64,
     pub scale_error_percent: f64,
-    /// Estimated largest distance between two target points (m) = real target size.
+    /// Estimated largest distance between two target points (m) = real target size;
+    /// `null` with `scale_estimate`.
     pub target_size_estimate_m: f64,
     pub target_size_true_m: f64,
     /// Largest `|Z_j − Ẑ_j|` at the last step (m).
@@ -154,6 +175,11 @@ pub struct DepthSummary {
     pub model_error: f64,
     /// Time (s) during which the filter's model check withheld the depth correction.
     pub correction_withheld_s: f64,
+    /// Why `scale_estimate`, `scale_error_percent` and `target_size_estimate_m` are
+    /// `null` (the run diverged or lost its features away from the goal, where the
+    /// depths do not give `d_i`); absent when they are given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimates_withheld: Option<String>,
 }
 
 /// The feature that ended a run with `features_lost`.

@@ -6,8 +6,8 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::Serialize;
 
 use super::{
-    HelixParameters, HelixVariant, HomographyPath, ImagePlan, PlanningError, QuinticTimeLaw,
-    ReferencePath, ThesisRule, VariantChoice,
+    AutoDuration, HelixParameters, HelixVariant, HomographyPath, ImagePlan, PlanTime,
+    PlanningError, ReferencePath, ThesisRule, VariantChoice,
 };
 use crate::geometry::{homogeneous, Camera};
 
@@ -74,6 +74,9 @@ pub struct FovReport {
     pub motion: f64,
     /// The margin required for feasibility, in pixels.
     pub required_margin_px: f64,
+    /// The duration `t_f` of this variant's plan (s): the one given, or its own shortest
+    /// within the speed limits (`planner.duration_s = "auto"`).
+    pub duration_s: f64,
     /// Number of time samples evaluated.
     pub samples: usize,
     /// The helix this variant builds.
@@ -156,6 +159,7 @@ pub fn predict_fov(plan: &ImagePlan, camera: &Camera, samples: usize, margin_px:
         rotation_angle_rad: plan.path.reference_rotation().angle(),
         motion: plan.path.reference_rotation().angle() + plan.path.path_length_scaled(),
         required_margin_px: margin_px,
+        duration_s: plan.duration(),
         samples: samples.max(2),
         helix: plan.path.parameters(),
     }
@@ -172,6 +176,8 @@ pub struct PlanChoice {
     pub reason: String,
     /// What the §4.3.3 rules would have picked.
     pub thesis_rule: ThesisRule,
+    /// How the chosen plan's duration was found, when it was (`auto`).
+    pub auto_duration: Option<AutoDuration>,
 }
 
 impl PlanChoice {
@@ -207,16 +213,21 @@ pub fn choose_plan(
     ts_f_i: &Vector3<f64>,
     n_i: &Vector3<f64>,
     m_i: &[Vector2<f64>],
-    time_law: QuinticTimeLaw,
+    time: impl Into<PlanTime>,
     camera: &Camera,
     margin_px: f64,
     requested: VariantChoice,
 ) -> Result<PlanChoice, PlanningError> {
     validate(r_f_i, ts_f_i, n_i, m_i, camera, margin_px)?;
-    let plans: Vec<ImagePlan> = HelixVariant::ALL
-        .iter()
-        .map(|v| ImagePlan::new(ReferencePath::new(r_f_i, ts_f_i, n_i, *v), time_law, m_i))
-        .collect();
+    let time = time.into();
+    let mut plans: Vec<ImagePlan> = Vec::with_capacity(HelixVariant::ALL.len());
+    let mut durations = Vec::with_capacity(HelixVariant::ALL.len());
+    for v in HelixVariant::ALL {
+        let path = ReferencePath::new(r_f_i, ts_f_i, n_i, v);
+        let (law, auto) = time.law_for(&path)?;
+        plans.push(ImagePlan::new(path, law, m_i));
+        durations.push(auto);
+    }
     let reports: Vec<FovReport> = plans
         .iter()
         .map(|p| predict_fov(p, camera, FOV_SAMPLES, margin_px))
@@ -227,7 +238,7 @@ pub fn choose_plan(
         VariantChoice::Auto => auto,
         VariantChoice::Fixed(v) => HelixVariant::ALL.iter().position(|x| *x == v).unwrap_or(0),
     };
-    let reason = explain(
+    let mut reason = explain(
         requested,
         chosen,
         (auto, &tied),
@@ -235,12 +246,26 @@ pub fn choose_plan(
         &thesis_rule,
         camera,
     );
+    if let Some(a) = &durations[chosen] {
+        reason.push_str(&format!(
+            " Duration: auto, {:.2} s, limited by the {} (peak planned speeds {:.3} m/s, {:.3} rad/s).",
+            a.duration_s,
+            match a.limited_by {
+                "minimum" => "minimum duration",
+                "linear" => "linear speed limit",
+                _ => "angular speed limit",
+            },
+            a.peak_linear_m_s,
+            a.peak_angular_rad_s
+        ));
+    }
     let plan = plans.into_iter().nth(chosen).expect("one plan per variant");
     Ok(PlanChoice {
         plan,
         reports,
         reason,
         thesis_rule,
+        auto_duration: durations[chosen],
     })
 }
 
@@ -424,8 +449,19 @@ fn explain(
             )
         }
     };
+    let timed = match reports.iter().any(|r| r.duration_s != c.duration_s) {
+        true => format!(
+            " Durations (the shortest within the speed limits): {}.",
+            reports
+                .iter()
+                .map(|r| format!("{} {:.2} s", r.variant, r.duration_s))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        false => String::new(),
+    };
     format!(
-        "{head}. Margins: {margins}. For comparison, {}.",
+        "{head}. Margins: {margins}.{timed} For comparison, {}.",
         thesis.describe()
     )
 }
@@ -434,6 +470,7 @@ fn explain(
 mod tests {
     use super::*;
     use crate::planning::fixtures::{camera_6_1, simulation_i, simulation_ii, TwoView};
+    use crate::planning::QuinticTimeLaw;
 
     fn choose(sim: &TwoView, margin_px: f64, requested: VariantChoice) -> PlanChoice {
         let law = QuinticTimeLaw::new(10.0).unwrap();

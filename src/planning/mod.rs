@@ -17,6 +17,7 @@
 //! this reading the original helix is the constant-twist screw motion from `C_i` to `C_f`.
 
 pub mod coaxial_helix;
+pub mod duration;
 mod error;
 pub mod fov;
 pub mod helix;
@@ -30,6 +31,7 @@ pub mod variant;
 #[cfg(test)]
 mod fixtures;
 
+pub use duration::{AutoDuration, DurationSpec, PlanTime, SpeedBudget};
 pub use error::PlanningError;
 pub use fov::{
     choose_plan, planned_margin, predict_fov, FovReport, PlanChoice, PlannedMargin,

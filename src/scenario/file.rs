@@ -327,8 +327,10 @@ impl Default for SensingSpec {
 pub struct PlannerSpec {
     /// false: no planning, `x_d = x_f`, `ẋ_d = 0` (same as `--no-plan`).
     pub enabled: bool,
-    /// Duration `t_f` of the quintic time law (4.44), seconds.
-    pub duration_s: f64,
+    /// Duration `t_f` of the quintic time law (4.44): seconds, or `"auto"`, the shortest
+    /// whose planned twist stays within `[control]`'s speed limits
+    /// (`planning::duration`).
+    pub duration_s: crate::planning::DurationSpec,
     /// `auto` or one named helix variant (§4.3.3): `original`, `convexity_flip`,
     /// `long_way`, `long_way_convexity_flip`.
     pub variant: VariantChoice,
@@ -343,7 +345,7 @@ impl Default for PlannerSpec {
     fn default() -> Self {
         Self {
             enabled: true,
-            duration_s: 10.0,
+            duration_s: crate::planning::DurationSpec::Seconds(10.0),
             variant: VariantChoice::Auto,
             fov_margin_px: 10.0,
             helix_axis: Default::default(),
@@ -355,14 +357,18 @@ impl Default for PlannerSpec {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlSpec {
-    /// The gain `k` of (4.32), 1/s.
-    pub gain: f64,
+    /// The gain `k` of (4.32), 1/s: a number, or ViSP's adaptive gain
+    /// `{ at_zero, at_infinity, slope_at_zero }` (`control::gain`).
+    pub gain: crate::control::Gain,
     /// Rate of the visual loop, Hz (thesis §6.2: 60 Hz).
     pub rate_hz: f64,
-    /// Above this linear speed (m/s) the run stops as `diverged`.
+    /// Largest linear speed of the camera (m/s).
     pub max_linear_speed: f64,
-    /// Above this angular speed (rad/s) the run stops as `diverged`.
+    /// Largest angular speed of the camera (rad/s).
     pub max_angular_speed: f64,
+    /// A twist beyond the limits: `saturate` (scaled into them) or `stop` (the run ends
+    /// as `speed_limit`).
+    pub on_limit: crate::control::OnLimit,
     /// Largest condition number of the interaction matrix before `singular`.
     pub max_condition: f64,
 }
@@ -370,16 +376,27 @@ pub struct ControlSpec {
 impl Default for ControlSpec {
     fn default() -> Self {
         Self {
-            gain: 1.0,
+            gain: crate::control::Gain::Constant(1.0),
             rate_hz: 60.0,
             max_linear_speed: 5.0,
             max_angular_speed: 10.0,
+            on_limit: crate::control::OnLimit::Saturate,
             max_condition: 1e8,
         }
     }
 }
 
 pub use crate::control::StopSpec;
+
+impl ControlSpec {
+    /// The speed limits of the commanded twist.
+    pub fn limits(&self) -> crate::control::SpeedLimits {
+        crate::control::SpeedLimits {
+            linear: self.max_linear_speed,
+            angular: self.max_angular_speed,
+        }
+    }
+}
 
 /// `[expect]`: what a regression test checks (see [`ExpectSpec::check`]).
 #[derive(Debug, Clone, Deserialize, Serialize)]

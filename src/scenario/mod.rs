@@ -357,6 +357,19 @@ impl Scenario {
     pub fn depth(&self) -> &DepthSettings {
         &self.file.depth
     }
+    /// How the planner finds its duration: `planner.duration_s` seconds, or the
+    /// shortest within `[control]`'s speed limits with `d̂_i = depth.initial_scale`.
+    pub fn plan_time(&self) -> Result<crate::planning::PlanTime, crate::planning::PlanningError> {
+        use crate::planning::{PlanTime, QuinticTimeLaw, SpeedBudget};
+        Ok(match self.planner().duration_s.seconds() {
+            Some(s) => PlanTime::Fixed(QuinticTimeLaw::new(s)?),
+            None => PlanTime::Shortest(SpeedBudget {
+                linear: self.control().max_linear_speed,
+                angular: self.control().max_angular_speed,
+                scale_m: self.depth().initial_scale,
+            }),
+        })
+    }
     pub fn stop(&self) -> &StopSpec {
         &self.file.stop
     }
@@ -615,9 +628,13 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
             errs.push(fe(field, format!("must be a finite number ≥ 0, got {v}")));
         }
     };
-    positive(errs, "planner.duration_s", f.planner.duration_s);
+    if let Some(d) = f.planner.duration_s.seconds() {
+        positive(errs, "planner.duration_s", d);
+    }
     non_negative(errs, "planner.fov_margin_px", f.planner.fov_margin_px);
-    positive(errs, "control.gain", f.control.gain);
+    if let Some((sub, why)) = f.control.gain.problem() {
+        errs.push(fe(&format!("control.gain{sub}"), why));
+    }
     positive(errs, "control.rate_hz", f.control.rate_hz);
     positive(errs, "control.max_linear_speed", f.control.max_linear_speed);
     positive(
@@ -626,15 +643,14 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
         f.control.max_angular_speed,
     );
     positive(errs, "control.max_condition", f.control.max_condition);
-    if f.control.gain.is_finite()
-        && f.control.rate_hz.is_finite()
-        && f.control.gain / f.control.rate_hz >= 1.0
+    let top_gain = f.control.gain.largest();
+    if top_gain.is_finite() && f.control.rate_hz.is_finite() && top_gain / f.control.rate_hz >= 1.0
     {
         errs.push(fe(
             "control.gain",
             format!(
                 "gain × period = {:.3} must be below 1 for the sampled loop to be stable",
-                f.control.gain / f.control.rate_hz
+                top_gain / f.control.rate_hz
             ),
         ));
     }

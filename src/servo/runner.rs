@@ -5,12 +5,15 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 
 use super::{free_camera, RunOutput};
-use crate::control::{ControlError, Convergence, DepthEstimator, IbvsLaw};
+use crate::control::{
+    diverging_depth, ControlError, Convergence, DepthEstimator, IbvsLaw, OnLimit,
+};
 use crate::feature::{Ending, FeatureFrontEnd, Prepared, Reference};
 use crate::geometry::EulerConvention;
 use crate::observe::{report_step, RunContext, RunObserver};
 use crate::outcome::{
-    final_error, ImageErrorSummary, LostFeature, RunTiming, Status, StepRecord, Summary,
+    final_error, ControlSummary, ImageErrorSummary, LostFeature, RunTiming, Status, StepRecord,
+    Summary,
 };
 use crate::platform::Platform;
 use crate::scenario::Scenario;
@@ -36,6 +39,8 @@ pub(super) struct Runner<'a> {
     /// The depth filter's relative model error and withheld time (s).
     depth_model_error: f64,
     depth_withheld_s: f64,
+    /// The gain and the speed limits as the loop met them.
+    control: ControlSummary,
     /// The adapter of `sensing = rendered`.
     pub(super) render: Option<crate::render::RenderInfo>,
     pub(super) timing: RunTiming,
@@ -60,6 +65,19 @@ impl<'a> Runner<'a> {
             last_depths: None,
             depth_model_error: f64::NAN,
             depth_withheld_s: 0.0,
+            control: ControlSummary {
+                gain: scenario.control().gain.kind().to_owned(),
+                gain_first: f64::NAN,
+                gain_last: f64::NAN,
+                on_limit: match scenario.control().on_limit {
+                    OnLimit::Saturate => "saturate",
+                    OnLimit::Stop => "stop",
+                }
+                .to_owned(),
+                saturated_steps: 0,
+                saturated_s: 0.0,
+                smallest_speed_scale: 1.0,
+            },
             render: None,
             timing: RunTiming::default(),
         }
@@ -158,6 +176,8 @@ impl<'a> Runner<'a> {
             gain: control.gain,
             max_condition: control.max_condition,
         };
+        let limits = control.limits();
+        let depth_bounds = (sc.depth().min_depth, sc.depth().max_depth);
         let (focal, noise_px) = front.depth_noise_model();
         let mut depth = DepthEstimator::new(
             &prepared.initial,
@@ -205,6 +225,8 @@ impl<'a> Runner<'a> {
             }
             self.final_rms_px = rms;
             let out = law.compute(&frame.x, &x_d, &x_d_dot, &depths);
+            // The twist within the speed limits (`None`: not finite).
+            let limited = out.as_ref().ok().and_then(|o| limits.saturate(&o.twist));
             self.timing.control_s += control_start.elapsed().as_secs_f64();
             if record_steps {
                 let record = StepRecord {
@@ -212,10 +234,13 @@ impl<'a> Runner<'a> {
                     s,
                     measured_px: frame.px.iter().map(|p| [p.x, p.y]).collect(),
                     planned_px: planned_px.iter().map(|p| [p.x, p.y]).collect(),
-                    twist: out
-                        .as_ref()
-                        .map(|o| o.twist)
-                        .unwrap_or_else(|_| nalgebra::Vector6::zeros()),
+                    twist: match (&limited, control.on_limit) {
+                        (Some(l), OnLimit::Saturate) => l.twist,
+                        _ => out
+                            .as_ref()
+                            .map(|o| o.twist)
+                            .unwrap_or_else(|_| nalgebra::Vector6::zeros()),
+                    },
                     depth_estimates: depths.clone(),
                     depth_true: true_depths(front.feature_points(), &pose),
                     target_from_camera: pose,
@@ -244,8 +269,15 @@ impl<'a> Runner<'a> {
                     ));
                 }
             };
+            if k == 0 {
+                self.control.gain_first = out.gain;
+            }
+            self.control.gain_last = out.gain;
             if let Some(why) = convergence.observe(t >= t_plan, &errors) {
                 return self.end(Ending::new(Status::Converged, why));
+            }
+            if let Some(ending) = self.diverged(&depth.depths(), depth_bounds, t) {
+                return self.end(ending);
             }
             if t >= stop.max_time_s {
                 return self.end(Ending::new(
@@ -256,19 +288,29 @@ impl<'a> Runner<'a> {
                     ),
                 ));
             }
-            let v = out.twist.fixed_rows::<3>(0).norm();
-            let w = out.twist.fixed_rows::<3>(3).norm();
-            if !(v <= control.max_linear_speed && w <= control.max_angular_speed) {
+            let Some(limited) = limited else {
                 return self.end(Ending::new(
                     Status::Diverged,
-                    format!(
-                        "commanded twist |v| = {v:.3} m/s, |ω| = {w:.3} rad/s exceeds the limits ({} m/s, {} rad/s) at t = {t:.3} s",
-                        control.max_linear_speed, control.max_angular_speed
-                    ),
+                    format!("the commanded twist is not finite at t = {t:.3} s"),
                 ));
+            };
+            if limited.scale < 1.0 {
+                if control.on_limit == OnLimit::Stop {
+                    return self.end(Ending::new(
+                        Status::SpeedLimit,
+                        format!(
+                            "commanded twist |v| = {:.3} m/s, |ω| = {:.3} rad/s exceeds the limits ({} m/s, {} rad/s) at t = {t:.3} s (control.on_limit = \"stop\")",
+                            limited.linear, limited.angular, limits.linear, limits.angular
+                        ),
+                    ));
+                }
+                self.control.saturated_steps += 1;
+                self.control.saturated_s += dt;
+                self.control.smallest_speed_scale =
+                    self.control.smallest_speed_scale.min(limited.scale);
             }
             let platform_start = Instant::now();
-            let applied = self.platform.apply_twist(&out.twist, dt);
+            let applied = self.platform.apply_twist(&limited.twist, dt);
             self.timing.platform_s += platform_start.elapsed().as_secs_f64();
             match applied {
                 Ok(motion) => previous = Some(motion),
@@ -291,6 +333,20 @@ impl<'a> Runner<'a> {
         }
     }
 
+    /// The ending of a loop whose depth estimates ran to a bound of the depth filter
+    /// (`control::divergence`).
+    fn diverged(&self, depths: &[f64], (lo, hi): (f64, f64), t: f64) -> Option<Ending> {
+        diverging_depth(depths, lo, hi).map(|(j, z, bound)| {
+            Ending::new(
+                Status::Diverged,
+                format!(
+                    "the depth estimate of point {j} ran to {z:.3e} m, the depth filter's bound {bound} m (depth.{}), at t = {t:.3} s",
+                    if bound == hi { "max_depth" } else { "min_depth" }
+                ),
+            )
+        })
+    }
+
     fn summary(&self, front: &dyn FeatureFrontEnd, wall_time_s: f64) -> Summary {
         let sc = self.scenario;
         let reached = self.platform.target_from_camera();
@@ -311,6 +367,18 @@ impl<'a> Runner<'a> {
                 .fold(0.0, f64::max),
             None => f64::NAN,
         };
+        if !matches!(self.status, Status::Converged | Status::Timeout)
+            && depth.scale_estimate.is_finite()
+        {
+            depth.scale_estimate = f64::NAN;
+            depth.scale_error_percent = f64::NAN;
+            depth.target_size_estimate_m = f64::NAN;
+            depth.estimates_withheld = Some(format!(
+                "the run ended `{}` at t = {:.3} s, not at the goal, where the depth estimates give d_i and the target's size",
+                self.status.name(),
+                self.time_s
+            ));
+        }
         Summary {
             scenario: sc.name.clone(),
             status: self.status,
@@ -320,6 +388,7 @@ impl<'a> Runner<'a> {
             seed: sc.file.seed,
             final_error,
             robot: self.platform.tracking(),
+            control: self.control.clone(),
             image_error_px: ImageErrorSummary {
                 final_rms: self.final_rms_px,
                 max_tracking: self.max_tracking_px,
