@@ -12,7 +12,7 @@ pub mod limits;
 
 pub use convergence::{Convergence, StopSpec};
 pub use depth::{DepthEstimator, DepthSettings};
-pub use divergence::diverging_depth;
+pub use divergence::DepthDivergence;
 pub use gain::{AdaptiveGain, Gain};
 pub use ibvs::{ControlError, IbvsLaw};
 pub use interaction::{point_interaction, stacked_interaction};

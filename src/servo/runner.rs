@@ -5,9 +5,8 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Vector2};
 
 use super::{free_camera, RunOutput};
-use crate::control::{
-    diverging_depth, ControlError, Convergence, DepthEstimator, IbvsLaw, OnLimit,
-};
+use crate::control::divergence::{DepthDivergence, HOLD_S};
+use crate::control::{ControlError, Convergence, DepthEstimator, IbvsLaw, OnLimit};
 use crate::feature::{Ending, FeatureFrontEnd, Prepared, Reference};
 use crate::geometry::EulerConvention;
 use crate::observe::{report_step, RunContext, RunObserver};
@@ -178,6 +177,7 @@ impl<'a> Runner<'a> {
         };
         let limits = control.limits();
         let depth_bounds = (sc.depth().min_depth, sc.depth().max_depth);
+        let mut divergence = DepthDivergence::new(depth_bounds.0, depth_bounds.1, dt);
         let (focal, noise_px) = front.depth_noise_model();
         let mut depth = DepthEstimator::new(
             &prepared.initial,
@@ -276,8 +276,14 @@ impl<'a> Runner<'a> {
             if let Some(why) = convergence.observe(t >= t_plan, &errors) {
                 return self.end(Ending::new(Status::Converged, why));
             }
-            if let Some(ending) = self.diverged(&depth.depths(), depth_bounds, t) {
-                return self.end(ending);
+            if let Some((j, z, bound)) = divergence.observe(&depth.depths()) {
+                return self.end(Ending::new(
+                    Status::Diverged,
+                    format!(
+                        "the depth estimate of point {j} is at {z:.3e} m, the depth filter's bound (depth.{}), and has been at a bound for {HOLD_S} s in all, at t = {t:.3} s",
+                        if bound == depth_bounds.1 { "max_depth" } else { "min_depth" }
+                    ),
+                ));
             }
             if t >= stop.max_time_s {
                 return self.end(Ending::new(
@@ -331,20 +337,6 @@ impl<'a> Runner<'a> {
             }
             k += 1;
         }
-    }
-
-    /// The ending of a loop whose depth estimates ran to a bound of the depth filter
-    /// (`control::divergence`).
-    fn diverged(&self, depths: &[f64], (lo, hi): (f64, f64), t: f64) -> Option<Ending> {
-        diverging_depth(depths, lo, hi).map(|(j, z, bound)| {
-            Ending::new(
-                Status::Diverged,
-                format!(
-                    "the depth estimate of point {j} ran to {z:.3e} m, the depth filter's bound {bound} m (depth.{}), at t = {t:.3} s",
-                    if bound == hi { "max_depth" } else { "min_depth" }
-                ),
-            )
-        })
     }
 
     fn summary(&self, front: &dyn FeatureFrontEnd, wall_time_s: f64) -> Summary {
