@@ -15,11 +15,39 @@ use serde::{Deserialize, Serialize};
 /// by `λ'₀` per unit of error). `‖e‖` is the infinity norm of the error `e = x_d − x`
 /// of (4.31) in normalized image coordinates, as ViSP's `vpServo` evaluates it on its
 /// task error.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Gain {
     Constant(f64),
     Adaptive(AdaptiveGain),
+}
+
+impl<'de> Deserialize<'de> for Gain {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Gain;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a gain: a number (1/s) or a table { at_zero, at_infinity, slope_at_zero }",
+                )
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Gain, E> {
+                Ok(Gain::Constant(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Gain, E> {
+                Ok(Gain::Constant(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Gain, E> {
+                Ok(Gain::Constant(v as f64))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Gain, A::Error> {
+                AdaptiveGain::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(Gain::Adaptive)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// The parameters of ViSP's adaptive gain (see [`Gain`]).
@@ -158,5 +186,13 @@ mod tests {
             slope_at_zero: 30.0,
         });
         assert_eq!(bad.problem().unwrap().0, ".at_zero");
+        let e = toml::from_str::<C>("gain = \"fast\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a number (1/s) or a table"), "{e}");
+        let e = toml::from_str::<C>("gain = { at_zero = 4.0 }")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at_infinity"), "{e}");
     }
 }

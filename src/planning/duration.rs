@@ -27,15 +27,43 @@ pub const DURATION_SAMPLES: usize = 1001;
 pub const MIN_AUTO_DURATION_S: f64 = 1.0;
 
 /// `[planner] duration_s`: seconds, or `"auto"`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum DurationSpec {
     Seconds(f64),
     Auto(AutoWord),
 }
 
+impl<'de> Deserialize<'de> for DurationSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = DurationSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a duration: a number of seconds or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<DurationSpec, E> {
+                Ok(DurationSpec::Seconds(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<DurationSpec, E> {
+                Ok(DurationSpec::Seconds(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<DurationSpec, E> {
+                Ok(DurationSpec::Seconds(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<DurationSpec, E> {
+                match v {
+                    "auto" => Ok(DurationSpec::Auto(AutoWord::Auto)),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// The word `auto` (any other string is refused).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum AutoWord {
     Auto,
@@ -250,6 +278,9 @@ mod tests {
         assert_eq!(p.duration_s.seconds(), Some(10.0));
         let p: P = toml::from_str("duration_s = \"auto\"").unwrap();
         assert_eq!(p.duration_s.seconds(), None);
-        assert!(toml::from_str::<P>("duration_s = \"fast\"").is_err());
+        let e = toml::from_str::<P>("duration_s = \"fast\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a number of seconds or \"auto\""), "{e}");
     }
 }
