@@ -24,8 +24,7 @@ use crate::outcome::{
     VirtualPlanesSummary,
 };
 use crate::planning::{
-    choose_plan_at_depths, HelixVariant, ImagePlan, PlanChoice, PlanningError, QuinticTimeLaw,
-    ReferencePath,
+    choose_plan_at_depths, HelixVariant, ImagePlan, PlanChoice, PlanningError, ReferencePath,
 };
 use crate::render::{BackendChoice, RenderInfo};
 use crate::scenario::{Scenario, TargetKind};
@@ -254,7 +253,7 @@ pub fn prepare_views(
             &sol.normal_initial,
             &initial_normalized,
             reconstruction.plan_depths(),
-            QuinticTimeLaw::new(spec.duration_s)?,
+            scenario.plan_time()?,
             camera,
             spec.fov_margin_px,
             spec.variant,
@@ -716,6 +715,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             observable: false,
             model_error: f64::NAN,
             correction_withheld_s: 0.0,
+            estimates_withheld: None,
         };
         let Some(o) = &self.task else {
             return summary;
