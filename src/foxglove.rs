@@ -3,18 +3,17 @@
 //!
 //! The schemas are written here from Foxglove's published schema definitions
 //! (`foxglove-sdk`, `schemas/jsonschema/<Name>.json`): same schema names
-//! (`foxglove.FrameTransform`, …), same field names, types and nesting. They are not
-//! verbatim copies: descriptions are left out and every property listed is marked
-//! required, because every message written here carries every field (Foxglove's own
-//! required lists are subsets of these, except `foxglove.CameraCalibration`, whose
-//! published schema lists no required field at all).
+//! (`foxglove.FrameTransform`, …), same titles, field names, types, required lists,
+//! nesting and enumerations (named constants under `oneOf`); only the descriptions
+//! are left out. `tests/foxglove_schemas.rs` compares each with the published file
+//! (vendored in `tests/data/foxglove_schemas/`).
 //!
 //! Conventions: a `Timestamp` is simulation time since the start of the run; colours
 //! are RGBA in [0, 1]; image coordinates are pixels with the origin at the top-left
 //! *corner* of the top-left pixel (Foxglove's convention; servocell's pixel centres are
 //! at integer coordinates, so annotations are shifted by +0.5 px).
 
-use nalgebra::{Isometry3, Point3, Vector2};
+use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 use serde_json::{json, Value};
 
@@ -86,7 +85,7 @@ impl Pose {
     }
 
     /// A position with identity orientation.
-    pub fn at(p: &Point3<f64>) -> Self {
+    pub fn at(p: &nalgebra::Point3<f64>) -> Self {
         Self::from_isometry(&Isometry3::translation(p.x, p.y, p.z))
     }
 }
@@ -313,22 +312,58 @@ pub struct CubePrimitive {
     pub color: Color,
 }
 
-/// `foxglove.LinePrimitive` (`type`: 0 strip, 1 loop, 2 list).
+/// `foxglove.CylinderPrimitive`: axis along z of its pose, `size` = bounding box
+/// (diameters in x and y, length in z), the faces' diameters scaled by
+/// `bottom_scale` / `top_scale`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CylinderPrimitive {
+    pub pose: Pose,
+    pub size: Vector3,
+    pub bottom_scale: f64,
+    pub top_scale: f64,
+    pub color: Color,
+}
+
+/// `foxglove.Point3`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Point3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+/// `foxglove.LineType`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineType {
+    LineStrip = 0,
+    LineLoop = 1,
+    LineList = 2,
+}
+
+impl Serialize for LineType {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(*self as u8)
+    }
+}
+
+/// `foxglove.LinePrimitive`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LinePrimitive {
     #[serde(rename = "type")]
-    pub kind: u8,
+    pub kind: LineType,
     pub pose: Pose,
     pub thickness: f64,
     pub scale_invariant: bool,
-    pub points: Vec<Vector3>,
+    pub points: Vec<Point3>,
     pub color: Color,
     pub colors: Vec<Color>,
     pub indices: Vec<u32>,
 }
 
-/// `foxglove.SceneEntity`. Only spheres, cubes and lines are written by servocell; the
-/// other primitive lists are kept empty but present.
+/// `foxglove.SceneEntity`. servocell writes cubes, spheres, lines and (robot links)
+/// cylinders; the other primitive lists stay empty but present. `cylinders` holds
+/// `foxglove.CylinderPrimitive` objects as JSON values (built by the robot's scene,
+/// [`CylinderPrimitive`] serializes to one).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SceneEntity {
     pub timestamp: Timestamp,
@@ -367,17 +402,45 @@ impl SceneEntity {
             models: Vec::new(),
         }
     }
+
+    /// Add a cylinder.
+    pub fn push_cylinder(&mut self, c: &CylinderPrimitive) {
+        self.cylinders
+            .push(serde_json::to_value(c).expect("a cylinder serializes"));
+    }
+}
+
+/// `foxglove.SceneEntityDeletionType`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeletionType {
+    MatchingId = 0,
+    All = 1,
+}
+
+impl Serialize for DeletionType {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u8(*self as u8)
+    }
+}
+
+/// `foxglove.SceneEntityDeletion`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneEntityDeletion {
+    pub timestamp: Timestamp,
+    #[serde(rename = "type")]
+    pub kind: DeletionType,
+    pub id: String,
 }
 
 /// `foxglove.SceneUpdate`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SceneUpdate {
-    pub deletions: Vec<Value>,
+    pub deletions: Vec<SceneEntityDeletion>,
     pub entities: Vec<SceneEntity>,
 }
 
 // ---------------------------------------------------------------------------------
-// JSON schemas.
+// JSON schemas, as published (descriptions left out).
 
 fn number() -> Value {
     json!({"type": "number"})
@@ -391,6 +454,9 @@ fn string() -> Value {
 fn boolean() -> Value {
     json!({"type": "boolean"})
 }
+fn bytes() -> Value {
+    json!({"type": "string", "contentEncoding": "base64"})
+}
 fn array(items: Value) -> Value {
     json!({"type": "array", "items": items})
 }
@@ -399,30 +465,55 @@ fn fixed_array(items: Value, n: usize) -> Value {
 }
 /// An object whose every property is required.
 fn object(title: &str, props: &[(&str, Value)]) -> Value {
+    let optional: [&str; 0] = [];
+    object_with_optional(title, props, &optional)
+}
+/// An object whose properties are required except `optional`.
+fn object_with_optional(title: &str, props: &[(&str, Value)], optional: &[&str]) -> Value {
     let mut properties = serde_json::Map::new();
     for (k, v) in props {
         properties.insert((*k).to_owned(), v.clone());
     }
-    let required: Vec<&str> = props.iter().map(|(k, _)| *k).collect();
+    let required: Vec<&str> = props
+        .iter()
+        .map(|(k, _)| *k)
+        .filter(|k| !optional.contains(k))
+        .collect();
     json!({"title": title, "type": "object", "properties": properties, "required": required})
 }
+/// An enumeration in the published form: `oneOf` named constants.
+fn enumeration(title: &str, values: &[(&str, u8)]) -> Value {
+    let one_of: Vec<Value> = values
+        .iter()
+        .map(|(name, v)| json!({"title": name, "const": v}))
+        .collect();
+    json!({"title": title, "oneOf": one_of})
+}
+/// `time` and `duration`: seconds and nanoseconds, neither required.
+fn time_like(title: &str, sec: Value) -> Value {
+    json!({
+        "type": "object",
+        "title": title,
+        "properties": {
+            "sec": sec,
+            "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999},
+        },
+    })
+}
 fn time() -> Value {
-    object(
-        "time",
-        &[
-            ("sec", integer()),
-            (
-                "nsec",
-                json!({"type": "integer", "minimum": 0, "maximum": 999_999_999}),
-            ),
-        ],
-    )
+    time_like("time", integer())
+}
+fn duration() -> Value {
+    time_like("duration", json!({"type": "integer"}))
+}
+fn xyz(title: &str) -> Value {
+    object(title, &[("x", number()), ("y", number()), ("z", number())])
 }
 fn vector3() -> Value {
-    object(
-        "foxglove.Vector3",
-        &[("x", number()), ("y", number()), ("z", number())],
-    )
+    xyz("foxglove.Vector3")
+}
+fn point3() -> Value {
+    xyz("foxglove.Point3")
 }
 fn quaternion() -> Value {
     object(
@@ -461,8 +552,188 @@ fn metadata() -> Value {
         &[("key", string()), ("value", string())],
     ))
 }
-fn any_object() -> Value {
-    json!({"type": "object"})
+
+fn image_annotations(name: &str) -> Value {
+    let circle = object_with_optional(
+        "foxglove.CircleAnnotation",
+        &[
+            ("timestamp", time()),
+            ("position", point2()),
+            ("diameter", number()),
+            ("thickness", number()),
+            ("fill_color", color()),
+            ("outline_color", color()),
+            ("metadata", metadata()),
+        ],
+        &["metadata"],
+    );
+    let kind = enumeration(
+        "foxglove.PointsAnnotationType",
+        &[
+            ("UNKNOWN", 0),
+            ("POINTS", 1),
+            ("LINE_LOOP", 2),
+            ("LINE_STRIP", 3),
+            ("LINE_LIST", 4),
+        ],
+    );
+    let points = object_with_optional(
+        "foxglove.PointsAnnotation",
+        &[
+            ("timestamp", time()),
+            ("type", kind),
+            ("points", array(point2())),
+            ("outline_color", color()),
+            ("outline_colors", array(color())),
+            ("fill_color", color()),
+            ("thickness", number()),
+            ("metadata", metadata()),
+        ],
+        &["metadata"],
+    );
+    let text = object_with_optional(
+        "foxglove.TextAnnotation",
+        &[
+            ("timestamp", time()),
+            ("position", point2()),
+            ("text", string()),
+            ("font_size", number()),
+            ("text_color", color()),
+            ("background_color", color()),
+            ("metadata", metadata()),
+        ],
+        &["metadata"],
+    );
+    object_with_optional(
+        name,
+        &[
+            ("timestamp", time()),
+            ("circles", array(circle)),
+            ("points", array(points)),
+            ("texts", array(text)),
+            ("metadata", metadata()),
+        ],
+        &["timestamp", "metadata"],
+    )
+}
+
+fn scene_update(name: &str) -> Value {
+    let posed = |title: &str, fields: &[(&str, Value)]| {
+        let mut props = vec![("pose", pose())];
+        props.extend(fields.iter().cloned());
+        object(title, &props)
+    };
+    let arrow = posed(
+        "foxglove.ArrowPrimitive",
+        &[
+            ("shaft_length", number()),
+            ("shaft_diameter", number()),
+            ("head_length", number()),
+            ("head_diameter", number()),
+            ("color", color()),
+        ],
+    );
+    let cube = posed(
+        "foxglove.CubePrimitive",
+        &[("size", vector3()), ("color", color())],
+    );
+    let sphere = posed(
+        "foxglove.SpherePrimitive",
+        &[("size", vector3()), ("color", color())],
+    );
+    let cylinder = posed(
+        "foxglove.CylinderPrimitive",
+        &[
+            ("size", vector3()),
+            ("bottom_scale", number()),
+            ("top_scale", number()),
+            ("color", color()),
+        ],
+    );
+    let line_type = enumeration(
+        "foxglove.LineType",
+        &[("LINE_STRIP", 0), ("LINE_LOOP", 1), ("LINE_LIST", 2)],
+    );
+    let line = object(
+        "foxglove.LinePrimitive",
+        &[
+            ("type", line_type),
+            ("pose", pose()),
+            ("thickness", number()),
+            ("scale_invariant", boolean()),
+            ("points", array(point3())),
+            ("color", color()),
+            ("colors", array(color())),
+            ("indices", array(integer())),
+        ],
+    );
+    let triangles = posed(
+        "foxglove.TriangleListPrimitive",
+        &[
+            ("points", array(point3())),
+            ("color", color()),
+            ("colors", array(color())),
+            ("indices", array(integer())),
+        ],
+    );
+    let text = posed(
+        "foxglove.TextPrimitive",
+        &[
+            ("billboard", boolean()),
+            ("font_size", number()),
+            ("scale_invariant", boolean()),
+            ("color", color()),
+            ("text", string()),
+        ],
+    );
+    let model = posed(
+        "foxglove.ModelPrimitive",
+        &[
+            ("scale", vector3()),
+            ("color", color()),
+            ("override_color", boolean()),
+            ("url", string()),
+            ("media_type", string()),
+            ("data", bytes()),
+        ],
+    );
+    let entity = object(
+        "foxglove.SceneEntity",
+        &[
+            ("timestamp", time()),
+            ("frame_id", string()),
+            ("id", string()),
+            ("lifetime", duration()),
+            ("frame_locked", boolean()),
+            ("metadata", metadata()),
+            ("arrows", array(arrow)),
+            ("cubes", array(cube)),
+            ("spheres", array(sphere)),
+            ("cylinders", array(cylinder)),
+            ("lines", array(line)),
+            ("triangles", array(triangles)),
+            ("texts", array(text)),
+            ("models", array(model)),
+        ],
+    );
+    let deletion = object(
+        "foxglove.SceneEntityDeletion",
+        &[
+            ("timestamp", time()),
+            (
+                "type",
+                enumeration(
+                    "foxglove.SceneEntityDeletionType",
+                    &[("MATCHING_ID", 0), ("ALL", 1)],
+                ),
+            ),
+            ("id", string()),
+        ],
+    );
+    object(
+        name,
+        &[("deletions", array(deletion)), ("entities", array(entity))],
+    )
 }
 
 /// The JSON schema of a Foxglove well-known schema, by its exact name; `None` for a
@@ -506,119 +777,12 @@ pub fn schema(name: &str) -> Option<Value> {
             &[
                 ("timestamp", time()),
                 ("frame_id", string()),
-                (
-                    "data",
-                    json!({"type": "string", "contentEncoding": "base64"}),
-                ),
+                ("data", bytes()),
                 ("format", string()),
             ],
         ),
-        "foxglove.ImageAnnotations" => {
-            let circle = object(
-                "foxglove.CircleAnnotation",
-                &[
-                    ("timestamp", time()),
-                    ("position", point2()),
-                    ("diameter", number()),
-                    ("thickness", number()),
-                    ("fill_color", color()),
-                    ("outline_color", color()),
-                    ("metadata", metadata()),
-                ],
-            );
-            let points = object(
-                "foxglove.PointsAnnotation",
-                &[
-                    ("timestamp", time()),
-                    ("type", json!({"type": "integer", "enum": [0, 1, 2, 3, 4]})),
-                    ("points", array(point2())),
-                    ("outline_color", color()),
-                    ("outline_colors", array(color())),
-                    ("fill_color", color()),
-                    ("thickness", number()),
-                    ("metadata", metadata()),
-                ],
-            );
-            let text = object(
-                "foxglove.TextAnnotation",
-                &[
-                    ("timestamp", time()),
-                    ("position", point2()),
-                    ("text", string()),
-                    ("font_size", number()),
-                    ("text_color", color()),
-                    ("background_color", color()),
-                    ("metadata", metadata()),
-                ],
-            );
-            object(
-                name,
-                &[
-                    ("circles", array(circle)),
-                    ("points", array(points)),
-                    ("texts", array(text)),
-                ],
-            )
-        }
-        "foxglove.SceneUpdate" => {
-            let sphere = object(
-                "foxglove.SpherePrimitive",
-                &[("pose", pose()), ("size", vector3()), ("color", color())],
-            );
-            let cube = object(
-                "foxglove.CubePrimitive",
-                &[("pose", pose()), ("size", vector3()), ("color", color())],
-            );
-            let line = object(
-                "foxglove.LinePrimitive",
-                &[
-                    ("type", json!({"type": "integer", "enum": [0, 1, 2]})),
-                    ("pose", pose()),
-                    ("thickness", number()),
-                    ("scale_invariant", boolean()),
-                    ("points", array(vector3())),
-                    ("color", color()),
-                    ("colors", array(color())),
-                    ("indices", array(integer())),
-                ],
-            );
-            let duration = object(
-                "duration",
-                &[
-                    ("sec", json!({"type": "integer"})),
-                    (
-                        "nsec",
-                        json!({"type": "integer", "minimum": 0, "maximum": 999_999_999}),
-                    ),
-                ],
-            );
-            let entity = object(
-                "foxglove.SceneEntity",
-                &[
-                    ("timestamp", time()),
-                    ("frame_id", string()),
-                    ("id", string()),
-                    ("lifetime", duration),
-                    ("frame_locked", boolean()),
-                    ("metadata", metadata()),
-                    ("arrows", array(any_object())),
-                    ("cubes", array(cube)),
-                    ("spheres", array(sphere)),
-                    ("cylinders", array(any_object())),
-                    ("lines", array(line)),
-                    ("triangles", array(any_object())),
-                    ("texts", array(any_object())),
-                    ("models", array(any_object())),
-                ],
-            );
-            object(
-                name,
-                &[
-                    ("deletions", array(any_object())),
-                    ("entities", array(entity)),
-                ],
-            )
-        }
+        "foxglove.ImageAnnotations" => image_annotations(name),
+        "foxglove.SceneUpdate" => scene_update(name),
         _ => return None,
     };
     Some(v)

@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use servocell::outcome::Status;
+use servocell::record::McapOptions;
 use servocell::render::{bench::bench_render, BackendChoice};
 use servocell::scenario::{render_view, Scenario, ViewKind};
 use servocell::sensing::SensingKind;
@@ -120,6 +121,12 @@ enum Command {
         /// Write no MCAP recording.
         #[arg(long)]
         no_mcap: bool,
+        /// Camera images (with their annotations) in the MCAP per simulated second.
+        #[arg(long, default_value_t = servocell::record::mcap_recorder::DEFAULT_IMAGE_RATE_HZ, conflicts_with = "image_every_step")]
+        image_rate: f64,
+        /// A camera image in the MCAP at every control step.
+        #[arg(long)]
+        image_every_step: bool,
         /// Write an animated GIF of the camera view with the features and planned paths.
         #[arg(long)]
         gif: Option<PathBuf>,
@@ -283,6 +290,8 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             out,
             mcap,
             no_mcap,
+            image_rate,
+            image_every_step,
             gif,
             gif_fps,
             no_plots,
@@ -300,6 +309,15 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             } else if let Some(m) = mcap {
                 outputs.mcap = Some(m);
             }
+            anyhow::ensure!(
+                image_rate.is_finite() && image_rate > 0.0,
+                "--image-rate: {image_rate} is not a positive number of images per second"
+            );
+            outputs.mcap_options = if image_every_step {
+                McapOptions::at_image_rate(0.0)
+            } else {
+                McapOptions::at_image_rate(image_rate)
+            };
             outputs.gif = gif;
             outputs.gif_fps = gif_fps;
             outputs.plots = !no_plots;

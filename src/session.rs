@@ -9,8 +9,8 @@ use crate::outcome::StepRecord;
 use crate::progress::RunProgress;
 use crate::record::write_frames;
 use crate::record::{
-    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats, RecordError,
-    RunPlotInput,
+    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapOptions, McapRecorder, McapStats,
+    RecordError, RunPlotInput,
 };
 use crate::render::{BackendChoice, RenderInfo, Renderer};
 use crate::scenario::{scenario_scene, scenario_settings, Scenario};
@@ -23,6 +23,8 @@ pub struct OutputOptions {
     pub dir: PathBuf,
     /// The MCAP file (`None`: no MCAP).
     pub mcap: Option<PathBuf>,
+    /// What the MCAP writes at which rate.
+    pub mcap_options: McapOptions,
     /// The animated GIF of the camera view (`None`: none).
     pub gif: Option<PathBuf>,
     /// GIF frames per simulated second.
@@ -47,6 +49,7 @@ impl OutputOptions {
         Self {
             dir: dir.to_owned(),
             mcap: Some(dir.join("run.mcap")),
+            mcap_options: McapOptions::default(),
             gif: None,
             gif_fps: crate::record::gif::GIF_FPS,
             plots: true,
@@ -88,7 +91,11 @@ pub fn record_run(
     out: &OutputOptions,
 ) -> Result<(RunOutput, RunFiles), RecordError> {
     std::fs::create_dir_all(&out.dir).map_err(|e| io_error(&out.dir, e))?;
-    let mut mcap = out.mcap.as_deref().map(McapRecorder::create).transpose()?;
+    let mut mcap = out
+        .mcap
+        .as_deref()
+        .map(|p| McapRecorder::create_with(p, out.mcap_options))
+        .transpose()?;
     let mut gif = out
         .gif
         .as_deref()

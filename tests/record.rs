@@ -11,7 +11,7 @@ use servocell::foxglove::{base64_decode, nanos};
 use servocell::observe::{RunContext, RunObserver, StepExtras};
 use servocell::outcome::Status;
 use servocell::record::mcap_recorder::topics;
-use servocell::record::{write_monte_carlo_plot, McapRecorder, MonteCarloPoint};
+use servocell::record::{write_monte_carlo_plot, McapOptions, McapRecorder, MonteCarloPoint};
 use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions, RunOutput};
 use servocell::session::{record_run, OutputOptions, RunFiles};
@@ -115,9 +115,33 @@ fn read_mcap(path: &Path) -> BTreeMap<String, TopicLog> {
     topics
 }
 
+/// A message without its timestamps.
+fn unstamped(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| k.as_str() != "timestamp")
+                .map(|(k, x)| (k.clone(), unstamped(x)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(unstamped).collect()),
+        _ => v.clone(),
+    }
+}
+
 fn record(scenario: &Scenario, tag: &str, gif: bool) -> (RunOutput, RunFiles, PathBuf) {
+    record_with(scenario, tag, gif, McapOptions::default())
+}
+
+fn record_with(
+    scenario: &Scenario,
+    tag: &str,
+    gif: bool,
+    mcap: McapOptions,
+) -> (RunOutput, RunFiles, PathBuf) {
     let dir = tmpdir(tag);
     let mut out = OutputOptions::in_dir(&dir);
+    out.mcap_options = mcap;
     out.quiet = true;
     if gif {
         out.gif = Some(dir.join("camera.gif"));
@@ -167,11 +191,9 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         "a free camera has no joints"
     );
 
-    // One message per control step, at the step's simulation time, increasing.
+    // The time series: one message per control step, at the step's simulation time.
+    let want: Vec<u64> = output.trace.iter().map(|r| nanos(r.time_s)).collect();
     for topic in [
-        topics::IMAGE,
-        topics::CALIBRATION,
-        topics::ANNOTATIONS,
         topics::IMAGE_ERROR,
         topics::TWIST,
         topics::DEPTH,
@@ -179,20 +201,55 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     ] {
         let l = &log[topic];
         assert_eq!(l.messages.len(), steps, "{topic}");
-        let want: Vec<u64> = output.trace.iter().map(|r| nanos(r.time_s)).collect();
         assert_eq!(l.log_times, want, "{topic}");
-        assert!(l.log_times.windows(2).all(|w| w[0] < w[1]), "{topic}");
     }
-    // /tf: world → target at t = 0, then world → target and world → camera per step.
+    // The image, its calibration and annotations at 10 Hz by default: the first step,
+    // then the first step 0.1 s or more after the last image.
+    let mut image_times = Vec::new();
+    for r in &output.trace {
+        if image_times
+            .last()
+            .is_none_or(|&last: &f64| r.time_s - last >= 0.1 - 1e-9)
+        {
+            image_times.push(r.time_s);
+        }
+    }
+    let image_ns: Vec<u64> = image_times.iter().map(|&t| nanos(t)).collect();
+    assert!(
+        (image_ns.len() as f64 - 10.0 * output.summary.sim_time_s).abs() <= 2.0,
+        "{} images in {} s",
+        image_ns.len(),
+        output.summary.sim_time_s
+    );
+    for topic in [topics::IMAGE, topics::CALIBRATION, topics::ANNOTATIONS] {
+        assert_eq!(log[topic].log_times, image_ns, "{topic}");
+    }
+    // What does not change (the plan's annotations, the scene, the planned path,
+    // world → target) at t = 0 and about every second.
+    let sim = output.summary.sim_time_s;
+    for topic in [
+        topics::PLAN_ANNOTATIONS,
+        topics::SCENE,
+        topics::PLANNED_PATH,
+    ] {
+        let n = log[topic].messages.len() as f64;
+        assert!((n - (sim + 1.0)).abs() <= 2.0, "{topic}: {n} in {sim} s");
+        assert_eq!(log[topic].log_times[0], 0, "{topic}");
+        assert!(
+            unstamped(&log[topic].messages[0]) == unstamped(&log[topic].messages[1]),
+            "{topic}: the same message resent"
+        );
+    }
+    // /tf: world → camera per step, world → target with the statics.
     let tf = &log[topics::TF];
-    assert_eq!(tf.messages.len(), 1 + 2 * steps);
-    assert!(tf.log_times.windows(2).all(|w| w[0] <= w[1]));
     let cam_tf: Vec<&Value> = tf
         .messages
         .iter()
         .filter(|m| m["child_frame_id"] == "camera_optical")
         .collect();
     assert_eq!(cam_tf.len(), steps);
+    assert_eq!(tf.messages.len() - steps, log[topics::SCENE].messages.len());
+    assert!(tf.log_times.windows(2).all(|w| w[0] <= w[1]));
     // The last camera transform is the reached pose (world = target frame here).
     let last = output
         .trace
@@ -205,11 +262,8 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     for (i, k) in ["x", "y", "z"].iter().enumerate() {
         assert!((t[k].as_f64().unwrap() - last[i]).abs() < 1e-12);
     }
-    assert_eq!(log[topics::PLANNED_PATH].messages.len(), 1);
-    assert_eq!(log[topics::SCENE].messages.len(), 1);
     // The actual path is republished every 0.5 s and at the end, growing.
     let actual = &log[topics::ACTUAL_PATH];
-    let sim = output.summary.sim_time_s;
     let n = actual.messages.len();
     assert!(
         n as f64 >= sim / 0.5 && n as f64 <= sim / 0.5 + 3.0,
@@ -220,6 +274,29 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         steps
     );
     assert_eq!(*actual.log_times.last().unwrap(), nanos(sim));
+
+    // The scene: the board as rendered (its size from the render settings, the dots
+    // with the dot radius, the marker in its colour).
+    let scene = &log[topics::SCENE].messages[0];
+    let board = servocell::scenario::scenario_scene(&s).board.unwrap();
+    let cube = &scene["entities"][0]["cubes"][0];
+    assert!((cube["size"]["x"].as_f64().unwrap() - (board.max.x - board.min.x)).abs() < 1e-12);
+    assert!((cube["size"]["y"].as_f64().unwrap() - (board.max.y - board.min.y)).abs() < 1e-12);
+    let dots = scene["entities"][0]["cylinders"].as_array().unwrap();
+    assert_eq!(dots.len(), s.points.len());
+    assert!((dots[0]["size"]["x"].as_f64().unwrap() - 2.0 * board.dots[0].radius).abs() < 1e-12);
+    if let Some(m) = board.marker {
+        assert_eq!(
+            dots[m]["color"]["r"].as_f64().unwrap(),
+            board.marker_colour[0]
+        );
+    }
+
+    // The plan's annotations: one numbered polyline per planned image path.
+    let plan = &log[topics::PLAN_ANNOTATIONS].messages[0];
+    assert_eq!(plan["points"].as_array().unwrap().len(), s.points.len());
+    assert_eq!(plan["texts"].as_array().unwrap().len(), s.points.len());
+    assert_eq!(plan["texts"][2]["text"], "2");
 
     // The planned path ends at the goal: d_i · ts_d(1) = t_f^i (Fig. 6.2).
     let planned = log[topics::PLANNED_PATH].messages[0]["poses"]
@@ -253,7 +330,10 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         (feature["position"]["x"].as_f64().unwrap() - (first.measured_px[0][0] + 0.5)).abs()
             < 1e-12
     );
-    assert_eq!(ann["points"].as_array().unwrap().len(), s.points.len());
+    assert!(
+        ann["points"].as_array().unwrap().is_empty(),
+        "no ellipse with projected points; the paths are on /camera/plan"
+    );
     let depth = &log[topics::DEPTH].messages[steps - 1];
     let last_step = output.trace.last().unwrap();
     assert_eq!(
@@ -275,8 +355,14 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     );
 
     // The image decodes to the scenario's size, with a white dot at each feature.
-    for idx in [0, steps - 1] {
-        let img = &log[topics::IMAGE].messages[idx];
+    let images = &log[topics::IMAGE];
+    for k in [0, images.messages.len() - 1] {
+        let img = &images.messages[k];
+        let idx = output
+            .trace
+            .iter()
+            .position(|r| nanos(r.time_s) == images.log_times[k])
+            .unwrap();
         assert_eq!(img["format"], "png");
         assert_eq!(img["frame_id"], "camera_optical");
         let png = base64_decode(img["data"].as_str().unwrap()).unwrap();
@@ -346,7 +432,11 @@ fn a_run_that_ends_early_leaves_a_finalized_mcap() {
     assert!((1..=3).contains(&steps), "{steps} steps");
     let log = read_mcap(&files.mcap.unwrap().0);
     assert_eq!(log[topics::TWIST].messages.len(), steps);
-    assert_eq!(log[topics::IMAGE].messages.len(), steps);
+    assert_eq!(
+        log[topics::IMAGE].messages.len(),
+        1,
+        "the first step's image"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -379,7 +469,6 @@ fn a_coaxial_run_records_its_planned_paths() {
     assert_eq!(output.summary.status, Status::Converged);
     assert!(output.reference.as_ref().is_some_and(|r| r.is_planned()));
     let log = read_mcap(&files.mcap.unwrap().0);
-    assert_eq!(log[topics::PLANNED_PATH].messages.len(), 1);
     let planned = log[topics::PLANNED_PATH].messages[0]["poses"]
         .as_array()
         .unwrap()
@@ -398,7 +487,7 @@ fn a_coaxial_run_records_its_planned_paths() {
         );
     }
     // One polyline of the planned image path per quadrangle vertex.
-    let annotations = &log[topics::ANNOTATIONS].messages[0];
+    let annotations = &log[topics::PLAN_ANNOTATIONS].messages[0];
     let paths = annotations["points"]
         .as_array()
         .unwrap()
@@ -550,8 +639,9 @@ fn check_robot_mcap(name: &str, tag: &str) {
     );
 }
 
-/// A coaxial-target run (thesis chapter 5) is recorded like the others: one camera
-/// image and one image-error message per step, at increasing simulation times.
+/// A coaxial-target run (thesis chapter 5) is recorded like the others: one
+/// image-error message per step, camera images at 10 Hz, at increasing simulation
+/// times.
 #[test]
 fn coaxial_runs_are_recorded() {
     let s = Scenario::load(&scenario_path("coaxial_axis_target.toml")).unwrap();
@@ -562,9 +652,14 @@ fn coaxial_runs_are_recorded() {
     let log = read_mcap(&files.mcap.unwrap().0);
     for topic in [topics::IMAGE, topics::IMAGE_ERROR, topics::TWIST] {
         let l = log.get(topic).unwrap_or_else(|| panic!("no {topic}"));
-        assert_eq!(l.messages.len(), steps, "{topic}");
         assert!(l.log_times.windows(2).all(|w| w[0] < w[1]), "{topic}");
     }
+    assert_eq!(log[topics::IMAGE_ERROR].messages.len(), steps);
+    let images = log[topics::IMAGE].messages.len() as f64;
+    assert!(
+        (images - 10.0 * output.summary.sim_time_s).abs() <= 2.0,
+        "{images}"
+    );
 }
 
 /// With rendered sensing the recording carries the rendered camera image and the dots'
@@ -574,7 +669,9 @@ fn rendered_runs_record_the_image_and_the_dots_ellipses() {
     let mut s = Scenario::load(&scenario_path("sim1_planar.toml")).unwrap();
     s.file.sensing.kind = servocell::sensing::SensingKind::Rendered;
     let s = Scenario::from_file(s.file, &scenario_path("sim1_planar.toml")).unwrap();
-    let (output, files, _dir) = record(&s, "rendered", false);
+    // A camera image (and its annotations) at every control step, on request.
+    let every_step = McapOptions::at_image_rate(0.0);
+    let (output, files, _dir) = record_with(&s, "rendered", false, every_step);
     assert_eq!(output.summary.status, Status::Converged);
     let log = read_mcap(&files.mcap.unwrap().0);
     let ann = &log[topics::ANNOTATIONS].messages;
@@ -596,7 +693,8 @@ fn rendered_runs_record_the_image_and_the_dots_ellipses() {
 #[test]
 fn coaxial_rendered_mcap_has_the_rendered_frames_and_both_ellipses() {
     let s = Scenario::load(&scenario_path("coaxial_rendered.toml")).unwrap();
-    let (output, files, _dir) = record(&s, "coaxial-rendered", false);
+    let every_step = McapOptions::at_image_rate(0.0);
+    let (output, files, _dir) = record_with(&s, "coaxial-rendered", false, every_step);
     assert_eq!(output.summary.status, Status::Converged);
     let steps = output.trace.len();
     let log = read_mcap(&files.mcap.clone().unwrap().0);

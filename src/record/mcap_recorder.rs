@@ -1,18 +1,24 @@
 //! `run.mcap`: the whole run for Foxglove, written as the run goes (mcap crate, zstd
 //! chunks). Log time = publish time = simulation time in ns since the start of the
-//! on-line loop; the off-line products (calibration, scene, planned path) are logged at
-//! t = 0. Every message is JSON; Foxglove's well-known schemas are used under their
-//! exact names (see [`super::foxglove`]), the time series have servocell's own schemas.
+//! on-line loop; the off-line products (scene, planned paths) are logged at t = 0.
+//! Every message is JSON; Foxglove's well-known schemas are used under their exact
+//! names and in their published form (see [`crate::foxglove`]), the time series have
+//! servocell's own schemas.
+//!
+//! What does not change is written once or at a low rate, what changes every step is
+//! written every step, and the camera image (the one heavy message) at
+//! [`McapOptions::image_period_s`] (default [`DEFAULT_IMAGE_RATE_HZ`]):
 //!
 //! | topic | schema | messages |
 //! |---|---|---|
-//! | `/camera/image` | `foxglove.CompressedImage` (PNG) | one per step |
-//! | `/camera/calibration` | `foxglove.CameraCalibration` | one per step (K with skew, plumb-bob D) |
-//! | `/camera/annotations` | `foxglove.ImageAnnotations` | one per step: measured features, planned `x_d`, planned image paths, fitted ellipses |
-//! | `/tf` | `foxglove.FrameTransform` | per step: world → target, then world → camera_optical (or the platform's chain) |
-//! | `/camera_path/planned` | `foxglove.PosesInFrame` | one at t = 0: the planned path, scaled by the true `d_i` |
-//! | `/camera_path/actual` | `foxglove.PosesInFrame` | every [`ACTUAL_PATH_EVERY_S`] s and at the end: the path so far |
-//! | `/scene` | `foxglove.SceneUpdate` | one at t = 0: target plane and points (and any robot geometry) |
+//! | `/camera/image` | `foxglove.CompressedImage` (PNG, RGB when the image is in colour) | one per image frame |
+//! | `/camera/calibration` | `foxglove.CameraCalibration` | one per image frame (K with skew, plumb-bob D) |
+//! | `/camera/annotations` | `foxglove.ImageAnnotations` | one per image frame: measured features with their numbers, planned `x_d`, fitted ellipses |
+//! | `/camera/plan` | `foxglove.ImageAnnotations` | at t = 0 and every [`STATIC_EVERY_S`] s: the planned image paths, numbered at their start |
+//! | `/tf` | `foxglove.FrameTransform` | world → target at t = 0 and every [`STATIC_EVERY_S`] s; per step world → camera_optical (or the platform's chain) |
+//! | `/camera_path/planned` | `foxglove.PosesInFrame` | at t = 0 and every [`STATIC_EVERY_S`] s: the planned path, scaled by the true `d_i` |
+//! | `/camera_path/actual` | `foxglove.PosesInFrame` | the path so far, at most [`ACTUAL_PATH_POSES`] poses (decimated by 2 when full); every [`ACTUAL_PATH_EVERY_S`] s × the decimation, and at the end |
+//! | `/scene` | `foxglove.SceneUpdate` | at t = 0 and every [`STATIC_EVERY_S`] s: the target as rendered (board, dots, marker) and any robot geometry |
 //! | `/servo/image_error` | `servocell.ImageError` | one per step: `e = p − p_d` (px) per point, norms, RMS |
 //! | `/servo/twist` | `servocell.CameraTwist` | one per step: `v` (m/s), `w` (rad/s), camera frame |
 //! | `/servo/depth` | `servocell.Depths` | one per step: estimated, true, error (m) |
@@ -29,7 +35,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Isometry3;
 use serde::Serialize;
-use serde_json::{json, Value};
+use serde_json::Value;
 
 use super::camera_view::{encode_png_gray, encode_png_rgb, synthetic_view};
 use crate::foxglove::{self as fg, nanos, Color, Point2, Pose, Timestamp};
@@ -38,22 +44,35 @@ use crate::observe::{
     CameraImage, RunContext, RunObserver, StepExtras, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
 };
 use crate::outcome::{StepRecord, Summary};
+use crate::scenario::scenario_scene;
 
 /// A time-series channel: topic, schema name and the schema's properties.
 type SeriesChannel<'a> = (&'static str, &'a str, Vec<(&'a str, Value)>);
 
-/// Period (simulated s) of the `/camera_path/actual` messages.
+/// Default rate (Hz, simulated time) of the camera image and its annotations.
+pub const DEFAULT_IMAGE_RATE_HZ: f64 = 10.0;
+/// Period (simulated s) of what does not change: the plan's annotations, the scene,
+/// the planned camera path and world → target (resent so that a player that seeks
+/// finds them).
+pub const STATIC_EVERY_S: f64 = 1.0;
+/// Period (simulated s) of the `/camera_path/actual` messages while the path is not
+/// decimated; doubles at every decimation.
 pub const ACTUAL_PATH_EVERY_S: f64 = 0.5;
+/// The most poses a `/camera_path/actual` message carries.
+pub const ACTUAL_PATH_POSES: usize = 1000;
 /// Samples of each planned image path in the annotations.
 pub const ANNOTATION_PATH_SAMPLES: usize = 60;
 /// Samples of the planned camera path.
 pub const PLANNED_PATH_SAMPLES: usize = 200;
+/// Points of a fitted ellipse's outline in the annotations.
+pub const ELLIPSE_OUTLINE_POINTS: usize = 36;
 
 /// Topics, in the order of the module table.
 pub mod topics {
     pub const IMAGE: &str = "/camera/image";
     pub const CALIBRATION: &str = "/camera/calibration";
     pub const ANNOTATIONS: &str = "/camera/annotations";
+    pub const PLAN_ANNOTATIONS: &str = "/camera/plan";
     pub const TF: &str = "/tf";
     pub const PLANNED_PATH: &str = "/camera_path/planned";
     pub const ACTUAL_PATH: &str = "/camera_path/actual";
@@ -63,6 +82,31 @@ pub mod topics {
     pub const DEPTH: &str = "/servo/depth";
     pub const PLANNER: &str = "/servo/planner";
     pub const JOINTS: &str = "/robot/joints";
+}
+
+/// What a recording writes besides the per-step messages.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct McapOptions {
+    /// Least simulated time (s) between two camera images (with their calibration and
+    /// annotations); `None`: every control step.
+    pub image_period_s: Option<f64>,
+}
+
+impl Default for McapOptions {
+    fn default() -> Self {
+        Self {
+            image_period_s: Some(1.0 / DEFAULT_IMAGE_RATE_HZ),
+        }
+    }
+}
+
+impl McapOptions {
+    /// Images at `rate_hz` (simulated); 0 or non-finite: every control step.
+    pub fn at_image_rate(rate_hz: f64) -> Self {
+        Self {
+            image_period_s: (rate_hz.is_finite() && rate_hz > 0.0).then(|| 1.0 / rate_hz),
+        }
+    }
 }
 
 /// A recording error: which file and why.
@@ -84,19 +128,60 @@ pub struct McapStats {
 
 type McapWriter = mcap::Writer<BufWriter<File>>;
 
+/// The camera path so far, decimated by 2 whenever it reaches
+/// [`ACTUAL_PATH_POSES`] poses (every `stride`-th step kept).
 #[derive(Debug, Default)]
-struct Channels {
-    ids: BTreeMap<&'static str, u16>,
+struct DecimatedPath {
+    poses: Vec<Pose>,
+    stride: u64,
+    steps: u64,
+    /// The latest pose when it is not a kept one (the path always ends where the
+    /// camera is).
+    last: Option<Pose>,
+}
+
+impl DecimatedPath {
+    fn push(&mut self, pose: Pose) {
+        self.stride = self.stride.max(1);
+        if self.steps % self.stride == 0 {
+            if self.poses.len() == ACTUAL_PATH_POSES {
+                let mut i = 0;
+                self.poses.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                self.stride *= 2;
+            }
+            if self.steps % self.stride == 0 {
+                self.poses.push(pose);
+                self.last = None;
+            } else {
+                self.last = Some(pose);
+            }
+        } else {
+            self.last = Some(pose);
+        }
+        self.steps += 1;
+    }
+
+    fn poses(&self) -> Vec<Pose> {
+        let mut out = self.poses.clone();
+        out.extend(self.last);
+        out
+    }
 }
 
 /// The planned data the per-step messages reuse.
-#[derive(Debug)]
+#[derive(Debug, Default)]
 struct Prepared {
     camera: Option<Camera>,
     world_from_target: Isometry3<f64>,
-    planned_paths: Vec<Vec<Point2>>,
-    actual_path: Vec<Pose>,
+    /// Messages resent every [`STATIC_EVERY_S`]: (topic, JSON).
+    statics: Vec<(&'static str, Vec<u8>)>,
+    last_static: Option<f64>,
+    actual_path: DecimatedPath,
     last_actual_publish: Option<f64>,
+    last_image: Option<f64>,
     last_time: Option<u64>,
 }
 
@@ -105,9 +190,11 @@ struct Prepared {
 /// [`McapRecorder::finish`] to learn whether everything was written.
 pub struct McapRecorder {
     path: PathBuf,
+    options: McapOptions,
     writer: Option<McapWriter>,
-    channels: Channels,
+    channels: BTreeMap<&'static str, u16>,
     prepared: Prepared,
+    buffer: Vec<u8>,
     error: Option<String>,
     sequence: u32,
     stats: McapStats,
@@ -118,15 +205,75 @@ impl std::fmt::Debug for McapRecorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("McapRecorder")
             .field("path", &self.path)
+            .field("options", &self.options)
             .field("error", &self.error)
             .field("stats", &self.stats)
             .finish()
     }
 }
 
+/// `servocell.ImageError`.
+#[derive(Serialize)]
+struct ImageErrorMsg<'a> {
+    timestamp: Timestamp,
+    t_s: f64,
+    e_px: &'a [[f64; 2]],
+    norm_px: &'a [f64],
+    rms_px: f64,
+    max_px: f64,
+}
+
+/// `servocell.CameraTwist`.
+#[derive(Serialize)]
+struct TwistMsg {
+    timestamp: Timestamp,
+    t_s: f64,
+    v: [f64; 3],
+    w: [f64; 3],
+}
+
+/// `servocell.Depths`.
+#[derive(Serialize)]
+struct DepthsMsg<'a> {
+    timestamp: Timestamp,
+    t_s: f64,
+    estimated_m: &'a [f64],
+    true_m: &'a [f64],
+    error_m: &'a [f64],
+}
+
+/// `servocell.PlannerProgress`.
+#[derive(Serialize)]
+struct PlannerMsg {
+    timestamp: Timestamp,
+    t_s: f64,
+    s: f64,
+}
+
+/// `servocell.JointStates`.
+#[derive(Serialize)]
+struct JointsMsg<'a> {
+    timestamp: Timestamp,
+    t_s: f64,
+    names: &'a [String],
+    position: &'a [f64],
+    reference: &'a [f64],
+    torque: &'a [f64],
+}
+
+/// Whether `period` has passed since `last` at time `t` (always the first time).
+fn due(last: Option<f64>, period: f64, t: f64) -> bool {
+    last.is_none_or(|l| t - l >= period - 1e-9)
+}
+
 impl McapRecorder {
-    /// Create the file (and its folder).
+    /// Create the file (and its folder), with the default [`McapOptions`].
     pub fn create(path: &Path) -> Result<Self, RecordError> {
+        Self::create_with(path, McapOptions::default())
+    }
+
+    /// Create the file (and its folder).
+    pub fn create_with(path: &Path, options: McapOptions) -> Result<Self, RecordError> {
         let err = |reason: String| RecordError {
             path: path.to_owned(),
             reason,
@@ -140,20 +287,15 @@ impl McapRecorder {
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(3)
             .library(concat!("servocell ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
+            .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(|e| err(format!("cannot start the MCAP file: {e}")))?;
         Ok(Self {
             path: path.to_owned(),
+            options,
             writer: Some(writer),
-            channels: Channels::default(),
-            prepared: Prepared {
-                camera: None,
-                world_from_target: Isometry3::identity(),
-                planned_paths: Vec::new(),
-                actual_path: Vec::new(),
-                last_actual_publish: None,
-                last_time: None,
-            },
+            channels: BTreeMap::new(),
+            prepared: Prepared::default(),
+            buffer: Vec::with_capacity(1 << 16),
             error: None,
             sequence: 0,
             stats: McapStats::default(),
@@ -206,22 +348,28 @@ impl McapRecorder {
             .and_then(|sid| w.add_channel(sid, topic, "json", &BTreeMap::new()));
         match result {
             Ok(id) => {
-                self.channels.ids.insert(topic, id);
+                self.channels.insert(topic, id);
             }
             Err(e) => self.fail(format!("cannot add channel {topic}: {e}")),
         }
     }
 
     fn write<T: Serialize>(&mut self, topic: &'static str, ns: u64, message: &T) {
-        let Some(&channel_id) = self.channels.ids.get(topic) else {
-            return;
-        };
-        if self.writer.is_none() {
+        if self.writer.is_none() || !self.channels.contains_key(topic) {
             return;
         }
-        let data = match serde_json::to_vec(message) {
-            Ok(d) => d,
-            Err(e) => return self.fail(format!("{topic}: cannot serialize: {e}")),
+        let mut data = std::mem::take(&mut self.buffer);
+        data.clear();
+        match serde_json::to_writer(&mut data, message) {
+            Ok(()) => self.write_bytes(topic, ns, &data),
+            Err(e) => self.fail(format!("{topic}: cannot serialize: {e}")),
+        }
+        self.buffer = data;
+    }
+
+    fn write_bytes(&mut self, topic: &'static str, ns: u64, data: &[u8]) {
+        let Some(&channel_id) = self.channels.get(topic) else {
+            return;
         };
         let Some(w) = self.writer.as_mut() else {
             return;
@@ -233,20 +381,26 @@ impl McapRecorder {
             log_time: ns,
             publish_time: ns,
         };
-        match w.write_to_known_channel(&header, &data) {
+        match w.write_to_known_channel(&header, data) {
             Ok(()) => {
                 self.stats.messages += 1;
-                *self.stats.per_topic.entry(topic.to_owned()).or_insert(0) += 1;
+                match self.stats.per_topic.get_mut(topic) {
+                    Some(n) => *n += 1,
+                    None => {
+                        self.stats.per_topic.insert(topic.to_owned(), 1);
+                    }
+                }
             }
             Err(e) => self.fail(format!("{topic}: cannot write: {e}")),
         }
     }
 
-    fn add_channels(&mut self, with_joints: bool) {
+    fn add_channels(&mut self) {
         for (topic, name) in [
             (topics::IMAGE, "foxglove.CompressedImage"),
             (topics::CALIBRATION, "foxglove.CameraCalibration"),
             (topics::ANNOTATIONS, "foxglove.ImageAnnotations"),
+            (topics::PLAN_ANNOTATIONS, "foxglove.ImageAnnotations"),
             (topics::TF, "foxglove.FrameTransform"),
             (topics::PLANNED_PATH, "foxglove.PosesInFrame"),
             (topics::ACTUAL_PATH, "foxglove.PosesInFrame"),
@@ -289,9 +443,6 @@ impl McapRecorder {
         for (topic, name, fields) in series {
             self.add_channel(topic, name, &fg::series_schema(name, &fields));
         }
-        if with_joints {
-            self.add_joint_channel();
-        }
     }
 
     fn add_joint_channel(&mut self) {
@@ -308,44 +459,33 @@ impl McapRecorder {
         self.add_channel(topics::JOINTS, name, &schema);
     }
 
-    fn scene(&self, ctx: &RunContext<'_>) -> fg::SceneUpdate {
-        let ts = Timestamp::from_nanos(0);
-        let mut target = fg::SceneEntity::new(ts, TARGET_FRAME, "target");
-        let pts = &ctx.scenario.points;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in pts {
-            lo = [lo[0].min(p.x), lo[1].min(p.y)];
-            hi = [hi[0].max(p.x), hi[1].max(p.y)];
+    /// Write the messages that do not change (the scene, the plan, world → target)
+    /// with the timestamp `ns`.
+    fn publish_statics(&mut self, ns: u64) {
+        let ts = Timestamp::from_nanos(ns);
+        let statics = std::mem::take(&mut self.prepared.statics);
+        for (topic, data) in &statics {
+            // Each static message was serialized with `"timestamp"` fields at 0; the
+            // stamp is rewritten here by re-serializing with the time.
+            let mut v: Value = serde_json::from_slice(data).expect("written by this module");
+            restamp(&mut v, ts);
+            self.write(topic, ns, &v);
         }
-        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-3);
-        let margin = 0.15 * span;
-        // The target plane (z = 0 of T), a thin slab just behind the points.
-        target.cubes.push(fg::CubePrimitive {
-            pose: Pose::at(&nalgebra::Point3::new(
-                0.5 * (lo[0] + hi[0]),
-                0.5 * (lo[1] + hi[1]),
-                0.002,
-            )),
-            size: fg::Vector3 {
-                x: hi[0] - lo[0] + 2.0 * margin,
-                y: hi[1] - lo[1] + 2.0 * margin,
-                z: 0.002,
-            },
-            color: Color::rgba(0.85, 0.85, 0.85, 1.0),
-        });
-        let d = 0.04 * span;
-        for p in pts {
-            target.spheres.push(fg::SpherePrimitive {
-                pose: Pose::at(p),
-                size: fg::Vector3 { x: d, y: d, z: d },
-                color: Color::rgba(0.1, 0.1, 0.1, 1.0),
-            });
-        }
-        let mut entities = vec![target];
-        entities.extend(ctx.scene.iter().cloned());
-        fg::SceneUpdate {
-            deletions: Vec::new(),
-            entities,
+        self.prepared.statics = statics;
+        let tf = fg::FrameTransform::new(
+            ts,
+            WORLD_FRAME,
+            TARGET_FRAME,
+            &self.prepared.world_from_target,
+        );
+        self.write(topics::TF, ns, &tf);
+        self.prepared.last_static = Some(ns as f64 * 1e-9);
+    }
+
+    fn keep_static<T: Serialize>(&mut self, topic: &'static str, message: &T) {
+        match serde_json::to_vec(message) {
+            Ok(data) => self.prepared.statics.push((topic, data)),
+            Err(e) => self.fail(format!("{topic}: cannot serialize: {e}")),
         }
     }
 
@@ -353,84 +493,19 @@ impl McapRecorder {
         let msg = fg::PosesInFrame {
             timestamp: Timestamp::from_nanos(ns),
             frame_id: WORLD_FRAME.to_owned(),
-            poses: self.prepared.actual_path.clone(),
+            poses: self.prepared.actual_path.poses(),
         };
         self.write(topics::ACTUAL_PATH, ns, &msg);
     }
-}
 
-impl RunObserver for McapRecorder {
-    fn on_start(&mut self, ctx: &RunContext<'_>) {
-        self.add_channels(false);
-        let sc = ctx.scenario;
-        let camera = sc.camera.clone();
-        let ts = Timestamp::from_nanos(0);
-        let p = &mut self.prepared;
-        p.world_from_target = ctx.world_from_target;
-        if let Some(plan) = ctx.plan {
-            let tf = plan.duration();
-            p.planned_paths = (0..plan.point_count())
-                .map(|_| Vec::with_capacity(ANNOTATION_PATH_SAMPLES))
-                .collect();
-            for i in 0..ANNOTATION_PATH_SAMPLES {
-                let t = tf * i as f64 / (ANNOTATION_PATH_SAMPLES - 1) as f64;
-                for (j, px) in plan.pixels(t).iter().enumerate() {
-                    p.planned_paths[j].push(Point2::from_vector(px));
-                }
-            }
-            // Fig. 6.2: the planned path scaled by the true d_i.
-            let poses: Vec<Pose> = (0..PLANNED_PATH_SAMPLES)
-                .map(|i| {
-                    let s = i as f64 / (PLANNED_PATH_SAMPLES - 1) as f64;
-                    Pose::from_isometry(
-                        &(ctx.world_from_target * plan.target_from_planned_camera(s)),
-                    )
-                })
-                .collect();
-            let msg = fg::PosesInFrame {
-                timestamp: ts,
-                frame_id: WORLD_FRAME.to_owned(),
-                poses,
-            };
-            self.write(topics::PLANNED_PATH, 0, &msg);
-        }
-        let scene = self.scene(ctx);
-        self.write(topics::SCENE, 0, &scene);
-        let tf = fg::FrameTransform::new(ts, WORLD_FRAME, TARGET_FRAME, &ctx.world_from_target);
-        self.write(topics::TF, 0, &tf);
-        self.prepared.camera = Some(camera);
-    }
-
-    fn on_step(&mut self, step: &StepRecord, extras: &StepExtras<'_>) {
-        if self.writer.is_none() {
-            return;
-        }
-        let Some(camera) = self.prepared.camera.clone() else {
-            return self.fail("on_step before on_start".to_owned());
-        };
-        let ns = nanos(step.time_s);
-        if self.prepared.last_time.is_some_and(|last| ns <= last) {
-            return self.fail(format!("step time {} s does not increase", step.time_s));
-        }
-        self.prepared.last_time = Some(ns);
+    fn publish_image(
+        &mut self,
+        ns: u64,
+        step: &StepRecord,
+        extras: &StepExtras<'_>,
+        camera: &Camera,
+    ) {
         let ts = Timestamp::from_nanos(ns);
-
-        // Frames.
-        let world_from_target = self.prepared.world_from_target;
-        let tf = fg::FrameTransform::new(ts, WORLD_FRAME, TARGET_FRAME, &world_from_target);
-        self.write(topics::TF, ns, &tf);
-        let world_from_camera = world_from_target * step.target_from_camera;
-        if extras.links.is_empty() {
-            let tf = fg::FrameTransform::new(ts, WORLD_FRAME, CAMERA_FRAME, &world_from_camera);
-            self.write(topics::TF, ns, &tf);
-        } else {
-            for l in extras.links {
-                let tf = fg::FrameTransform::new(ts, &l.parent, &l.child, &l.parent_from_child);
-                self.write(topics::TF, ns, &tf);
-            }
-        }
-
-        // Camera image and calibration.
         let png = match extras.image {
             Some(CameraImage::Gray(img)) => encode_png_gray(img),
             Some(CameraImage::Rgb(img)) => encode_png_rgb(img),
@@ -447,73 +522,147 @@ impl RunObserver for McapRecorder {
             format: "png".to_owned(),
         };
         self.write(topics::IMAGE, ns, &image);
-        let calibration = fg::CameraCalibration::from_camera(ts, CAMERA_FRAME, &camera);
+        let calibration = fg::CameraCalibration::from_camera(ts, CAMERA_FRAME, camera);
         self.write(topics::CALIBRATION, ns, &calibration);
-
-        // Annotations.
-        let annotations = annotations(ts, step, &self.prepared.planned_paths, extras);
+        let annotations = step_annotations(ts, step, extras);
         self.write(topics::ANNOTATIONS, ns, &annotations);
+    }
+}
 
-        // Time series.
-        let e: Vec<[f64; 2]> = step
-            .measured_px
-            .iter()
-            .zip(&step.planned_px)
-            .map(|(m, d)| [m[0] - d[0], m[1] - d[1]])
-            .collect();
-        let norms: Vec<f64> = e.iter().map(|v| v[0].hypot(v[1])).collect();
-        let rms = (norms.iter().map(|n| n * n).sum::<f64>() / norms.len().max(1) as f64).sqrt();
-        let max = norms.iter().copied().fold(0.0, f64::max);
-        self.write(
-            topics::IMAGE_ERROR,
-            ns,
-            &json!({"timestamp": ts, "t_s": step.time_s, "e_px": e, "norm_px": norms, "rms_px": rms, "max_px": max}),
-        );
-        let w = &step.twist;
-        self.write(
-            topics::TWIST,
-            ns,
-            &json!({"timestamp": ts, "t_s": step.time_s, "v": [w[0], w[1], w[2]], "w": [w[3], w[4], w[5]]}),
-        );
-        let err: Vec<f64> = step
-            .depth_estimates
-            .iter()
-            .zip(&step.depth_true)
-            .map(|(a, b)| a - b)
-            .collect();
-        self.write(
-            topics::DEPTH,
-            ns,
-            &json!({"timestamp": ts, "t_s": step.time_s, "estimated_m": step.depth_estimates, "true_m": step.depth_true, "error_m": err}),
-        );
-        self.write(
-            topics::PLANNER,
-            ns,
-            &json!({"timestamp": ts, "t_s": step.time_s, "s": step.s}),
-        );
-        if let Some(j) = extras.joints {
-            if !self.channels.ids.contains_key(topics::JOINTS) {
-                self.add_joint_channel();
+/// Set every `timestamp` of a static message (its own and its entities') to `ts`.
+fn restamp(v: &mut Value, ts: Timestamp) {
+    match v {
+        Value::Object(map) => {
+            for (k, x) in map.iter_mut() {
+                if k == "timestamp" {
+                    *x = serde_json::to_value(ts).expect("a timestamp serializes");
+                } else {
+                    restamp(x, ts);
+                }
             }
-            self.write(
-                topics::JOINTS,
-                ns,
-                &json!({"timestamp": ts, "t_s": step.time_s, "names": j.names, "position": j.position, "reference": j.reference, "torque": j.torque}),
-            );
         }
+        Value::Array(items) => items.iter_mut().for_each(|x| restamp(x, ts)),
+        _ => {}
+    }
+}
 
-        // The actual camera path, every ACTUAL_PATH_EVERY_S.
-        self.prepared
-            .actual_path
-            .push(Pose::from_isometry(&world_from_camera));
-        let due = match self.prepared.last_actual_publish {
-            None => true,
-            Some(t) => step.time_s - t >= ACTUAL_PATH_EVERY_S - 1e-9,
-        };
-        if due {
-            self.prepared.last_actual_publish = Some(step.time_s);
-            self.publish_actual_path(ns);
+/// The target as the renderer draws it (thesis §6.1: the board in z = 0 of T with a
+/// dot at every point, the marker dot in its colour); a solid of revolution's points
+/// as spheres.
+fn target_entity(ctx: &RunContext<'_>) -> fg::SceneEntity {
+    let ts = Timestamp::from_nanos(0);
+    let mut target = fg::SceneEntity::new(ts, TARGET_FRAME, "target");
+    let colour = |c: [f64; 3]| Color::rgba(c[0], c[1], c[2], 1.0);
+    let scene = scenario_scene(ctx.scenario);
+    if let Some(board) = &scene.board {
+        let (lo, hi) = (board.min, board.max);
+        // The board (z = 0 of T), a thin slab just behind the dots (+z, away from the
+        // camera).
+        target.cubes.push(fg::CubePrimitive {
+            pose: Pose::at(&nalgebra::Point3::new(
+                0.5 * (lo.x + hi.x),
+                0.5 * (lo.y + hi.y),
+                0.001,
+            )),
+            size: fg::Vector3 {
+                x: hi.x - lo.x,
+                y: hi.y - lo.y,
+                z: 0.002,
+            },
+            color: colour(board.colour),
+        });
+        for (i, d) in board.dots.iter().enumerate() {
+            let c = if board.marker == Some(i) {
+                board.marker_colour
+            } else {
+                board.dot_colour
+            };
+            target.push_cylinder(&fg::CylinderPrimitive {
+                pose: Pose::at(&nalgebra::Point3::new(d.centre.x, d.centre.y, -0.0005)),
+                size: fg::Vector3 {
+                    x: 2.0 * d.radius,
+                    y: 2.0 * d.radius,
+                    z: 0.001,
+                },
+                bottom_scale: 1.0,
+                top_scale: 1.0,
+                color: colour(c),
+            });
         }
+        return target;
+    }
+    let pts = &ctx.scenario.points;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in pts {
+        lo = [lo[0].min(p.x), lo[1].min(p.y)];
+        hi = [hi[0].max(p.x), hi[1].max(p.y)];
+    }
+    let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-3);
+    let d = 0.04 * span;
+    for p in pts {
+        target.spheres.push(fg::SpherePrimitive {
+            pose: Pose::at(p),
+            size: fg::Vector3 { x: d, y: d, z: d },
+            color: Color::rgba(0.1, 0.1, 0.1, 1.0),
+        });
+    }
+    target
+}
+
+impl RunObserver for McapRecorder {
+    fn on_start(&mut self, ctx: &RunContext<'_>) {
+        self.add_channels();
+        let ts = Timestamp::from_nanos(0);
+        self.prepared.world_from_target = ctx.world_from_target;
+        if let Some(plan) = ctx.plan {
+            let tf = plan.duration();
+            let mut paths: Vec<Vec<Point2>> = (0..plan.point_count())
+                .map(|_| Vec::with_capacity(ANNOTATION_PATH_SAMPLES))
+                .collect();
+            for i in 0..ANNOTATION_PATH_SAMPLES {
+                let t = tf * i as f64 / (ANNOTATION_PATH_SAMPLES - 1) as f64;
+                for (j, px) in plan.pixels(t).iter().enumerate() {
+                    paths[j].push(Point2::from_vector(px));
+                }
+            }
+            let plan_annotations = plan_annotations(ts, &paths);
+            self.keep_static(topics::PLAN_ANNOTATIONS, &plan_annotations);
+            // Fig. 6.2: the planned path scaled by the true d_i.
+            let poses: Vec<Pose> = (0..PLANNED_PATH_SAMPLES)
+                .map(|i| {
+                    let s = i as f64 / (PLANNED_PATH_SAMPLES - 1) as f64;
+                    Pose::from_isometry(
+                        &(ctx.world_from_target * plan.target_from_planned_camera(s)),
+                    )
+                })
+                .collect();
+            let msg = fg::PosesInFrame {
+                timestamp: ts,
+                frame_id: WORLD_FRAME.to_owned(),
+                poses,
+            };
+            self.keep_static(topics::PLANNED_PATH, &msg);
+        }
+        let mut entities = vec![target_entity(ctx)];
+        entities.extend(ctx.scene.iter().cloned());
+        let scene = fg::SceneUpdate {
+            deletions: Vec::new(),
+            entities,
+        };
+        self.keep_static(topics::SCENE, &scene);
+        self.publish_statics(0);
+        self.prepared.camera = Some(ctx.scenario.camera.clone());
+    }
+
+    fn on_step(&mut self, step: &StepRecord, extras: &StepExtras<'_>) {
+        if self.writer.is_none() {
+            return;
+        }
+        let Some(camera) = self.prepared.camera.take() else {
+            return self.fail("on_step before on_start".to_owned());
+        };
+        self.record_step(step, extras, &camera);
+        self.prepared.camera = Some(camera);
     }
 
     fn on_end(&mut self, _summary: &Summary) {
@@ -529,22 +678,202 @@ impl RunObserver for McapRecorder {
     }
 }
 
+impl McapRecorder {
+    fn record_step(&mut self, step: &StepRecord, extras: &StepExtras<'_>, camera: &Camera) {
+        let ns = nanos(step.time_s);
+        if self.prepared.last_time.is_some_and(|last| ns <= last) {
+            return self.fail(format!("step time {} s does not increase", step.time_s));
+        }
+        self.prepared.last_time = Some(ns);
+        let ts = Timestamp::from_nanos(ns);
+        let t = step.time_s;
+
+        if due(self.prepared.last_static, STATIC_EVERY_S, t) {
+            self.publish_statics(ns);
+        }
+
+        // Frames.
+        let world_from_camera = self.prepared.world_from_target * step.target_from_camera;
+        if extras.links.is_empty() {
+            let tf = fg::FrameTransform::new(ts, WORLD_FRAME, CAMERA_FRAME, &world_from_camera);
+            self.write(topics::TF, ns, &tf);
+        } else {
+            for l in extras.links {
+                let tf = fg::FrameTransform::new(ts, &l.parent, &l.child, &l.parent_from_child);
+                self.write(topics::TF, ns, &tf);
+            }
+        }
+
+        // Camera image, calibration and annotations, at the image rate.
+        let image_due = match self.options.image_period_s {
+            None => true,
+            Some(p) => due(self.prepared.last_image, p, t),
+        };
+        if image_due {
+            self.prepared.last_image = Some(t);
+            self.publish_image(ns, step, extras, camera);
+        }
+
+        // Time series.
+        let e: Vec<[f64; 2]> = step
+            .measured_px
+            .iter()
+            .zip(&step.planned_px)
+            .map(|(m, d)| [m[0] - d[0], m[1] - d[1]])
+            .collect();
+        let norms: Vec<f64> = e.iter().map(|v| v[0].hypot(v[1])).collect();
+        let rms = (norms.iter().map(|n| n * n).sum::<f64>() / norms.len().max(1) as f64).sqrt();
+        let max = norms.iter().copied().fold(0.0, f64::max);
+        self.write(
+            topics::IMAGE_ERROR,
+            ns,
+            &ImageErrorMsg {
+                timestamp: ts,
+                t_s: t,
+                e_px: &e,
+                norm_px: &norms,
+                rms_px: rms,
+                max_px: max,
+            },
+        );
+        let w = &step.twist;
+        self.write(
+            topics::TWIST,
+            ns,
+            &TwistMsg {
+                timestamp: ts,
+                t_s: t,
+                v: [w[0], w[1], w[2]],
+                w: [w[3], w[4], w[5]],
+            },
+        );
+        let err: Vec<f64> = step
+            .depth_estimates
+            .iter()
+            .zip(&step.depth_true)
+            .map(|(a, b)| a - b)
+            .collect();
+        self.write(
+            topics::DEPTH,
+            ns,
+            &DepthsMsg {
+                timestamp: ts,
+                t_s: t,
+                estimated_m: &step.depth_estimates,
+                true_m: &step.depth_true,
+                error_m: &err,
+            },
+        );
+        self.write(
+            topics::PLANNER,
+            ns,
+            &PlannerMsg {
+                timestamp: ts,
+                t_s: t,
+                s: step.s,
+            },
+        );
+        if let Some(j) = extras.joints {
+            if !self.channels.contains_key(topics::JOINTS) {
+                self.add_joint_channel();
+            }
+            self.write(
+                topics::JOINTS,
+                ns,
+                &JointsMsg {
+                    timestamp: ts,
+                    t_s: t,
+                    names: &j.names,
+                    position: &j.position,
+                    reference: &j.reference,
+                    torque: &j.torque,
+                },
+            );
+        }
+
+        // The actual camera path, decimated, published every ACTUAL_PATH_EVERY_S ×
+        // the decimation.
+        self.prepared
+            .actual_path
+            .push(Pose::from_isometry(&world_from_camera));
+        let period = ACTUAL_PATH_EVERY_S * self.prepared.actual_path.stride as f64;
+        if due(self.prepared.last_actual_publish, period, t) {
+            self.prepared.last_actual_publish = Some(t);
+            self.publish_actual_path(ns);
+        }
+    }
+}
+
 impl Drop for McapRecorder {
     fn drop(&mut self) {
         let _ = self.finish();
     }
 }
 
-fn annotations(
+const PLANNED_COLOR: Color = Color::rgba(0.0, 0.9, 0.0, 1.0);
+const MEASURED_COLOR: Color = Color::rgba(1.0, 0.15, 0.15, 1.0);
+const PATH_COLOR: Color = Color::rgba(0.0, 0.8, 1.0, 0.8);
+const ELLIPSE_COLOR: Color = Color::rgba(1.0, 0.0, 1.0, 1.0);
+
+fn polyline(
+    ts: Timestamp,
+    pts: Vec<Point2>,
+    kind: fg::PointsType,
+    color: Color,
+) -> fg::PointsAnnotation {
+    fg::PointsAnnotation {
+        timestamp: ts,
+        kind,
+        points: pts,
+        outline_color: color,
+        outline_colors: Vec::new(),
+        fill_color: Color::TRANSPARENT,
+        thickness: 1.5,
+        metadata: Vec::new(),
+    }
+}
+
+fn label(ts: Timestamp, at: Point2, text: String, color: Color) -> fg::TextAnnotation {
+    fg::TextAnnotation {
+        timestamp: ts,
+        position: at,
+        text,
+        font_size: 12.0,
+        text_color: color,
+        background_color: Color::rgba(0.0, 0.0, 0.0, 0.5),
+        metadata: Vec::new(),
+    }
+}
+
+/// The static part of the image overlay: every planned image path, numbered at its
+/// start.
+fn plan_annotations(ts: Timestamp, paths: &[Vec<Point2>]) -> fg::ImageAnnotations {
+    let mut a = fg::ImageAnnotations::default();
+    for (j, path) in paths.iter().enumerate() {
+        a.points.push(polyline(
+            ts,
+            path.clone(),
+            fg::PointsType::LineStrip,
+            PATH_COLOR,
+        ));
+        if let Some(p) = path.first() {
+            let at = Point2 {
+                x: p.x - 16.0,
+                y: p.y + 16.0,
+            };
+            a.texts.push(label(ts, at, j.to_string(), PATH_COLOR));
+        }
+    }
+    a
+}
+
+/// What changes from frame to frame: the measured features (numbered), the planned
+/// positions `x_d(t)` and the fitted ellipses.
+fn step_annotations(
     ts: Timestamp,
     step: &StepRecord,
-    planned_paths: &[Vec<Point2>],
     extras: &StepExtras<'_>,
 ) -> fg::ImageAnnotations {
-    let planned_color = Color::rgba(0.0, 0.9, 0.0, 1.0);
-    let measured_color = Color::rgba(1.0, 0.15, 0.15, 1.0);
-    let path_color = Color::rgba(0.0, 0.8, 1.0, 0.8);
-    let ellipse_color = Color::rgba(1.0, 0.0, 1.0, 1.0);
     let mut a = fg::ImageAnnotations::default();
     let circle = |p: [f64; 2], diameter: f64, fill: Color, outline: Color, what: &str, j: usize| {
         fg::CircleAnnotation {
@@ -565,7 +894,7 @@ fn annotations(
             *p,
             14.0,
             Color::TRANSPARENT,
-            planned_color,
+            PLANNED_COLOR,
             "planned",
             j,
         ));
@@ -574,44 +903,71 @@ fn annotations(
         a.circles.push(circle(
             *p,
             6.0,
-            measured_color,
-            measured_color,
+            MEASURED_COLOR,
+            MEASURED_COLOR,
             "feature",
             j,
         ));
     }
-    let polyline = |pts: Vec<Point2>, kind: fg::PointsType, color: Color| fg::PointsAnnotation {
-        timestamp: ts,
-        kind,
-        points: pts,
-        outline_color: color,
-        outline_colors: Vec::new(),
-        fill_color: Color::TRANSPARENT,
-        thickness: 1.5,
-        metadata: Vec::new(),
-    };
-    for path in planned_paths {
-        a.points.push(polyline(
-            path.clone(),
-            fg::PointsType::LineStrip,
-            path_color,
-        ));
-    }
     for e in extras.ellipses {
-        let pts = e.outline(36).into_iter().map(Point2::from_pixel).collect();
+        let pts = e
+            .outline(ELLIPSE_OUTLINE_POINTS)
+            .into_iter()
+            .map(Point2::from_pixel)
+            .collect();
         a.points
-            .push(polyline(pts, fg::PointsType::LineLoop, ellipse_color));
+            .push(polyline(ts, pts, fg::PointsType::LineLoop, ELLIPSE_COLOR));
     }
     for (j, p) in step.measured_px.iter().enumerate() {
-        a.texts.push(fg::TextAnnotation {
-            timestamp: ts,
-            position: Point2::from_pixel([p[0] + 8.0, p[1] - 8.0]),
-            text: j.to_string(),
-            font_size: 12.0,
-            text_color: Color::rgba(1.0, 1.0, 1.0, 1.0),
-            background_color: Color::rgba(0.0, 0.0, 0.0, 0.5),
-            metadata: Vec::new(),
-        });
+        a.texts.push(label(
+            ts,
+            Point2::from_pixel([p[0] + 8.0, p[1] - 8.0]),
+            j.to_string(),
+            Color::rgba(1.0, 1.0, 1.0, 1.0),
+        ));
     }
     a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(i: u64) -> Pose {
+        Pose::at(&nalgebra::Point3::new(i as f64, 0.0, 0.0))
+    }
+
+    #[test]
+    fn the_decimated_path_keeps_at_most_its_bound_evenly_and_ends_at_the_last_pose() {
+        for n in [1u64, 10, 999, 1000, 1001, 2500, 100_000] {
+            let mut p = DecimatedPath::default();
+            for i in 0..n {
+                p.push(pose(i));
+            }
+            let poses = p.poses();
+            assert!(poses.len() <= ACTUAL_PATH_POSES + 1, "{n}: {}", poses.len());
+            assert_eq!(poses[0].position.x, 0.0);
+            assert_eq!(poses.last().unwrap().position.x, (n - 1) as f64, "{n}");
+            // Evenly spaced by the stride (but the last).
+            let xs: Vec<f64> = poses.iter().map(|q| q.position.x).collect();
+            let kept = &xs[..p.poses.len()];
+            assert!(
+                kept.windows(2).all(|w| w[1] - w[0] == p.stride as f64),
+                "{n}"
+            );
+            if n >= 2 * ACTUAL_PATH_POSES as u64 {
+                assert!(poses.len() >= ACTUAL_PATH_POSES / 2, "{n}");
+            }
+        }
+    }
+
+    #[test]
+    fn restamp_sets_every_timestamp() {
+        let mut v = serde_json::json!({"timestamp": {"sec": 0, "nsec": 0},
+            "entities": [{"timestamp": {"sec": 0, "nsec": 0}, "x": 1}]});
+        restamp(&mut v, Timestamp::from_nanos(2_500_000_000));
+        assert_eq!(v["timestamp"]["sec"], 2);
+        assert_eq!(v["entities"][0]["timestamp"]["nsec"], 500_000_000);
+        assert_eq!(v["entities"][0]["x"], 1);
+    }
 }

@@ -14,6 +14,6 @@ pub(crate) mod trace;
 
 pub use frames::{frame_path, write_frames, FrameError};
 pub use gif::GifRecorder;
-pub use mcap_recorder::{McapRecorder, McapStats, RecordError};
+pub use mcap_recorder::{McapOptions, McapRecorder, McapStats, RecordError};
 pub use plots::{write_monte_carlo_plot, write_run_plots, JointLog, MonteCarloPoint, RunPlotInput};
 pub use trace::write_trace_csv;
