@@ -143,6 +143,9 @@ enum Command {
         /// Servo without planning (x_d = x_f, ẋ_d = 0).
         #[arg(long)]
         no_plan: bool,
+        /// Also run the task by plain IBVS and overlay it on the figures.
+        #[arg(long, conflicts_with_all = ["no_plan", "no_plots"])]
+        compare_no_plan: bool,
         /// Override the scenario's sensing.
         #[arg(long, value_enum)]
         sensing: Option<SensingArg>,
@@ -297,6 +300,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             no_plots,
             reproducible,
             no_plan,
+            compare_no_plan,
             sensing,
             frames,
             backend,
@@ -321,6 +325,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             outputs.gif = gif;
             outputs.gif_fps = gif_fps;
             outputs.plots = !no_plots;
+            outputs.compare_no_plan = compare_no_plan;
             outputs.reproducible = reproducible;
             outputs.quiet = quiet;
             outputs.frames = frames;

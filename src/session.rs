@@ -14,7 +14,7 @@ use crate::record::{
 };
 use crate::render::{BackendChoice, RenderInfo, Renderer};
 use crate::scenario::{scenario_scene, scenario_settings, Scenario};
-use crate::servo::{run_observed, RunOptions, RunOutput};
+use crate::servo::{run, run_observed, RunOptions, RunOutput};
 
 /// What to write besides `summary.json` and `trace.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -31,6 +31,9 @@ pub struct OutputOptions {
     pub gif_fps: f64,
     /// Write the figures to `dir/plots/`.
     pub plots: bool,
+    /// Also run the task by plain IBVS (`x_d = x_f`, no recorders) and overlay it on
+    /// the figures; the summary is the planned run's.
+    pub compare_no_plan: bool,
     /// No progress bar.
     pub quiet: bool,
     /// `summary.json` without the wall time (byte-identical for the same seed).
@@ -53,6 +56,7 @@ impl OutputOptions {
             gif: None,
             gif_fps: crate::record::gif::GIF_FPS,
             plots: true,
+            compare_no_plan: false,
             quiet: false,
             reproducible: false,
             frames: false,
@@ -149,6 +153,14 @@ pub fn record_run(
     }
     if out.plots {
         let dir = out.dir.join("plots");
+        let compared = out.compare_no_plan.then(|| {
+            let plain = RunOptions {
+                no_plan: true,
+                keep_trace: true,
+                ..*options
+            };
+            run(scenario, &plain).trace
+        });
         let input = RunPlotInput {
             scenario,
             trace: &output.trace,
@@ -158,6 +170,7 @@ pub fn record_run(
                 .as_ref()
                 .map(|[i, g]| [i.as_slice(), g.as_slice()]),
             joints: &joints.0,
+            compare: compared.as_deref(),
         };
         files.plots = write_run_plots(&dir, &input).map_err(|e| io_error(&dir, e))?;
         tracing::info!(dir = %dir.display(), files = files.plots.len(), "plots written");

@@ -383,6 +383,8 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
         "image_trajectories",
         "twist",
         "image_error",
+        "error_norm",
+        "pose_error",
         "depth_error",
         "camera_path",
     ] {
@@ -419,6 +421,48 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     assert_eq!(decoded.len() as u64, frames);
     assert_eq!(decoded[0].buffer().dimensions(), (640, 480));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--compare-no-plan`: the plain-IBVS run of the same task is overlaid on the
+/// figures, and the summary stays the planned run's.
+#[test]
+fn the_plain_ibvs_comparison_is_overlaid_and_leaves_the_summary_alone() {
+    let s = Scenario::load(&scenario_path("robot_exp02.toml")).unwrap();
+    let dir = tmpdir("compare");
+    let mut out = OutputOptions::in_dir(&dir);
+    out.quiet = true;
+    out.mcap = None;
+    out.reproducible = true;
+    out.compare_no_plan = true;
+    let (compared, files) = record_run(&s, &RunOptions::default(), &out).unwrap();
+    let plain = run(&s, &RunOptions::default());
+    assert_eq!(compared.summary.status, plain.summary.status);
+    assert_eq!(compared.trace, plain.trace);
+    for name in [
+        "error_norm",
+        "pose_error",
+        "camera_path",
+        "image_trajectories",
+    ] {
+        let svg = std::fs::read_to_string(dir.join(format!("plots/{name}.svg"))).unwrap();
+        assert!(svg.contains("plain IBVS"), "{name} has no comparison");
+    }
+    let norm = std::fs::read_to_string(dir.join("plots/error_norm.svg")).unwrap();
+    assert!(norm.contains("stop threshold 0.05 px") && norm.contains("1e-2"));
+    // The robot's joints figure: limits and tracking error.
+    let joints = std::fs::read_to_string(dir.join("plots/joints.svg")).unwrap();
+    assert!(joints.contains("within their limits") && joints.contains("tracking error"));
+    assert!(files.plots.len() >= 16);
+    // Without the option, no comparison.
+    let dir2 = tmpdir("no-compare");
+    let mut out2 = OutputOptions::in_dir(&dir2);
+    out2.quiet = true;
+    out2.mcap = None;
+    record_run(&s, &RunOptions::default(), &out2).unwrap();
+    let svg = std::fs::read_to_string(dir2.join("plots/error_norm.svg")).unwrap();
+    assert!(!svg.contains("plain IBVS"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&dir2);
 }
 
 #[test]

@@ -73,6 +73,18 @@ pub struct Panel {
     pub y_range: Option<(f64, f64)>,
     /// Image convention: y grows downwards (the v axis of an image).
     pub y_down: bool,
+    /// Logarithmic y axis (values ≤ 0 are left out).
+    pub y_log: bool,
+    /// Text labels at data coordinates.
+    pub texts: Vec<Label>,
+}
+
+/// A text at a data position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    pub at: (f64, f64),
+    pub text: String,
+    pub color: RGBColor,
 }
 
 /// One series of a 3D panel.
@@ -85,12 +97,20 @@ pub struct Series3 {
     pub color: RGBColor,
 }
 
-/// A 3D panel (axes x, y, z of one frame).
+/// A coloured 3D line segment.
+pub type Segment3 = ([(f64, f64, f64); 2], RGBColor);
+
+/// A 3D panel (axes x, y, z of one frame, equal scale).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Panel3 {
     pub title: String,
+    /// The axes' names, written at their ends.
     pub labels: [String; 3],
     pub series: Vec<Series3>,
+    /// Line segments (camera triads), each with its colour.
+    pub segments: Vec<Segment3>,
+    /// Texts at 3D positions.
+    pub texts: Vec<((f64, f64, f64), String, RGBColor)>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -201,6 +221,35 @@ fn fit(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - 0.05 * w, hi + 0.05 * w)
 }
 
+/// A tick label without float noise: a tick within 1e-6 of the axis span of zero is
+/// "0"; others with at most 4 decimals (or in exponent form for very small or large
+/// magnitudes).
+pub fn tick_label(v: f64, span: f64) -> String {
+    let v = if v.abs() <= 1e-6 * span.abs() { 0.0 } else { v } + 0.0;
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+        format!("{v:.1e}")
+    } else {
+        // Round to 4 significant decimals of the span, then print the shortest form.
+        let digits = (4.0 - span.abs().max(1e-300).log10().floor()).clamp(0.0, 12.0) as i32;
+        let scale = 10f64.powi(digits);
+        format!("{}", (v * scale).round() / scale + 0.0)
+    }
+}
+
+/// A tick label of a log10 axis: `1e<k>` at integer exponents, nothing in between
+/// (but for a span under one decade, where the value is written).
+pub fn log_tick_label(exponent: f64, span: f64) -> String {
+    let k = exponent.round();
+    if (exponent - k).abs() < 1e-6 {
+        format!("1e{}", k as i64)
+    } else if span < 1.0 {
+        let v = 10f64.powf(exponent);
+        format!("{v:.2e}")
+    } else {
+        String::new()
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
@@ -209,19 +258,32 @@ fn draw_panel<DB: DrawingBackend>(
         Style::ErrorBars(h) => h.clone(),
         _ => vec![0.0; s.points.len()],
     };
+    // A log axis is drawn as log10 of the values on a linear axis, labelled 1e<k>.
+    let ty = |v: f64| {
+        if p.y_log {
+            if v > 0.0 {
+                v.log10()
+            } else {
+                f64::NAN
+            }
+        } else {
+            v
+        }
+    };
     let x = p
         .x_range
         .unwrap_or_else(|| fit(p.series.iter().flat_map(|s| s.points.iter().map(|q| q.0))));
-    let y = p.y_range.unwrap_or_else(|| {
-        fit(p.series.iter().flat_map(|s| {
+    let y = match p.y_range {
+        Some((a, b)) => (ty(a), ty(b)),
+        None => fit(p.series.iter().flat_map(|s| {
             let h = bars(s);
             s.points
                 .iter()
                 .zip(h)
-                .flat_map(|(q, h)| [q.1 - h, q.1 + h])
+                .flat_map(|(q, h)| [ty(q.1 - h), ty(q.1 + h)])
                 .collect::<Vec<_>>()
-        }))
-    });
+        })),
+    };
     // y down: plot −y and label the ticks with y.
     let sign = if p.y_down { -1.0 } else { 1.0 };
     let (y0, y1) = if p.y_down { (-y.1, -y.0) } else { y };
@@ -231,29 +293,43 @@ fn draw_panel<DB: DrawingBackend>(
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(x.0..x.1, y0..y1)?;
-    let fmt = |v: &f64| {
-        let v = v * sign + 0.0;
-        if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
-            format!("{v:.1e}")
+    let x_span = x.1 - x.0;
+    let y_span = y.1 - y.0;
+    let x_fmt = |v: &f64| tick_label(*v, x_span);
+    let y_fmt = |v: &f64| {
+        let v = v * sign;
+        if p.y_log {
+            log_tick_label(v, y_span)
         } else {
-            format!("{}", (v * 1e4).round() / 1e4)
+            tick_label(v, y_span)
         }
     };
     chart
         .configure_mesh()
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
-        .y_label_formatter(&fmt)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
         .label_style(("sans-serif", 13))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()?;
+    for l in &p.texts {
+        let at = (l.at.0, sign * ty(l.at.1));
+        if at.0.is_finite() && at.1.is_finite() {
+            chart.draw_series(std::iter::once(Text::new(
+                l.text.clone(),
+                at,
+                ("sans-serif", 14).into_font().color(&l.color),
+            )))?;
+        }
+    }
     let mut any_label = false;
     for s in &p.series {
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
+            .map(|q| (q.0, sign * ty(q.1)))
             .filter(|q| q.0.is_finite() && q.1.is_finite())
-            .map(|q| (q.0, sign * q.1))
             .collect();
         let color = s.color;
         let style = color.stroke_width(2);
@@ -340,6 +416,33 @@ fn draw_panel3<DB: DrawingBackend>(
         .light_grid_style(RGBColor(230, 230, 230))
         .max_light_lines(3)
         .draw()?;
+    let (lo, hi) = (
+        [c[0] - half, c[1] - half, c[2] - half],
+        [c[0] + half, c[1] + half, c[2] + half],
+    );
+    let axis_font = ("sans-serif", 15).into_font().color(&BLACK);
+    for (i, name) in p.labels.iter().enumerate() {
+        let mut at = lo;
+        at[i] = hi[i];
+        chart.draw_series(std::iter::once(Text::new(
+            name.clone(),
+            (at[0], at[1], at[2]),
+            axis_font.clone(),
+        )))?;
+    }
+    for (seg, color) in &p.segments {
+        chart.draw_series(std::iter::once(PathElement::new(
+            seg.to_vec(),
+            color.stroke_width(2),
+        )))?;
+    }
+    for (at, text, color) in &p.texts {
+        chart.draw_series(std::iter::once(Text::new(
+            text.clone(),
+            *at,
+            ("sans-serif", 14).into_font().color(color),
+        )))?;
+    }
     let mut any_label = false;
     for s in &p.series {
         let color = s.color;
@@ -370,7 +473,6 @@ fn draw_panel3<DB: DrawingBackend>(
             .position(SeriesLabelPosition::UpperLeft)
             .draw()?;
     }
-    let _ = &p.labels;
     Ok(())
 }
 
@@ -416,6 +518,7 @@ mod tests {
                         line: true,
                         color: PALETTE[1],
                     }],
+                    ..Panel3::default()
                 }),
             ],
         };
@@ -431,5 +534,17 @@ mod tests {
             .count();
         assert!(dark > 500, "{dark} dark pixels");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn ticks_carry_no_float_noise() {
+        assert_eq!(tick_label(-5.6e-17, 0.02), "0");
+        assert_eq!(tick_label(0.1 + 0.2, 1.0), "0.3");
+        assert_eq!(tick_label(-0.004, 0.02), "-0.004");
+        assert_eq!(tick_label(2e-4, 1e-3), "2.0e-4");
+        assert_eq!(tick_label(250.0, 600.0), "250");
+        assert_eq!(log_tick_label(-4.0, 8.0), "1e-4");
+        assert_eq!(log_tick_label(2.0 + 1e-12, 8.0), "1e2");
+        assert_eq!(log_tick_label(-3.5, 8.0), "");
     }
 }

@@ -2,19 +2,25 @@
 //!
 //! | file | thesis | what |
 //! |---|---|---|
-//! | `image_trajectories` | Figs. 6.1, 6.6, 6.71 | planned (dashed) and executed image trajectories, initial (○) and goal (×) views, image bounds |
+//! | `image_trajectories` | Figs. 6.1, 6.6, 6.71 | planned (dashed) and executed image trajectories, initial (○) and goal (×) views numbered, image bounds |
 //! | `twist` | Figs. 6.4–6.5 | camera twist `v` (m/s) and `ω` (rad/s) vs time |
-//! | `image_error` | Fig. 6.3a | image error components `p − p_d` (px) vs time |
+//! | `image_error` | Fig. 6.3a | image error components `p − p_d` (px) vs time, a colour per point (u solid, v dashed) |
+//! | `error_norm` | — | RMS of `p − p_d` over the points (px) on a log scale, with the stop threshold `stop.image_rms_px` |
+//! | `pose_error` | (6.6)–(6.7) | the camera's pose error against its goal pose from the ground truth: translation (mm), rotation angle (deg), vs time |
 //! | `depth_error` | Fig. 6.3b | depth estimation errors `Z − Ẑ` (m) vs time |
-//! | `camera_path` | Figs. 6.2, 6.73 | planned path (scaled by the true `d_i`) and actual camera path, in the target frame |
-//! | `joints` | — | joint positions, references and torques vs time (runs with joint data only) |
+//! | `camera_path` | Figs. 6.2, 6.73 | planned path (scaled by the true `d_i`) and actual camera path, in the target frame, equal scale, camera triads (x red, y green, z blue) along the path, start and goal marked |
+//! | `joints` | — | joint positions and references, positions within their limits, tracking error `q_ref − q`, torques vs time (runs with joint data only) |
 //! | `monte_carlo` | Fig. 6.18 | positioning error vs pixel noise σ: mean and ±1 std bars ([`write_monte_carlo_plot`]) |
+//!
+//! With a comparison run (`servocell run --compare-no-plan`: the same task by plain
+//! IBVS, `x_d = x_f`), `image_trajectories`, `error_norm`, `pose_error` and
+//! `camera_path` overlay it.
 
 use std::path::{Path, PathBuf};
 
 use plotters::style::RGBColor;
 
-use super::figure::{Figure, Panel, Panel3, PanelKind, Series, Series3, Style, PALETTE};
+use super::figure::{Figure, Label, Panel, Panel3, PanelKind, Series, Series3, Style, PALETTE};
 use crate::observe::JointStates;
 use crate::observe::PlannedPaths;
 use crate::outcome::StepRecord;
@@ -23,6 +29,18 @@ use crate::scenario::Scenario;
 const PLANNED: RGBColor = RGBColor(31, 119, 180);
 const EXECUTED: RGBColor = RGBColor(214, 39, 40);
 const GREY: RGBColor = RGBColor(90, 90, 90);
+/// The plain-IBVS comparison run.
+const COMPARED: RGBColor = RGBColor(148, 103, 189);
+/// Camera triads: x, y, z.
+const TRIAD: [RGBColor; 3] = [
+    RGBColor(220, 30, 30),
+    RGBColor(30, 160, 30),
+    RGBColor(30, 60, 220),
+];
+/// Camera triads drawn along the actual path (besides its start and end).
+const TRIADS: usize = 8;
+/// The most points of a time series drawn (longer traces are sampled evenly).
+const MAX_PLOT_POINTS: usize = 4000;
 /// Samples of the planned trajectories.
 const SAMPLES: usize = 301;
 
@@ -37,6 +55,19 @@ pub struct RunPlotInput<'a> {
     pub views: Option<[&'a [nalgebra::Vector2<f64>]; 2]>,
     /// `(t, joint states)` per step, when the platform has joints.
     pub joints: &'a [(f64, JointStates)],
+    /// The trace of the same task by plain IBVS, overlaid when given.
+    pub compare: Option<&'a [StepRecord]>,
+}
+
+/// Every `k`-th step so that at most [`MAX_PLOT_POINTS`] remain, and the last.
+fn sampled<T>(items: &[T]) -> impl Iterator<Item = &T> {
+    let k = items.len().div_ceil(MAX_PLOT_POINTS).max(1);
+    let last = items.len().saturating_sub(1);
+    items
+        .iter()
+        .enumerate()
+        .filter(move |(i, _)| i % k == 0 || *i == last)
+        .map(|(_, x)| x)
 }
 
 /// Write the run's figures to `dir`; returns the files written.
@@ -45,11 +76,13 @@ pub fn write_run_plots(dir: &Path, input: &RunPlotInput<'_>) -> std::io::Result<
         image_trajectories(input),
         twist(input.trace),
         image_error(input.trace),
+        error_norm(input),
+        pose_error(input),
         depth_error(input.trace),
         camera_path(input),
     ];
     if !input.joints.is_empty() {
-        figures.push(joints(input.joints));
+        figures.push(joints(input));
     }
     let mut files = Vec::new();
     for f in &figures {
@@ -72,7 +105,7 @@ fn time_panel(title: &str, y_label: &str, trace: &[StepRecord], series: Vec<Curv
             .map(|(i, (label, f))| {
                 Series::new(
                     label,
-                    trace.iter().map(|r| (r.time_s, f(r))).collect(),
+                    sampled(trace).map(|r| (r.time_s, f(r))).collect(),
                     Style::Line,
                     PALETTE[i % PALETTE.len()],
                 )
@@ -124,10 +157,22 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
             ));
         }
     }
+    if let Some(other) = input.compare {
+        let m = other.first().map_or(0, |r| r.measured_px.len());
+        for j in 0..m {
+            let pts = sampled(other)
+                .map(|r| (r.measured_px[j][0], r.measured_px[j][1]))
+                .collect();
+            series.push(Series::new(
+                if j == 0 { "plain IBVS" } else { "" },
+                pts,
+                Style::Line,
+                COMPARED,
+            ));
+        }
+    }
     for j in 0..n {
-        let pts = input
-            .trace
-            .iter()
+        let pts = sampled(input.trace)
             .map(|r| (r.measured_px[j][0], r.measured_px[j][1]))
             .collect();
         series.push(Series::new(
@@ -138,6 +183,34 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
         ));
     }
     series.extend(planned);
+    // Point numbers at the initial and goal views (or the first and last steps).
+    let mut texts = Vec::new();
+    let ends: Option<[Vec<(f64, f64)>; 2]> = match input.views {
+        Some([i, g]) => Some([
+            i.iter().map(|p| (p.x, p.y)).collect(),
+            g.iter().map(|p| (p.x, p.y)).collect(),
+        ]),
+        None => input.trace.first().zip(input.trace.last()).map(|(a, b)| {
+            [
+                a.measured_px.iter().map(|p| (p[0], p[1])).collect(),
+                b.measured_px.iter().map(|p| (p[0], p[1])).collect(),
+            ]
+        }),
+    };
+    for (k, pts) in ends.iter().flatten().enumerate() {
+        let color = if k == 0 {
+            RGBColor(0, 0, 0)
+        } else {
+            RGBColor(0, 120, 0)
+        };
+        for (j, p) in pts.iter().enumerate() {
+            texts.push(Label {
+                at: (p.0 + 8.0, p.1 - 8.0),
+                text: j.to_string(),
+                color,
+            });
+        }
+    }
     if let Some([initial, goal]) = input.views {
         let pts = |v: &[nalgebra::Vector2<f64>]| v.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();
         series.push(Series::new(
@@ -166,6 +239,8 @@ fn image_trajectories(input: &RunPlotInput<'_>) -> Figure {
             x_range: Some((-0.05 * w, 1.05 * w)),
             y_range: Some((-0.05 * h, 1.05 * h)),
             y_down: true,
+            texts,
+            ..Panel::default()
         })],
     }
 }
@@ -205,24 +280,141 @@ fn twist(trace: &[StepRecord]) -> Figure {
     }
 }
 
-/// Fig. 6.3a.
+/// Fig. 6.3a: a colour per point, `u` solid, `v` dashed.
 fn image_error(trace: &[StepRecord]) -> Figure {
     let n = trace.first().map(|r| r.measured_px.len()).unwrap_or(0);
-    let mut series: Vec<Curve<'static>> = Vec::new();
+    let mut series = Vec::new();
     for j in 0..n {
-        for (c, name) in ["u", "v"].iter().enumerate() {
-            series.push((
-                format!("e{name}{j}"),
-                Box::new(move |r: &StepRecord| r.measured_px[j][c] - r.planned_px[j][c]),
-            ));
+        for (c, style) in [Style::Line, Style::Dashed].into_iter().enumerate() {
+            let pts = sampled(trace)
+                .map(|r| (r.time_s, r.measured_px[j][c] - r.planned_px[j][c]))
+                .collect();
+            let label = if c == 0 {
+                format!("point {j}")
+            } else {
+                String::new()
+            };
+            series.push(Series::new(label, pts, style, PALETTE[j % PALETTE.len()]));
         }
     }
     Figure {
         name: "image_error".into(),
-        title: "image error p − p_d".into(),
+        title: "image error p − p_d (solid: u, dashed: v)".into(),
         columns: 1,
         panel_size: (820, 420),
-        panels: vec![PanelKind::Plot(time_panel("", "e [px]", trace, series))],
+        panels: vec![PanelKind::Plot(Panel {
+            x_label: "t [s]".into(),
+            y_label: "e [px]".into(),
+            series,
+            ..Panel::default()
+        })],
+    }
+}
+
+/// RMS of `p − p_d` over the points (px).
+fn rms_error(r: &StepRecord) -> f64 {
+    let n = r.measured_px.len().max(1) as f64;
+    let sum: f64 = r
+        .measured_px
+        .iter()
+        .zip(&r.planned_px)
+        .map(|(m, d)| (m[0] - d[0]).powi(2) + (m[1] - d[1]).powi(2))
+        .sum();
+    (sum / n).sqrt()
+}
+
+/// The image error norm on a log scale with the stop threshold.
+fn error_norm(input: &RunPlotInput<'_>) -> Figure {
+    let mut series = vec![Series::new(
+        "planned (p_d = x_d(t))",
+        sampled(input.trace)
+            .map(|r| (r.time_s, rms_error(r)))
+            .collect(),
+        Style::Line,
+        EXECUTED,
+    )];
+    if let Some(other) = input.compare {
+        series.push(Series::new(
+            "plain IBVS (p_d = x_f)",
+            sampled(other).map(|r| (r.time_s, rms_error(r))).collect(),
+            Style::Line,
+            COMPARED,
+        ));
+    }
+    let end = input
+        .trace
+        .iter()
+        .chain(input.compare.into_iter().flatten())
+        .map(|r| r.time_s)
+        .fold(0.0, f64::max);
+    let threshold = input.scenario.file.stop.image_rms_px;
+    series.push(Series::new(
+        format!("stop threshold {threshold} px"),
+        vec![(0.0, threshold), (end, threshold)],
+        Style::Dashed,
+        GREY,
+    ));
+    Figure {
+        name: "error_norm".into(),
+        title: "image error: RMS of p − p_d over the points".into(),
+        columns: 1,
+        panel_size: (820, 420),
+        panels: vec![PanelKind::Plot(Panel {
+            x_label: "t [s]".into(),
+            y_label: "RMS error [px]".into(),
+            series,
+            y_log: true,
+            ..Panel::default()
+        })],
+    }
+}
+
+/// The camera's pose error against its goal pose (ground truth): translation (mm)
+/// and the angle of the relative rotation (deg), (6.6)–(6.7) along the run.
+fn pose_error(input: &RunPlotInput<'_>) -> Figure {
+    let goal = input.scenario.target_from_goal;
+    let errors = |trace: &[StepRecord]| -> [Vec<(f64, f64)>; 2] {
+        let mut t = Vec::new();
+        let mut a = Vec::new();
+        for r in sampled(trace) {
+            let p = r.target_from_camera;
+            t.push((
+                r.time_s,
+                1e3 * (goal.translation.vector - p.translation.vector).norm(),
+            ));
+            a.push((
+                r.time_s,
+                (goal.rotation.inverse() * p.rotation).angle().to_degrees(),
+            ));
+        }
+        [t, a]
+    };
+    let [t, a] = errors(input.trace);
+    let mut translation = vec![Series::new("planned", t, Style::Line, EXECUTED)];
+    let mut rotation = vec![Series::new("planned", a, Style::Line, EXECUTED)];
+    if let Some(other) = input.compare {
+        let [t, a] = errors(other);
+        translation.push(Series::new("plain IBVS", t, Style::Line, COMPARED));
+        rotation.push(Series::new("plain IBVS", a, Style::Line, COMPARED));
+    }
+    let panel = |title: &str, y: &str, series| {
+        PanelKind::Plot(Panel {
+            title: title.into(),
+            x_label: "t [s]".into(),
+            y_label: y.into(),
+            series,
+            ..Panel::default()
+        })
+    };
+    Figure {
+        name: "pose_error".into(),
+        title: "camera pose error against the goal pose (ground truth)".into(),
+        columns: 1,
+        panel_size: (820, 340),
+        panels: vec![
+            panel("translation ‖t_goal − t‖", "[mm]", translation),
+            panel("rotation angle of R_goalᵀ R", "[deg]", rotation),
+        ],
     }
 }
 
@@ -248,13 +440,16 @@ fn depth_error(trace: &[StepRecord]) -> Figure {
 /// Figs. 6.2 / 6.73, in the target frame T.
 fn camera_path(input: &RunPlotInput<'_>) -> Figure {
     let sc = input.scenario;
+    let xyz = |m: &nalgebra::Isometry3<f64>| {
+        let t = m.translation.vector;
+        (t.x, t.y, t.z)
+    };
     let mut series = Vec::new();
     if let Some(plan) = input.plan {
         let pts = (0..SAMPLES)
             .map(|i| {
                 let s = i as f64 / (SAMPLES - 1) as f64;
-                let p = plan.target_from_planned_camera(s).translation.vector;
-                (p.x, p.y, p.z)
+                xyz(&plan.target_from_planned_camera(s))
             })
             .collect();
         series.push(Series3 {
@@ -266,96 +461,195 @@ fn camera_path(input: &RunPlotInput<'_>) -> Figure {
     }
     series.push(Series3 {
         label: "actual".into(),
-        points: input
-            .trace
-            .iter()
-            .map(|r| {
-                let t = r.target_from_camera.translation.vector;
-                (t.x, t.y, t.z)
-            })
+        points: sampled(input.trace)
+            .map(|r| xyz(&r.target_from_camera))
             .collect(),
         line: true,
         color: EXECUTED,
     });
+    if let Some(other) = input.compare {
+        series.push(Series3 {
+            label: "plain IBVS".into(),
+            points: sampled(other).map(|r| xyz(&r.target_from_camera)).collect(),
+            line: true,
+            color: COMPARED,
+        });
+    }
     series.push(Series3 {
-        label: "target".into(),
+        label: "target points".into(),
         points: sc.points.iter().map(|p| (p.x, p.y, p.z)).collect(),
         line: false,
         color: RGBColor(0, 0, 0),
     });
-    let at = |m: &nalgebra::Isometry3<f64>| {
-        let t = m.translation.vector;
-        vec![(t.x, t.y, t.z)]
-    };
     series.push(Series3 {
-        label: "initial".into(),
-        points: at(&sc.target_from_initial),
+        label: "start".into(),
+        points: vec![xyz(&sc.target_from_initial)],
         line: false,
         color: RGBColor(255, 127, 14),
     });
     series.push(Series3 {
         label: "goal".into(),
-        points: at(&sc.target_from_goal),
+        points: vec![xyz(&sc.target_from_goal)],
         line: false,
         color: RGBColor(44, 160, 44),
     });
+    // Camera triads: at the start and goal poses and along the actual path, their
+    // length a tenth of the scene's extent.
+    let mut extent: f64 = 0.0;
+    let all = series.iter().flat_map(|s| s.points.iter());
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for q in all {
+        for (k, v) in [q.0, q.1, q.2].into_iter().enumerate() {
+            lo[k] = lo[k].min(v);
+            hi[k] = hi[k].max(v);
+        }
+    }
+    for k in 0..3 {
+        extent = extent.max(hi[k] - lo[k]);
+    }
+    let len = 0.1 * extent.max(1e-3);
+    let mut poses = vec![sc.target_from_initial, sc.target_from_goal];
+    let steps = input.trace.len();
+    for i in 1..=TRIADS {
+        if steps > 1 {
+            let k = (i * (steps - 1)) / (TRIADS + 1);
+            poses.push(input.trace[k].target_from_camera);
+        }
+    }
+    let mut segments = Vec::new();
+    for pose in &poses {
+        let o = pose.translation.vector;
+        for (k, color) in TRIAD.iter().enumerate() {
+            let axis = pose.rotation * nalgebra::Vector3::ith(k, len);
+            let e = o + axis;
+            segments.push(([(o.x, o.y, o.z), (e.x, e.y, e.z)], *color));
+        }
+    }
+    let texts = vec![
+        (
+            xyz(&sc.target_from_initial),
+            "  start".to_owned(),
+            RGBColor(200, 90, 0),
+        ),
+        (
+            xyz(&sc.target_from_goal),
+            "  goal".to_owned(),
+            RGBColor(20, 120, 20),
+        ),
+    ];
     Figure {
         name: "camera_path".into(),
-        title: format!("{}: camera path in the target frame [m]", sc.name),
+        title: format!(
+            "{}: camera path in T [m], triads x/y/z red/green/blue",
+            sc.name
+        ),
         columns: 1,
         panel_size: (820, 720),
         panels: vec![PanelKind::Plot3(Panel3 {
             title: String::new(),
             labels: ["x [m]".into(), "y [m]".into(), "z [m]".into()],
             series,
+            segments,
+            texts,
         })],
     }
 }
 
-fn joints(joints: &[(f64, JointStates)]) -> Figure {
+/// Joint positions with their references and limits, the tracking error and the
+/// torques.
+fn joints(input: &RunPlotInput<'_>) -> Figure {
+    let joints = input.joints;
     let names = joints
         .first()
         .map(|j| j.1.names.clone())
         .unwrap_or_default();
-    let panel = |title: &str, y: &str, get: fn(&JointStates) -> &Vec<f64>, dashed_ref: bool| {
-        let mut series = Vec::new();
-        for (i, name) in names.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
-            let pts = joints
-                .iter()
-                .map(|(t, j)| (*t, get(j).get(i).copied().unwrap_or(f64::NAN)))
-                .collect();
-            series.push(Series::new(name.clone(), pts, Style::Line, color));
-            if dashed_ref {
-                let pts = joints
-                    .iter()
-                    .map(|(t, j)| (*t, j.reference.get(i).copied().unwrap_or(f64::NAN)))
-                    .collect();
-                series.push(Series::new("", pts, Style::Dashed, color));
-            }
+    let model = input.scenario.robot.as_ref().map(|r| &r.config.model);
+    let limit = |i: usize| {
+        model
+            .and_then(|m| m.joints.get(i))
+            .map(|j| (j.lower, j.upper))
+    };
+    let samples: Vec<&(f64, JointStates)> = sampled(joints).collect();
+    let curve = |i: usize, f: &dyn Fn(&JointStates, usize) -> f64| -> Vec<(f64, f64)> {
+        samples.iter().map(|(t, j)| (*t, f(j, i))).collect()
+    };
+    let at = |v: &Vec<f64>, i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+    let mut positions = Vec::new();
+    let mut within = Vec::new();
+    let mut tracking = Vec::new();
+    let mut torques = Vec::new();
+    for (i, name) in names.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        positions.push(Series::new(
+            name.clone(),
+            curve(i, &|j, i| at(&j.position, i)),
+            Style::Line,
+            color,
+        ));
+        positions.push(Series::new(
+            "",
+            curve(i, &|j, i| at(&j.reference, i)),
+            Style::Dashed,
+            color,
+        ));
+        if let Some((lo, hi)) = limit(i).filter(|l| l.0.is_finite() && l.1.is_finite()) {
+            within.push(Series::new(
+                name.clone(),
+                curve(i, &|j, i| (at(&j.position, i) - lo) / (hi - lo)),
+                Style::Line,
+                color,
+            ));
         }
+        tracking.push(Series::new(
+            name.clone(),
+            curve(i, &|j, i| 1e3 * (at(&j.reference, i) - at(&j.position, i))),
+            Style::Line,
+            color,
+        ));
+        torques.push(Series::new(
+            name.clone(),
+            curve(i, &|j, i| at(&j.torque, i)),
+            Style::Line,
+            color,
+        ));
+    }
+    let panel = |title: &str, y: &str, series, y_range| {
         PanelKind::Plot(Panel {
             title: title.into(),
             x_label: "t [s]".into(),
             y_label: y.into(),
             series,
+            y_range,
             ..Panel::default()
         })
     };
+    let mut panels = vec![panel(
+        "positions (dashed: references)",
+        "q [rad]",
+        positions,
+        None,
+    )];
+    if !within.is_empty() {
+        panels.push(panel(
+            "positions within their limits (0: lower, 1: upper)",
+            "(q − q_min) / (q_max − q_min)",
+            within,
+            Some((-0.02, 1.02)),
+        ));
+    }
+    panels.push(panel(
+        "PD tracking error q_ref − q",
+        "[mrad]",
+        tracking,
+        None,
+    ));
+    panels.push(panel("torques", "τ [N·m]", torques, None));
     Figure {
         name: "joints".into(),
         title: "joints".into(),
         columns: 1,
-        panel_size: (820, 360),
-        panels: vec![
-            panel(
-                "positions (dashed: references)",
-                "q [rad]",
-                |j| &j.position,
-                true,
-            ),
-            panel("torques", "τ [N·m]", |j| &j.torque, false),
-        ],
+        panel_size: (820, 320),
+        panels,
     }
 }
 
