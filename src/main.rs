@@ -13,7 +13,7 @@ use servocell::scenario::{render_view, Scenario, ViewKind};
 use servocell::sensing::SensingKind;
 use servocell::servo::RunOptions;
 use servocell::session::{record_run, OutputOptions};
-use servocell::vision::detection::{detect_file, TargetKind};
+use servocell::vision::detection::{detect_files, image_list, TargetKind};
 
 #[derive(Parser)]
 #[command(
@@ -202,9 +202,12 @@ enum Command {
         #[arg(long)]
         trials: Option<usize>,
     },
-    /// Detect the dots (centroids, rim ellipses, marker, labelling order) of a PNG.
+    /// Detect the dots (centroids, rim ellipses, marker, labelling order) of PNG images:
+    /// files, or folders of *.png (by name). Several images: one line each (with
+    /// --json, a JSON object per line), with the time per image.
     Detect {
-        image: PathBuf,
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
         #[arg(long, value_enum, default_value = "planar")]
         target: TargetArg,
         /// Print JSON instead of a table.
@@ -283,10 +286,10 @@ fn load(path: &Path, sensing: Option<SensingArg>) -> Result<Scenario> {
 fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
     match command {
         Command::Detect {
-            image,
+            images,
             target,
             json,
-        } => detect(&image, target, json),
+        } => detect(&images, target, json),
         Command::Validate { scenario } => validate(&scenario),
         Command::Run {
             scenario,
@@ -361,18 +364,43 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
 }
 
 /// `servocell detect`.
-fn detect(image: &Path, target: TargetArg, json: bool) -> Result<ExitCode> {
+fn detect(args: &[PathBuf], target: TargetArg, json: bool) -> Result<ExitCode> {
     let kind = match target {
         TargetArg::Planar => TargetKind::Planar,
         TargetArg::Coaxial => TargetKind::Coaxial,
     };
     let settings = servocell::sensing::VisionSettings::default().tracker.dots;
-    let d = detect_file(image, kind, settings)
-        .with_context(|| format!("{}: cannot read the image", image.display()))?;
-    if json {
-        say!("{}", serde_json::to_string_pretty(&d)?);
-    } else {
-        say!("{}", d.table());
+    let single = args.len() == 1 && !args[0].is_dir();
+    let images = image_list(args).map_err(anyhow::Error::msg)?;
+    let mut failed = 0usize;
+    for item in detect_files(&images, kind, settings) {
+        if let Some(e) = &item.error {
+            failed += 1;
+            if single {
+                anyhow::bail!("{e}");
+            }
+            eprintln!("error: {e}");
+        }
+        match (&item.detection, json, single) {
+            (Some(d), true, true) => say!("{}", serde_json::to_string_pretty(d)?),
+            (Some(d), false, true) => {
+                say!("{}", d.table());
+                say!("({:.2} ms)", item.time_ms);
+            }
+            (_, true, false) => say!("{}", serde_json::to_string(&item)?),
+            (Some(d), false, false) => {
+                say!("== {} ({:.2} ms)", item.image.display(), item.time_ms);
+                say!("{}", d.table());
+            }
+            (None, false, _) | (None, true, true) => {}
+        }
+    }
+    if failed > 0 {
+        eprintln!(
+            "error: {failed} of {} images could not be read",
+            images.len()
+        );
+        return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::SUCCESS)
 }

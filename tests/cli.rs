@@ -381,6 +381,59 @@ fn detect_prints_dots_marker_and_order() {
     assert!(stderr(&missing).contains("no/such.png"));
 }
 
+/// `servocell detect` over a folder and a list of images in one process: one JSON
+/// line per image with its time; an unreadable image is named (stderr and its line),
+/// the others are still measured, exit 2; an empty folder is refused.
+#[test]
+fn detect_runs_over_a_folder_and_a_list_and_names_bad_images() {
+    let dir = tmpdir("detect-batch");
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    write_dots_png(&frames.join("000000.png"));
+    write_dots_png(&frames.join("000001.png"));
+    std::fs::write(frames.join("000002.png"), b"not a png").unwrap();
+    std::fs::write(frames.join("notes.txt"), b"ignored").unwrap();
+    let o = servocell(&["detect", frames.to_str().unwrap(), "--json"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 3, "one line per PNG, by name");
+    for (k, l) in lines.iter().enumerate() {
+        assert!(l["image"]
+            .as_str()
+            .unwrap()
+            .ends_with(&format!("00000{k}.png")));
+        assert!(l["time_ms"].as_f64().unwrap() > 0.0);
+    }
+    for l in &lines[..2] {
+        assert_eq!(l["detection"]["dots"].as_array().unwrap().len(), 4);
+        assert!(l.get("error").is_none());
+    }
+    assert!(lines[2].get("detection").is_none());
+    assert!(lines[2]["error"].as_str().unwrap().contains("000002.png"));
+    assert!(stderr(&o).contains("000002.png") && stderr(&o).contains("1 of 3"));
+    // A list of files: every one good, exit 0; the table form names each image.
+    let a = frames.join("000000.png");
+    let b = frames.join("000001.png");
+    let o = servocell(&["detect", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.matches("== ").count(), 2, "{text}");
+    assert!(text.contains("000001.png") && text.contains(" ms)") && text.contains("4 dots"));
+    // An empty folder, and a missing path, are refused by name.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = servocell(&["detect", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("empty") && stderr(&o).contains("no PNG"));
+    let o = servocell(&["detect", a.to_str().unwrap(), "no/such/folder"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no/such/folder"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `servocell render` of a coaxial scenario, then `servocell detect --target coaxial`:
 /// the two circles and `p_r` where the target's projection puts them.
 #[test]

@@ -120,6 +120,78 @@ pub fn detect_file(
     Ok(detect_image(&grey, colour, target, settings))
 }
 
+/// The images `servocell detect` is given: each argument a PNG file, or a folder
+/// whose `*.png` files (by name) are taken. An argument that does not exist, or a
+/// folder without a PNG, is an error naming it.
+pub fn image_list(args: &[std::path::PathBuf]) -> Result<Vec<std::path::PathBuf>, String> {
+    let mut out = Vec::new();
+    for a in args {
+        if a.is_dir() {
+            let entries =
+                std::fs::read_dir(a).map_err(|e| format!("{}: cannot list: {e}", a.display()))?;
+            let mut pngs: Vec<std::path::PathBuf> = entries
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.is_file() && p.extension().is_some_and(|x| x.eq_ignore_ascii_case("png"))
+                })
+                .collect();
+            if pngs.is_empty() {
+                return Err(format!("{}: the folder has no PNG image", a.display()));
+            }
+            pngs.sort();
+            out.extend(pngs);
+        } else if a.exists() {
+            out.push(a.clone());
+        } else {
+            return Err(format!("{}: no such file or folder", a.display()));
+        }
+    }
+    if out.is_empty() {
+        return Err("no image given".to_owned());
+    }
+    Ok(out)
+}
+
+/// One image of a batch: its detection (or why it failed) and the time it took.
+#[derive(Debug, Clone, Serialize)]
+pub struct BatchItem {
+    pub image: std::path::PathBuf,
+    /// Wall time to read and measure the image (ms).
+    pub time_ms: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detection: Option<Detection>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// [`detect_file`] on each of `images` in turn (one process, one detector set-up);
+/// an image that cannot be read gives an item with its `error`, the others are still
+/// measured.
+pub fn detect_files<'a>(
+    images: &'a [std::path::PathBuf],
+    target: TargetKind,
+    settings: DotSettings,
+) -> impl Iterator<Item = BatchItem> + 'a {
+    images.iter().map(move |path| {
+        let start = std::time::Instant::now();
+        let r = detect_file(path, target, settings);
+        let time_ms = start.elapsed().as_secs_f64() * 1e3;
+        let (detection, error) = match r {
+            Ok(d) => (Some(d), None),
+            Err(e) => (
+                None,
+                Some(format!("{}: cannot read the image: {e}", path.display())),
+            ),
+        };
+        BatchItem {
+            image: path.clone(),
+            time_ms,
+            detection,
+            error,
+        }
+    })
+}
+
 /// Detect every dot of `image` and fit its rim. With `colour` (the same image in
 /// colour, when it has any), planar markers are told by their colour
 /// ([`super::colour`]) instead of their hole.
