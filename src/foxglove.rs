@@ -827,25 +827,31 @@ pub fn pairs() -> Value {
 /// Standard base64 (RFC 4648, with padding), as Foxglove expects for `bytes` fields in
 /// JSON messages.
 pub fn base64_encode(bytes: &[u8]) -> String {
+    let mut out = Vec::with_capacity(bytes.len().div_ceil(3) * 4);
+    base64_encode_into(bytes, &mut out);
+    String::from_utf8(out).expect("base64 is ASCII")
+}
+
+/// [`base64_encode`], appended to `out`.
+pub fn base64_encode_into(bytes: &[u8], out: &mut Vec<u8>) {
     const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    out.reserve(bytes.len().div_ceil(3) * 4);
     for c in bytes.chunks(3) {
         let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
         let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        out.push(A[(n >> 18) as usize & 63] as char);
-        out.push(A[(n >> 12) as usize & 63] as char);
+        out.push(A[(n >> 18) as usize & 63]);
+        out.push(A[(n >> 12) as usize & 63]);
         out.push(if c.len() > 1 {
-            A[(n >> 6) as usize & 63] as char
+            A[(n >> 6) as usize & 63]
         } else {
-            '='
+            b'='
         });
         out.push(if c.len() > 2 {
-            A[n as usize & 63] as char
+            A[n as usize & 63]
         } else {
-            '='
+            b'='
         });
     }
-    out
 }
 
 /// Inverse of [`base64_encode`]; `None` on a malformed string.

@@ -465,11 +465,8 @@ impl McapRecorder {
         let ts = Timestamp::from_nanos(ns);
         let statics = std::mem::take(&mut self.prepared.statics);
         for (topic, data) in &statics {
-            // Each static message was serialized with `"timestamp"` fields at 0; the
-            // stamp is rewritten here by re-serializing with the time.
-            let mut v: Value = serde_json::from_slice(data).expect("written by this module");
-            restamp(&mut v, ts);
-            self.write(topic, ns, &v);
+            let stamped = restamp(data, ts);
+            self.write_bytes(topic, ns, &stamped);
         }
         self.prepared.statics = statics;
         let tf = fg::FrameTransform::new(
@@ -515,13 +512,21 @@ impl McapRecorder {
                 &step.measured_px,
             )),
         };
-        let image = fg::CompressedImage {
-            timestamp: ts,
-            frame_id: CAMERA_FRAME.to_owned(),
-            data: fg::base64_encode(&png),
-            format: "png".to_owned(),
-        };
-        self.write(topics::IMAGE, ns, &image);
+        // `foxglove.CompressedImage`, written directly: the base64 text needs no
+        // escaping, so it goes into the message without an intermediate string.
+        let mut data = std::mem::take(&mut self.buffer);
+        data.clear();
+        data.extend_from_slice(
+            format!(
+                r#"{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"{CAMERA_FRAME}","data":""#,
+                ts.sec, ts.nsec
+            )
+            .as_bytes(),
+        );
+        fg::base64_encode_into(&png, &mut data);
+        data.extend_from_slice(br#"","format":"png"}"#);
+        self.write_bytes(topics::IMAGE, ns, &data);
+        self.buffer = data;
         let calibration = fg::CameraCalibration::from_camera(ts, CAMERA_FRAME, camera);
         self.write(topics::CALIBRATION, ns, &calibration);
         let annotations = step_annotations(ts, step, extras);
@@ -529,21 +534,20 @@ impl McapRecorder {
     }
 }
 
-/// Set every `timestamp` of a static message (its own and its entities') to `ts`.
-fn restamp(v: &mut Value, ts: Timestamp) {
-    match v {
-        Value::Object(map) => {
-            for (k, x) in map.iter_mut() {
-                if k == "timestamp" {
-                    *x = serde_json::to_value(ts).expect("a timestamp serializes");
-                } else {
-                    restamp(x, ts);
-                }
-            }
-        }
-        Value::Array(items) => items.iter_mut().for_each(|x| restamp(x, ts)),
-        _ => {}
+/// A static message (serialized with every `timestamp` at 0) with every `timestamp`
+/// (its own and its entities') set to `ts`.
+fn restamp(data: &[u8], ts: Timestamp) -> Vec<u8> {
+    const ZERO: &[u8] = br#""timestamp":{"sec":0,"nsec":0}"#;
+    let stamp = format!(r#""timestamp":{{"sec":{},"nsec":{}}}"#, ts.sec, ts.nsec);
+    let mut out = Vec::with_capacity(data.len() + 64);
+    let mut rest = data;
+    while let Some(i) = rest.windows(ZERO.len()).position(|w| w == ZERO) {
+        out.extend_from_slice(&rest[..i]);
+        out.extend_from_slice(stamp.as_bytes());
+        rest = &rest[i + ZERO.len()..];
     }
+    out.extend_from_slice(rest);
+    out
 }
 
 /// The target as the renderer draws it (thesis §6.1: the board in z = 0 of T with a
@@ -963,11 +967,59 @@ mod tests {
 
     #[test]
     fn restamp_sets_every_timestamp() {
-        let mut v = serde_json::json!({"timestamp": {"sec": 0, "nsec": 0},
-            "entities": [{"timestamp": {"sec": 0, "nsec": 0}, "x": 1}]});
-        restamp(&mut v, Timestamp::from_nanos(2_500_000_000));
-        assert_eq!(v["timestamp"]["sec"], 2);
-        assert_eq!(v["entities"][0]["timestamp"]["nsec"], 500_000_000);
-        assert_eq!(v["entities"][0]["x"], 1);
+        // As the static messages are written: typed, every stamp at 0.
+        let ts0 = Timestamp::from_nanos(0);
+        let mut entity = fg::SceneEntity::new(ts0, "target", "target");
+        entity.cubes.push(fg::CubePrimitive {
+            pose: Pose::at(&nalgebra::Point3::origin()),
+            size: fg::Vector3 {
+                x: 1.0,
+                y: 1.0,
+                z: 1.0,
+            },
+            color: Color::rgba(1.0, 1.0, 1.0, 1.0),
+        });
+        let scene = fg::SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![entity.clone(), entity],
+        };
+        let data = serde_json::to_vec(&scene).unwrap();
+        let back: Value =
+            serde_json::from_slice(&restamp(&data, Timestamp::from_nanos(2_500_000_000))).unwrap();
+        for e in back["entities"].as_array().unwrap() {
+            assert_eq!(e["timestamp"]["sec"], 2);
+            assert_eq!(e["timestamp"]["nsec"], 500_000_000);
+            assert_eq!(e["lifetime"]["sec"], 0);
+            assert_eq!(e["cubes"][0]["size"]["x"], 1.0);
+        }
+        let mut original: Value = serde_json::from_slice(&data).unwrap();
+        let mut restamped = back.clone();
+        for v in [&mut original, &mut restamped] {
+            for e in v["entities"].as_array_mut().unwrap() {
+                e.as_object_mut().unwrap().remove("timestamp");
+            }
+        }
+        assert_eq!(original, restamped, "only the stamps change");
+    }
+
+    #[test]
+    fn the_image_message_is_the_compressed_image_serialized() {
+        let png = vec![1u8, 2, 3, 250, 251];
+        let ts = Timestamp::from_nanos(1_000_000_007);
+        let mut data = format!(
+            r#"{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"{CAMERA_FRAME}","data":""#,
+            ts.sec, ts.nsec
+        )
+        .into_bytes();
+        fg::base64_encode_into(&png, &mut data);
+        data.extend_from_slice(br#"","format":"png"}"#);
+        let typed = fg::CompressedImage {
+            timestamp: ts,
+            frame_id: CAMERA_FRAME.to_owned(),
+            data: fg::base64_encode(&png),
+            format: "png".to_owned(),
+        };
+        let a: Value = serde_json::from_slice(&data).unwrap();
+        assert_eq!(a, serde_json::to_value(&typed).unwrap());
     }
 }

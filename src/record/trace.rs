@@ -10,7 +10,7 @@ const JOINT_COLUMNS: usize = 6 * 6 + 1;
 
 /// Write the trace: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy, qz`.
 pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut f = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
     let n = trace.first().map(|r| r.measured_px.len()).unwrap_or(0);
     let mut header = vec!["t_s".to_owned(), "s".to_owned()];
     for j in 0..n {
@@ -64,11 +64,16 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
             }
             row.push(j.sigma_min);
         }
-        let mut cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
-        if robot && r.joints.is_none() {
-            cells.extend(std::iter::repeat_n(String::new(), JOINT_COLUMNS));
+        for (i, v) in row.iter().enumerate() {
+            if i > 0 {
+                f.write_all(b",")?;
+            }
+            write!(f, "{v:.9e}")?;
         }
-        writeln!(f, "{}", cells.join(","))?;
+        if robot && r.joints.is_none() {
+            f.write_all(",".repeat(JOINT_COLUMNS).as_bytes())?;
+        }
+        f.write_all(b"\n")?;
     }
     f.flush()
 }
