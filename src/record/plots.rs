@@ -311,6 +311,15 @@ fn image_error(trace: &[StepRecord]) -> Figure {
     }
 }
 
+/// A number as a reader writes it: `0.05`, `1e-4`, `1e-300`.
+fn short_number(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// RMS of `p − p_d` over the points (px).
 fn rms_error(r: &StepRecord) -> f64 {
     let n = r.measured_px.len().max(1) as f64;
@@ -348,15 +357,31 @@ fn error_norm(input: &RunPlotInput<'_>) -> Figure {
         .map(|r| r.time_s)
         .fold(0.0, f64::max);
     let threshold = input.scenario.file.stop.image_rms_px;
-    series.push(Series::new(
-        format!("stop threshold {threshold} px"),
-        vec![(0.0, threshold), (end, threshold)],
-        Style::Dashed,
-        GREY,
-    ));
+    // A threshold more than 16 decades below the largest error is out of reach: named
+    // in the title instead of stretching the axis.
+    let largest = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let drawn = largest == 0.0 || threshold >= largest * 1e-16;
+    let mut title = "image error: RMS of p − p_d over the points".to_owned();
+    if drawn {
+        series.push(Series::new(
+            format!("stop threshold {} px", short_number(threshold)),
+            vec![(0.0, threshold), (end, threshold)],
+            Style::Dashed,
+            GREY,
+        ));
+    } else {
+        title.push_str(&format!(
+            " (stop threshold {} px, off the scale)",
+            short_number(threshold)
+        ));
+    }
     Figure {
         name: "error_norm".into(),
-        title: "image error: RMS of p − p_d over the points".into(),
+        title,
         columns: 1,
         panel_size: (820, 420),
         panels: vec![PanelKind::Plot(Panel {
@@ -724,5 +749,29 @@ impl crate::observe::RunObserver for JointLog {
         if let Some(j) = extras.joints {
             self.0.push((step.time_s, j.clone()));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_written_as_a_reader_writes_them() {
+        assert_eq!(short_number(0.05), "0.05");
+        assert_eq!(short_number(1e-4), "1e-4");
+        assert_eq!(short_number(1e-300), "1e-300");
+        assert_eq!(short_number(2.0), "2");
+    }
+
+    #[test]
+    fn long_traces_are_sampled_to_the_bound_and_keep_their_last_step() {
+        let items: Vec<usize> = (0..10_001).collect();
+        let kept: Vec<usize> = sampled(&items).copied().collect();
+        assert!(kept.len() <= MAX_PLOT_POINTS + 1);
+        assert_eq!(kept[0], 0);
+        assert_eq!(*kept.last().unwrap(), 10_000);
+        let short: Vec<usize> = sampled(&items[..50]).copied().collect();
+        assert_eq!(short, items[..50].to_vec());
     }
 }
