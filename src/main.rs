@@ -7,12 +7,13 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use servocell::outcome::Status;
+use servocell::record::McapOptions;
 use servocell::render::{bench::bench_render, BackendChoice};
 use servocell::scenario::{render_view, Scenario, ViewKind};
 use servocell::sensing::SensingKind;
 use servocell::servo::RunOptions;
 use servocell::session::{record_run, OutputOptions};
-use servocell::vision::detection::{detect_file, TargetKind};
+use servocell::vision::detection::{detect_files, image_list, TargetKind};
 
 #[derive(Parser)]
 #[command(
@@ -120,6 +121,12 @@ enum Command {
         /// Write no MCAP recording.
         #[arg(long)]
         no_mcap: bool,
+        /// Camera images (with their annotations) in the MCAP per simulated second.
+        #[arg(long, default_value_t = servocell::record::mcap_recorder::DEFAULT_IMAGE_RATE_HZ, conflicts_with = "image_every_step")]
+        image_rate: f64,
+        /// A camera image in the MCAP at every control step.
+        #[arg(long)]
+        image_every_step: bool,
         /// Write an animated GIF of the camera view with the features and planned paths.
         #[arg(long)]
         gif: Option<PathBuf>,
@@ -136,6 +143,9 @@ enum Command {
         /// Servo without planning (x_d = x_f, ẋ_d = 0).
         #[arg(long)]
         no_plan: bool,
+        /// Also run the task by plain IBVS and overlay it on the figures.
+        #[arg(long, conflicts_with_all = ["no_plan", "no_plots"])]
+        compare_no_plan: bool,
         /// Override the scenario's sensing.
         #[arg(long, value_enum)]
         sensing: Option<SensingArg>,
@@ -192,9 +202,12 @@ enum Command {
         #[arg(long)]
         trials: Option<usize>,
     },
-    /// Detect the dots (centroids, rim ellipses, marker, labelling order) of a PNG.
+    /// Detect the dots (centroids, rim ellipses, marker, labelling order) of PNG images:
+    /// files, or folders of *.png (by name). Several images: one line each (with
+    /// --json, a JSON object per line), with the time per image.
     Detect {
-        image: PathBuf,
+        #[arg(required = true)]
+        images: Vec<PathBuf>,
         #[arg(long, value_enum, default_value = "planar")]
         target: TargetArg,
         /// Print JSON instead of a table.
@@ -273,21 +286,24 @@ fn load(path: &Path, sensing: Option<SensingArg>) -> Result<Scenario> {
 fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
     match command {
         Command::Detect {
-            image,
+            images,
             target,
             json,
-        } => detect(&image, target, json),
+        } => detect(&images, target, json),
         Command::Validate { scenario } => validate(&scenario),
         Command::Run {
             scenario,
             out,
             mcap,
             no_mcap,
+            image_rate,
+            image_every_step,
             gif,
             gif_fps,
             no_plots,
             reproducible,
             no_plan,
+            compare_no_plan,
             sensing,
             frames,
             backend,
@@ -300,9 +316,19 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             } else if let Some(m) = mcap {
                 outputs.mcap = Some(m);
             }
+            anyhow::ensure!(
+                image_rate.is_finite() && image_rate > 0.0,
+                "--image-rate: {image_rate} is not a positive number of images per second"
+            );
+            outputs.mcap_options = if image_every_step {
+                McapOptions::at_image_rate(0.0)
+            } else {
+                McapOptions::at_image_rate(image_rate)
+            };
             outputs.gif = gif;
             outputs.gif_fps = gif_fps;
             outputs.plots = !no_plots;
+            outputs.compare_no_plan = compare_no_plan;
             outputs.reproducible = reproducible;
             outputs.quiet = quiet;
             outputs.frames = frames;
@@ -338,18 +364,43 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
 }
 
 /// `servocell detect`.
-fn detect(image: &Path, target: TargetArg, json: bool) -> Result<ExitCode> {
+fn detect(args: &[PathBuf], target: TargetArg, json: bool) -> Result<ExitCode> {
     let kind = match target {
         TargetArg::Planar => TargetKind::Planar,
         TargetArg::Coaxial => TargetKind::Coaxial,
     };
     let settings = servocell::sensing::VisionSettings::default().tracker.dots;
-    let d = detect_file(image, kind, settings)
-        .with_context(|| format!("{}: cannot read the image", image.display()))?;
-    if json {
-        say!("{}", serde_json::to_string_pretty(&d)?);
-    } else {
-        say!("{}", d.table());
+    let single = args.len() == 1 && !args[0].is_dir();
+    let images = image_list(args).map_err(anyhow::Error::msg)?;
+    let mut failed = 0usize;
+    for item in detect_files(&images, kind, settings) {
+        if let Some(e) = &item.error {
+            failed += 1;
+            if single {
+                anyhow::bail!("{e}");
+            }
+            eprintln!("error: {e}");
+        }
+        match (&item.detection, json, single) {
+            (Some(d), true, true) => say!("{}", serde_json::to_string_pretty(d)?),
+            (Some(d), false, true) => {
+                say!("{}", d.table());
+                say!("({:.2} ms)", item.time_ms);
+            }
+            (_, true, false) => say!("{}", serde_json::to_string(&item)?),
+            (Some(d), false, false) => {
+                say!("== {} ({:.2} ms)", item.image.display(), item.time_ms);
+                say!("{}", d.table());
+            }
+            (None, false, _) | (None, true, true) => {}
+        }
+    }
+    if failed > 0 {
+        eprintln!(
+            "error: {failed} of {} images could not be read",
+            images.len()
+        );
+        return Ok(ExitCode::from(2));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -9,12 +9,12 @@ use crate::outcome::StepRecord;
 use crate::progress::RunProgress;
 use crate::record::write_frames;
 use crate::record::{
-    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapRecorder, McapStats, RecordError,
-    RunPlotInput,
+    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapOptions, McapRecorder, McapStats,
+    RecordError, RunPlotInput,
 };
 use crate::render::{BackendChoice, RenderInfo, Renderer};
 use crate::scenario::{scenario_scene, scenario_settings, Scenario};
-use crate::servo::{run_observed, RunOptions, RunOutput};
+use crate::servo::{run, run_observed, RunOptions, RunOutput};
 
 /// What to write besides `summary.json` and `trace.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,12 +23,17 @@ pub struct OutputOptions {
     pub dir: PathBuf,
     /// The MCAP file (`None`: no MCAP).
     pub mcap: Option<PathBuf>,
+    /// What the MCAP writes at which rate.
+    pub mcap_options: McapOptions,
     /// The animated GIF of the camera view (`None`: none).
     pub gif: Option<PathBuf>,
     /// GIF frames per simulated second.
     pub gif_fps: f64,
     /// Write the figures to `dir/plots/`.
     pub plots: bool,
+    /// Also run the task by plain IBVS (`x_d = x_f`, no recorders) and overlay it on
+    /// the figures; the summary is the planned run's.
+    pub compare_no_plan: bool,
     /// No progress bar.
     pub quiet: bool,
     /// `summary.json` without the wall time (byte-identical for the same seed).
@@ -47,9 +52,11 @@ impl OutputOptions {
         Self {
             dir: dir.to_owned(),
             mcap: Some(dir.join("run.mcap")),
+            mcap_options: McapOptions::default(),
             gif: None,
             gif_fps: crate::record::gif::GIF_FPS,
             plots: true,
+            compare_no_plan: false,
             quiet: false,
             reproducible: false,
             frames: false,
@@ -88,7 +95,11 @@ pub fn record_run(
     out: &OutputOptions,
 ) -> Result<(RunOutput, RunFiles), RecordError> {
     std::fs::create_dir_all(&out.dir).map_err(|e| io_error(&out.dir, e))?;
-    let mut mcap = out.mcap.as_deref().map(McapRecorder::create).transpose()?;
+    let mut mcap = out
+        .mcap
+        .as_deref()
+        .map(|p| McapRecorder::create_with(p, out.mcap_options))
+        .transpose()?;
     let mut gif = out
         .gif
         .as_deref()
@@ -142,6 +153,14 @@ pub fn record_run(
     }
     if out.plots {
         let dir = out.dir.join("plots");
+        let compared = out.compare_no_plan.then(|| {
+            let plain = RunOptions {
+                no_plan: true,
+                keep_trace: true,
+                ..*options
+            };
+            run(scenario, &plain).trace
+        });
         let input = RunPlotInput {
             scenario,
             trace: &output.trace,
@@ -151,6 +170,7 @@ pub fn record_run(
                 .as_ref()
                 .map(|[i, g]| [i.as_slice(), g.as_slice()]),
             joints: &joints.0,
+            compare: compared.as_deref(),
         };
         files.plots = write_run_plots(&dir, &input).map_err(|e| io_error(&dir, e))?;
         tracing::info!(dir = %dir.display(), files = files.plots.len(), "plots written");
