@@ -278,7 +278,7 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
     // The scene: the board as rendered (its size from the render settings, the dots
     // with the dot radius, the marker in its colour).
     let scene = &log[topics::SCENE].messages[0];
-    let board = servocell::scenario::scenario_scene(&s).board.unwrap();
+    let board = servocell::scenario::scenario_scene(&s).boards.remove(0);
     let cube = &scene["entities"][0]["cubes"][0];
     assert!((cube["size"]["x"].as_f64().unwrap() - (board.max.x - board.min.x)).abs() < 1e-12);
     assert!((cube["size"]["y"].as_f64().unwrap() - (board.max.y - board.min.y)).abs() < 1e-12);

@@ -551,47 +551,49 @@ fn restamp(data: &[u8], ts: Timestamp) -> Vec<u8> {
 }
 
 /// The target as the renderer draws it (thesis §6.1: the board in z = 0 of T with a
-/// dot at every point, the marker dot in its colour); a solid of revolution's points
-/// as spheres.
+/// dot at every point, the marker dot in its colour; a non-planar target's faces, each
+/// a board placed in T); a solid of revolution's points, or a non-planar target's
+/// without a solid, as spheres.
 fn target_entity(ctx: &RunContext<'_>) -> fg::SceneEntity {
     let ts = Timestamp::from_nanos(0);
     let mut target = fg::SceneEntity::new(ts, TARGET_FRAME, "target");
     let colour = |c: [f64; 3]| Color::rgba(c[0], c[1], c[2], 1.0);
     let scene = scenario_scene(ctx.scenario);
-    if let Some(board) = &scene.board {
-        let (lo, hi) = (board.min, board.max);
-        // The board (z = 0 of T), a thin slab just behind the dots (+z, away from the
-        // camera).
-        target.cubes.push(fg::CubePrimitive {
-            pose: Pose::at(&nalgebra::Point3::new(
-                0.5 * (lo.x + hi.x),
-                0.5 * (lo.y + hi.y),
-                0.001,
-            )),
-            size: fg::Vector3 {
-                x: hi.x - lo.x,
-                y: hi.y - lo.y,
-                z: 0.002,
-            },
-            color: colour(board.colour),
-        });
-        for (i, d) in board.dots.iter().enumerate() {
-            let c = if board.marker == Some(i) {
-                board.marker_colour
-            } else {
-                board.dot_colour
+    if !scene.boards.is_empty() {
+        for board in &scene.boards {
+            let (lo, hi) = (board.min, board.max);
+            let at = |x: f64, y: f64, z: f64| {
+                Pose::from_isometry(&(board.pose * nalgebra::Isometry3::translation(x, y, z)))
             };
-            target.push_cylinder(&fg::CylinderPrimitive {
-                pose: Pose::at(&nalgebra::Point3::new(d.centre.x, d.centre.y, -0.0005)),
+            // The board (z = 0 of its frame), a thin slab just behind the dots (+z, away
+            // from the camera).
+            target.cubes.push(fg::CubePrimitive {
+                pose: at(0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), 0.001),
                 size: fg::Vector3 {
-                    x: 2.0 * d.radius,
-                    y: 2.0 * d.radius,
-                    z: 0.001,
+                    x: hi.x - lo.x,
+                    y: hi.y - lo.y,
+                    z: 0.002,
                 },
-                bottom_scale: 1.0,
-                top_scale: 1.0,
-                color: colour(c),
+                color: colour(board.colour),
             });
+            for (i, d) in board.dots.iter().enumerate() {
+                let c = if board.marker == Some(i) {
+                    board.marker_colour
+                } else {
+                    board.dot_colour
+                };
+                target.push_cylinder(&fg::CylinderPrimitive {
+                    pose: at(d.centre.x, d.centre.y, -0.0005),
+                    size: fg::Vector3 {
+                        x: 2.0 * d.radius,
+                        y: 2.0 * d.radius,
+                        z: 0.001,
+                    },
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color: colour(c),
+                });
+            }
         }
         return target;
     }
