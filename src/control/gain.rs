@@ -170,7 +170,7 @@ mod tests {
 
     #[test]
     fn a_gain_is_a_number_or_a_table_in_files() {
-        #[derive(Deserialize)]
+        #[derive(Debug, Deserialize)]
         struct C {
             gain: Gain,
         }

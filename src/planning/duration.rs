@@ -270,7 +270,7 @@ mod tests {
 
     #[test]
     fn durations_are_seconds_or_auto_in_files() {
-        #[derive(Deserialize)]
+        #[derive(Debug, Deserialize)]
         struct P {
             duration_s: DurationSpec,
         }
