@@ -51,10 +51,11 @@ fn load_all_the_way(text: &str) -> Result<(), String> {
     let model = RobotModel::from_str(text, file, Path::new("/nonexistent"), "world", "flange")
         .map_err(|e| e.to_string())?;
     let kin = Kinematics::new(&model);
-    let q = nalgebra::Vector6::new(0.1, -0.5, 0.4, 0.2, 0.3, -0.1);
+    let n = model.joints.len();
+    let q = nalgebra::DVector::from_fn(n, |i, _| [0.1, -0.5, 0.4, 0.2, 0.3, -0.1][i % 6]);
     let _ = kin.forward(&q);
     let _ = kin.jacobian(&q);
-    let armature = nalgebra::Vector6::repeat(0.01);
+    let armature = nalgebra::DVector::repeat(n, 0.01);
     RobotWorld::new(&model, &armature, 1000.0).map_err(|e| e.to_string())?;
     Ok(())
 }

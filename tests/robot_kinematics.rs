@@ -21,10 +21,13 @@ fn kr16() -> RobotModel {
 }
 
 fn random_q(model: &RobotModel, rng: &mut ChaCha8Rng) -> JointVector {
-    JointVector::from_iterator(model.joints.iter().map(|j| {
-        let (l, u) = (j.lower.max(-3.0), j.upper.min(3.0));
-        rng.random_range(l..u)
-    }))
+    JointVector::from_iterator(
+        model.joints.len(),
+        model.joints.iter().map(|j| {
+            let (l, u) = (j.lower.max(-3.0), j.upper.min(3.0));
+            rng.random_range(l..u)
+        }),
+    )
 }
 
 fn gap(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
@@ -36,7 +39,7 @@ fn gap(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
 fn forward_kinematics_matches_rapier_link_poses() {
     let model = kr16();
     let kin = Kinematics::new(&model);
-    let mut world = RobotWorld::new(&model, &JointVector::repeat(1.0), 1000.0).unwrap();
+    let mut world = RobotWorld::new(&model, &JointVector::repeat(6, 1.0), 1000.0).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut worst: (f64, f64) = (0.0, 0.0);
     for _ in 0..50 {
@@ -44,7 +47,7 @@ fn forward_kinematics_matches_rapier_link_poses() {
         world.set_configuration(&q);
         let read = world.joint_positions();
         assert!(
-            (read - q).amax() < 1e-5,
+            (&read - &q).amax() < 1e-5,
             "joint coordinates read back {read} for {q}"
         );
         let p = kin.poses(&q);
@@ -72,16 +75,16 @@ fn forward_kinematics_matches_rapier_link_poses() {
 fn geometric_jacobian_matches_finite_differences_of_rapier_poses() {
     let model = kr16();
     let kin = Kinematics::new(&model);
-    let mut world = RobotWorld::new(&model, &JointVector::repeat(1.0), 1000.0).unwrap();
+    let mut world = RobotWorld::new(&model, &JointVector::repeat(6, 1.0), 1000.0).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     for _ in 0..10 {
         let q = random_q(&model, &mut rng);
         let j = kin.jacobian(&q);
         for i in 0..6 {
             let h = 1e-3;
-            let mut qp = q;
+            let mut qp = q.clone();
             qp[i] += h;
-            let mut qm = q;
+            let mut qm = q.clone();
             qm[i] -= h;
             world.set_configuration(&qp);
             let tp = world.link_pose("tool0").unwrap();
@@ -116,7 +119,7 @@ fn ik_reaches_random_reachable_poses_and_refuses_far_ones() {
     for _ in 0..10 {
         let q = random_q(&model, &mut rng);
         let target = kin.forward(&q);
-        let sol = solve_ik(&model, &kin, &target, &JointVector::zeros()).expect("reachable");
+        let sol = solve_ik(&model, &kin, &target, &JointVector::zeros(6)).expect("reachable");
         let (dp, dr) = gap(&kin.forward(&sol), &target);
         assert!(dp < 1e-7 && dr < 1e-7, "IK residual {dp} m {dr} rad");
         for (k, jt) in model.joints.iter().enumerate() {
@@ -124,7 +127,7 @@ fn ik_reaches_random_reachable_poses_and_refuses_far_ones() {
         }
     }
     let far = Isometry3::translation(3.0, 0.0, 1.0);
-    let err = solve_ik(&model, &kin, &far, &JointVector::zeros()).unwrap_err();
+    let err = solve_ik(&model, &kin, &far, &JointVector::zeros(6)).unwrap_err();
     assert!(err.position_mm > 1000.0, "{err}");
     assert!(err.to_string().contains("unreachable"));
 }
@@ -145,15 +148,15 @@ fn urdf_errors_name_the_file_and_the_element() {
     );
     let e = load_str(&good, "base_link", "link_5").unwrap_err();
     assert!(e.to_string().contains("has 5 actuated joints"), "{e}");
-    let prismatic = good.replacen(
+    let planar = good.replacen(
         "<joint name=\"joint_a3\" type=\"revolute\">",
-        "<joint name=\"joint_a3\" type=\"prismatic\">",
+        "<joint name=\"joint_a3\" type=\"planar\">",
         1,
     );
-    let e = load_str(&prismatic, "base_link", "tool0").unwrap_err();
+    let e = load_str(&planar, "base_link", "tool0").unwrap_err();
     assert!(
         e.to_string()
-            .contains("<joint name=\"joint_a3\" type=\"prismatic\">: unsupported"),
+            .contains("<joint name=\"joint_a3\" type=\"planar\">: unsupported"),
         "{e}"
     );
     let mesh = good.replacen(
@@ -271,8 +274,8 @@ fn joints_off_the_chain_are_held_rigid_with_a_warning() {
     let m = load_gripper(&options).unwrap();
     let w = warning(&m, "<joint name=\"finger_right_joint\"").unwrap();
     assert!(w.contains("held rigid at 0.03 m (its <mimic"), "{w}");
-    let mut world = RobotWorld::new(&m, &JointVector::repeat(1.0), 1000.0).unwrap();
-    let q = JointVector::new(0.1, -0.5, 0.4, 0.2, 0.3, -0.1);
+    let mut world = RobotWorld::new(&m, &JointVector::repeat(6, 1.0), 1000.0).unwrap();
+    let q = JointVector::from_row_slice(&[0.1, -0.5, 0.4, 0.2, 0.3, -0.1]);
     world.set_configuration(&q);
     let palm = world.link_pose("gripper_palm").unwrap();
     let left = world.link_pose("finger_left").unwrap();
@@ -451,4 +454,71 @@ fn a_truncated_urdf_is_reported_with_its_line_and_column() {
     let bad = good.replacen("</link>", "</joint>", 1);
     let e = load_str(&bad, "world", "flange").unwrap_err().to_string();
     assert!(e.contains("malformed URDF: line "), "{e}");
+}
+
+/// Chains of more than six joints, revolute and prismatic: the forward kinematics and the
+/// Jacobian agree with rapier's multibody (link poses, finite differences of its tip
+/// pose), and the joint coordinates read back as set.
+#[test]
+fn longer_chains_and_prismatic_joints_match_rapier() {
+    let root = common::root();
+    let models = [
+        (
+            root.join("tests/data/robots/seven_dof.urdf"),
+            "base",
+            "tool",
+        ),
+        (
+            root.join("tests/data/robots/kr16_on_track.urdf"),
+            "world",
+            "tool0",
+        ),
+        (
+            root.join("assets/robots/panda/panda.urdf"),
+            "base",
+            "fer_hand_tcp",
+        ),
+    ];
+    for (file, base, tip) in models {
+        let model = RobotModel::load(&file, base, tip).unwrap_or_else(|e| panic!("{e}"));
+        let n = model.joints.len();
+        assert!(n >= 7, "{}: {n} joints", file.display());
+        let kin = Kinematics::new(&model);
+        let mut world = RobotWorld::new(&model, &JointVector::repeat(n, 1.0), 1000.0).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..10 {
+            let q = random_q(&model, &mut rng);
+            world.set_configuration(&q);
+            let read = world.joint_positions();
+            assert!((&read - &q).amax() < 1e-5, "read back {read} for {q}");
+            let p = kin.poses(&q);
+            let (dp, dr) = gap(&p.world_from_tip, &world.link_pose(tip).unwrap());
+            assert!(
+                dp < 1e-5 && dr < 1e-5,
+                "{}: FK vs rapier {dp} m {dr} rad",
+                file.display()
+            );
+            let j = kin.jacobian(&q);
+            assert_eq!(j.ncols(), n);
+            for i in 0..n {
+                let h = 1e-3;
+                let mut qp = q.clone();
+                qp[i] += h;
+                let mut qm = q.clone();
+                qm[i] -= h;
+                world.set_configuration(&qp);
+                let tp = world.link_pose(tip).unwrap();
+                world.set_configuration(&qm);
+                let tm = world.link_pose(tip).unwrap();
+                let col: Vector6<f64> = pose_error(&tp, &tm) / (2.0 * h);
+                assert!(
+                    (j.column(i) - col).amax() < 2e-3,
+                    "{}: J column {i} vs rapier: {} vs {}",
+                    file.display(),
+                    j.column(i),
+                    col
+                );
+            }
+        }
+    }
 }

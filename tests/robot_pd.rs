@@ -11,7 +11,7 @@ fn config() -> RobotConfig {
     RobotConfig {
         tip_from_camera: model.tip_from_fixed_link("camera_link").unwrap(),
         world_from_target: Isometry3::translation(-1.0, 0.0, 0.5),
-        armature: JointVector::new(8.0, 8.0, 4.0, 0.6, 0.6, 0.3),
+        armature: JointVector::from_row_slice(&[8.0, 8.0, 4.0, 0.6, 0.6, 0.3]),
         kp: None,
         kd: None,
         bandwidth_hz: 4.0,
@@ -22,6 +22,7 @@ fn config() -> RobotConfig {
         dls: DlsSettings::default(),
         min_singular_value: 1e-3,
         limit_tolerance: 0.5f64.to_radians(),
+        limit_tolerance_m: 1e-3,
         torque_saturation_s: 0.05,
         settle_s: 0.3,
         model,
@@ -29,14 +30,14 @@ fn config() -> RobotConfig {
 }
 
 fn deg(v: [f64; 6]) -> JointVector {
-    JointVector::from_iterator(v.iter().map(|d| d.to_radians()))
+    JointVector::from_iterator(6, v.iter().map(|d| d.to_radians()))
 }
 
 #[test]
 fn gravity_compensation_holds_the_arm_still() {
     let q0 = deg([170.0, -60.0, 70.0, 10.0, 40.0, -20.0]);
     let mut arm = RobotPlatform::new(config(), &q0).unwrap();
-    arm.follow(&q0, &JointVector::zeros(), 2.0).unwrap();
+    arm.follow(&q0, &JointVector::zeros(6), 2.0).unwrap();
     let drift = (arm.joint_positions() - q0).amax().to_degrees();
     println!("drift after 2 s: {drift:.2e}°");
     assert!(drift < 0.01, "the arm drifted {drift}° under gravity");
@@ -47,9 +48,9 @@ fn pd_tracks_a_step_and_a_ramp() {
     let q0 = deg([170.0, -60.0, 70.0, 10.0, 40.0, -20.0]);
     let mut arm = RobotPlatform::new(config(), &q0).unwrap();
     // Step of 5° on every joint: settles within 1.5 s.
-    let q1 = q0 + deg([5.0; 6]);
-    arm.follow(&q1, &JointVector::zeros(), 1.5).unwrap();
-    let err = (arm.joint_positions() - q1).amax().to_degrees();
+    let q1 = &q0 + deg([5.0; 6]);
+    arm.follow(&q1, &JointVector::zeros(6), 1.5).unwrap();
+    let err = (arm.joint_positions() - &q1).amax().to_degrees();
     println!("step: residual {err:.2e}°, {:?}", arm.tracking());
     assert!(err < 0.02, "step residual {err}°");
     // Ramp at 10°/s (velocity feed-forward): after the transient the error stays small.

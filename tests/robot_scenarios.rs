@@ -29,7 +29,7 @@ fn check_scenario(name: &str, s: &Scenario) {
         sm.status_detail,
         e.translation_mm,
         e.rotation_deg,
-        sm.robot.as_ref().map(|r| r.max_error_deg)
+        sm.robot.as_ref().map(|r| &r.max_error_deg)
     );
     assert_eq!(sm.status, Status::Converged, "{name}: {}", sm.status_detail);
     assert_eq!(e.euler, "rpy");
@@ -110,6 +110,51 @@ fn calib_30() {
 #[test]
 fn calib_40() {
     check("robot_calib_40");
+}
+
+/// The shipped published arms (assets/robots/README.md), projected sensing.
+#[test]
+fn ur5e_projected() {
+    check("robot_ur5e_projected");
+}
+#[test]
+fn irb2400_projected() {
+    check("robot_irb2400_projected");
+}
+
+/// The seven-joint Panda: damped least squares with the null space used for joint-limit
+/// avoidance and manipulability; it converges.
+#[test]
+fn panda_seven_joints_projected() {
+    let s = Scenario::load(&scenario("robot_panda_projected")).unwrap_or_else(|e| panic!("{e}"));
+    let robot = s.robot.as_ref().expect("a robot scenario");
+    assert_eq!(robot.config.model.joints.len(), 7);
+    check_scenario("robot_panda_projected", &s);
+}
+
+/// A seven-joint chain whose first joint is prismatic (the KR 16 on a linear track): the
+/// track moves, and the run converges.
+#[test]
+fn a_prismatic_joint_on_the_chain_converges() {
+    let path = common::root().join("tests/data/kr16_on_track.toml");
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    assert_eq!(
+        out.summary.status,
+        Status::Converged,
+        "{}",
+        out.summary.status_detail
+    );
+    assert!(out.summary.final_error.translation_norm_mm < 1.0);
+    let track: Vec<f64> = out
+        .trace
+        .iter()
+        .filter_map(|r| r.joints.as_ref().map(|j| j.q[0]))
+        .collect();
+    let moved = track
+        .iter()
+        .fold(0.0f64, |m, q| m.max((q - track[0]).abs()));
+    assert!(moved > 0.01, "the track moved {moved} m");
 }
 
 /// Experiment I with its goal as printed (t_y = +0.6, `tests/data/`): the goal is reachable
@@ -323,7 +368,7 @@ fn every_thesis_pose_is_reachable_in_w_and_the_kuka_flange_frame() {
                     Translation3::new(p[0], p[1], p[2]),
                     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
                 );
-                solve_ik(&model, &kin, &pose, &JointVector::zeros()).is_ok()
+                solve_ik(&model, &kin, &pose, &JointVector::zeros(6)).is_ok()
             })
             .collect()
     };

@@ -31,35 +31,35 @@ pub struct FrameLink {
 }
 
 /// One sample of the joint loop, recorded at each visual step (plain data for the trace,
-/// MCAP and plots).
+/// MCAP and plots); one entry per chain joint in each vector.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct JointSample {
     pub time_s: f64,
     /// Measured joint positions (rad).
-    pub q: [f64; 6],
+    pub q: Vec<f64>,
     /// Joint references (rad).
-    pub q_ref: [f64; 6],
+    pub q_ref: Vec<f64>,
     /// Measured joint velocities (rad/s).
-    pub qd: [f64; 6],
+    pub qd: Vec<f64>,
     /// Joint velocity references (rad/s).
-    pub qd_ref: [f64; 6],
+    pub qd_ref: Vec<f64>,
     /// Held torques (N m).
-    pub torque: [f64; 6],
+    pub torque: Vec<f64>,
     /// `q_ref − q` (rad).
-    pub tracking_error: [f64; 6],
+    pub tracking_error: Vec<f64>,
     /// Smallest singular value of J at this step.
     pub sigma_min: f64,
 }
 
-/// Joint tracking statistics over a run.
+/// Joint tracking statistics over a run (one entry per chain joint in each vector).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct TrackingSummary {
     /// Largest `|q_ref − q|` per joint (deg), sampled at every PD update.
-    pub max_error_deg: [f64; 6],
+    pub max_error_deg: Vec<f64>,
     /// RMS of `q_ref − q` per joint (deg).
-    pub rms_error_deg: [f64; 6],
+    pub rms_error_deg: Vec<f64>,
     /// Largest `|τ|` per joint (N m).
-    pub max_torque_nm: [f64; 6],
+    pub max_torque_nm: Vec<f64>,
     /// Smallest σ_min(J) seen.
     pub min_singular_value: f64,
     pub pd_samples: u64,

@@ -5,9 +5,6 @@ use std::path::Path;
 
 use crate::outcome::StepRecord;
 
-/// `q, qref, qd, qdref, tau, qerr` of 6 joints and `sigma_min`.
-const JOINT_COLUMNS: usize = 6 * 6 + 1;
-
 /// Write the trace: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy, qz`.
 pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
@@ -33,10 +30,17 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
     );
     // Robot runs: the joint columns, empty in the rows without a joint sample (the
     // first, taken before the arm moved).
-    let robot = trace.iter().any(|r| r.joints.is_some());
+    // `q, qref, qd, qdref, tau, qerr` of each joint and `sigma_min`.
+    let dof = trace
+        .iter()
+        .find_map(|r| r.joints.as_ref())
+        .map(|j| j.q.len());
+    let robot = dof.is_some();
+    let dof = dof.unwrap_or(0);
+    let joint_columns = 6 * dof + 1;
     if robot {
         for name in ["q", "qref", "qd", "qdref", "tau", "qerr"] {
-            header.extend((1..=6).map(|i| format!("{name}{i}")));
+            header.extend((1..=dof).map(|i| format!("{name}{i}")));
         }
         header.push("sigma_min".into());
     }
@@ -59,14 +63,21 @@ pub fn write_trace_csv(path: &Path, trace: &[StepRecord]) -> std::io::Result<()>
         let q = r.target_from_camera.rotation;
         row.extend([t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
         if let Some(j) = r.joints.as_ref().filter(|_| robot) {
-            for v in [j.q, j.q_ref, j.qd, j.qd_ref, j.torque, j.tracking_error] {
+            for v in [
+                &j.q,
+                &j.q_ref,
+                &j.qd,
+                &j.qd_ref,
+                &j.torque,
+                &j.tracking_error,
+            ] {
                 row.extend(v);
             }
             row.push(j.sigma_min);
         }
         let mut cells: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
         if robot && r.joints.is_none() {
-            cells.extend(std::iter::repeat_n(String::new(), JOINT_COLUMNS));
+            cells.extend(std::iter::repeat_n(String::new(), joint_columns));
         }
         writeln!(f, "{}", cells.join(","))?;
     }

@@ -2,11 +2,12 @@
 //! inverting (4.28) "far from kinematic singularities"): the damping grows as the
 //! smallest singular value of J falls (slowing the arm near singularities), joints
 //! heading into a limit are weighted down, and the result is scaled into the velocity
-//! limits.
+//! limits. A redundant arm (more than six joints) also moves in the null space of J
+//! by gradient projection, `q̇ = J⁺ ẋ + (I − J⁺J) z` ([`super::redundancy`] gives `z`).
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{DMatrix, Matrix6, MatrixXx6, Vector6};
 
-use super::kinematics::JointVector;
+use super::kinematics::{Jacobian, JointVector};
 
 /// Settings of the solver.
 #[derive(Debug, Clone, PartialEq)]
@@ -17,6 +18,12 @@ pub struct DlsSettings {
     pub sigma_threshold: f64,
     /// Joints closer than this to a limit (rad), and moving towards it, are weighted down.
     pub limit_margin: f64,
+    /// Gain of the joint-limit term of a redundant arm's null-space motion (rad²/s,
+    /// [`super::redundancy`]).
+    pub null_space_limit_gain: f64,
+    /// Gain of the manipulability term of a redundant arm's null-space motion (rad²/s
+    /// per unit of `√det(J Jᵀ)`).
+    pub null_space_manipulability_gain: f64,
 }
 
 impl Default for DlsSettings {
@@ -25,12 +32,14 @@ impl Default for DlsSettings {
             lambda_max: 0.05,
             sigma_threshold: 0.05,
             limit_margin: 10f64.to_radians(),
+            null_space_limit_gain: 0.5,
+            null_space_manipulability_gain: 0.5,
         }
     }
 }
 
 /// What the solver did.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DlsOutput {
     pub qd: JointVector,
     /// Smallest singular value of J.
@@ -41,37 +50,57 @@ pub struct DlsOutput {
     pub velocity_scale: f64,
 }
 
-/// Solve `J q̇ = ẋ` for `q̇`.
+/// Solve `J q̇ = ẋ` for `q̇`; `null_space`, when given, is the joint velocity `z` whose
+/// projection `(I − J⁺J) z` onto the null space of J is added (it leaves the tip's
+/// twist unchanged, to first order).
+#[allow(clippy::too_many_arguments)]
 pub fn dls_solve(
-    j: &Matrix6<f64>,
+    j: &Jacobian,
     xd: &Vector6<f64>,
     q: &JointVector,
     lower: &JointVector,
     upper: &JointVector,
     velocity_limit: &JointVector,
     s: &DlsSettings,
+    null_space: Option<&JointVector>,
 ) -> DlsOutput {
+    let n = j.ncols();
     let sv = j.singular_values();
-    let sigma_min = sv.min();
+    // The sixth singular value: the smallest of a 6 × n Jacobian with n ≥ 6.
+    let sigma_min = sv.iter().take(6).copied().fold(f64::INFINITY, f64::min);
     let lambda = if sigma_min < s.sigma_threshold {
         let r = sigma_min / s.sigma_threshold;
         s.lambda_max * (1.0 - r * r).sqrt()
     } else {
         0.0
     };
-    let solve = |w: &JointVector| -> JointVector {
-        let wm = Matrix6::from_diagonal(w);
-        let a = j * wm * j.transpose() + Matrix6::identity() * (lambda * lambda);
-        match a.lu().solve(xd) {
-            Some(y) => wm * j.transpose() * y,
-            None => JointVector::zeros(),
+    // J⁺ = W Jᵀ (J W Jᵀ + λ² I)⁻¹, the weighted damped pseudo-inverse.
+    let pinv = |w: &JointVector| -> Option<MatrixXx6<f64>> {
+        let wj = DMatrix::from_diagonal(w) * j.transpose();
+        let a: Matrix6<f64> = j * &wj + Matrix6::identity() * (lambda * lambda);
+        let inv = a.try_inverse()?;
+        Some(wj * inv)
+    };
+    let solve = |w: &JointVector| -> (JointVector, Option<MatrixXx6<f64>>) {
+        if null_space.is_none() {
+            // The square case, as one LU solve.
+            let wm = DMatrix::from_diagonal(w);
+            let a: Matrix6<f64> = j * &wm * j.transpose() + Matrix6::identity() * (lambda * lambda);
+            return match a.lu().solve(xd) {
+                Some(y) => (&wm * j.transpose() * y, None),
+                None => (JointVector::zeros(n), None),
+            };
+        }
+        match pinv(w) {
+            Some(p) => (&p * xd, Some(p)),
+            None => (JointVector::zeros(n), None),
         }
     };
-    let mut w = JointVector::repeat(1.0);
-    let mut qd = solve(&w);
+    let mut w = JointVector::repeat(n, 1.0);
+    let (mut qd, mut p) = solve(&w);
     // Weight down joints that head into a nearby limit, then solve again.
     let mut changed = false;
-    for i in 0..6 {
+    for i in 0..n {
         let room = if qd[i] > 0.0 {
             upper[i] - q[i]
         } else {
@@ -83,10 +112,14 @@ pub fn dls_solve(
         }
     }
     if changed {
-        qd = solve(&w);
+        (qd, p) = solve(&w);
+    }
+    if let (Some(z), Some(p)) = (null_space, p) {
+        let projector = DMatrix::identity(n, n) - p * j;
+        qd += projector * z;
     }
     let mut velocity_scale: f64 = 1.0;
-    for i in 0..6 {
+    for i in 0..n {
         if qd[i].abs() > velocity_limit[i] {
             velocity_scale = velocity_scale.min(velocity_limit[i] / qd[i].abs());
         }

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::{Isometry3, Matrix6};
+use nalgebra::{DMatrix, Isometry3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -31,14 +31,23 @@ pub fn solve_ik(
     pose: &Isometry3<f64>,
     seed: &JointVector,
 ) -> Result<JointVector, Unreachable> {
-    let lower = JointVector::from_iterator(model.joints.iter().map(|j| j.lower));
-    let upper = JointVector::from_iterator(model.joints.iter().map(|j| j.upper));
+    let n = model.joints.len();
+    let lower = JointVector::from_iterator(n, model.joints.iter().map(|j| j.lower));
+    let upper = JointVector::from_iterator(n, model.joints.iter().map(|j| j.upper));
     let clamp = |q: &JointVector| q.zip_zip_map(&lower, &upper, |v, l, u| v.clamp(l, u));
     // Seeds: the given one, then the facing angle of joint 1 combined with elbow and
-    // wrist flips.
-    let mut seeds = vec![*seed];
+    // wrist flips (joints 2, 3 and 5 of a six-axis arm; the other joints at 0, or at the
+    // middle of their range when 0 is outside it).
+    let rest = JointVector::from_fn(n, |i, _| {
+        if lower[i] <= 0.0 && 0.0 <= upper[i] {
+            0.0
+        } else {
+            0.5 * (lower[i] + upper[i])
+        }
+    });
+    let mut seeds = vec![seed.clone()];
     let p = pose.translation.vector;
-    let a1 = kin.poses(&JointVector::zeros()).axes_world[0];
+    let a1 = kin.poses(&JointVector::zeros(n)).axes_world[0];
     let facing = p.y.atan2(p.x) * a1.z.signum();
     for s2 in [-1.2, -0.6, 0.0] {
         for s3 in [0.5, 1.2, -0.5] {
@@ -48,7 +57,11 @@ pub fn solve_ik(
                     facing - std::f64::consts::TAU,
                     facing + std::f64::consts::TAU,
                 ] {
-                    seeds.push(JointVector::new(q1, s2, s3, 0.0, s5, 0.0));
+                    let mut s = rest.clone();
+                    for (i, v) in [(0, q1), (1, s2), (2, s3), (4, s5)] {
+                        s[i] = v;
+                    }
+                    seeds.push(s);
                 }
             }
         }
@@ -58,7 +71,7 @@ pub fn solve_ik(
     let structured = seeds.len();
     let mut rng = ChaCha8Rng::seed_from_u64(0x1c0ffee);
     for _ in 0..400 {
-        seeds.push(JointVector::from_fn(|i, _| {
+        seeds.push(JointVector::from_fn(n, |i, _| {
             let (l, u) = (lower[i].max(-PI), upper[i].min(PI));
             rng.random_range(l..u)
         }));
@@ -79,11 +92,11 @@ pub fn solve_ik(
                 break;
             }
             let j = kin.jacobian(&q);
-            let a = j.transpose() * j + Matrix6::identity() * lambda;
+            let a = j.transpose() * &j + DMatrix::identity(n, n) * lambda;
             let Some(dq) = a.lu().solve(&(j.transpose() * err)) else {
                 break;
             };
-            let cand = clamp(&(q + dq));
+            let cand = clamp(&(&q + dq));
             let e2 = pose_error(pose, &kin.forward(&cand));
             if e2.norm() < err.norm() {
                 q = cand;
@@ -102,7 +115,7 @@ pub fn solve_ik(
             closest = (pe, re);
         }
         if pe < 1e-7 && re < 1e-7 {
-            let d = (q - seed).norm();
+            let d = (&q - seed).norm();
             if best.as_ref().map(|b| d < b.0).unwrap_or(true) {
                 best = Some((d, q));
             }

@@ -12,15 +12,18 @@ pub mod model;
 pub(crate) mod pd;
 pub(crate) mod platform;
 pub(crate) mod recording;
+pub(crate) mod redundancy;
 pub mod world;
 pub(crate) mod xml;
 
 pub use dls::{dls_solve, DlsOutput, DlsSettings};
 pub use ik::{solve_ik, Unreachable};
-pub use kinematics::{jacobian_of, pose_error, ChainPoses, JointVector, Kinematics};
+pub use kinematics::{jacobian_of, pose_error, ChainPoses, Jacobian, JointVector, Kinematics};
 pub use model::{
-    LoadOptions, PackagePaths, RobotModel, UrdfError, DEFAULT_DENSITY_KG_M3, DEFAULT_EFFORT_NM,
+    JointKind, LoadOptions, PackagePaths, RobotModel, UrdfError, DEFAULT_DENSITY_KG_M3,
+    DEFAULT_EFFORT_NM, MIN_CHAIN_JOINTS,
 };
 pub use pd::{pd_torques, DynamicsModel, PdGains, PdOutput};
 pub use platform::{RobotConfig, RobotPlatform};
+pub use redundancy::{manipulability, null_space_motion};
 pub use world::{RobotWorld, WorldError};

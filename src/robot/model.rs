@@ -39,13 +39,13 @@ pub enum UrdfError {
         base: String,
         tip: String,
     },
-    #[error("{file}: <joint name=\"{joint}\" type=\"{kind}\">: unsupported joint type on the chain (revolute, continuous and fixed only)")]
+    #[error("{file}: <joint name=\"{joint}\" type=\"{kind}\">: unsupported joint type on the chain (revolute, continuous, prismatic and fixed only)")]
     UnsupportedJoint {
         file: PathBuf,
         joint: String,
         kind: String,
     },
-    #[error("{file}: the chain {base} → {tip} has {count} actuated joints ({names}); a 6-DOF arm needs exactly 6 revolute joints")]
+    #[error("{file}: the chain {base} → {tip} has {count} actuated joints ({names}); the camera's six degrees of freedom need at least {MIN_CHAIN_JOINTS} (revolute, continuous or prismatic)")]
     ActuatedJoints {
         file: PathBuf,
         base: String,
@@ -67,6 +67,10 @@ pub enum UrdfError {
         reason: String,
     },
 }
+
+/// The fewest actuated joints a chain may have: the camera twist (4.10) has six
+/// components, and (4.28) must be solvable for any of them away from singularities.
+pub const MIN_CHAIN_JOINTS: usize = 6;
 
 /// Effort limit (N m) of a chain joint whose URDF gives `effort="0"` or none (unknown, the
 /// ROS-Industrial convention): large enough not to limit an arm of the shipped KR 16's
@@ -108,21 +112,43 @@ impl Default for LoadOptions {
     }
 }
 
-/// One revolute joint of the chain.
+/// How a chain joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Turns about its axis (URDF `revolute` and `continuous`); positions in rad.
+    Revolute,
+    /// Slides along its axis (URDF `prismatic`); positions in m.
+    Prismatic,
+}
+
+impl JointKind {
+    /// The unit of the joint's positions in files and messages (`deg` or `m`), and the
+    /// factor from SI (rad or m) to it.
+    pub fn file_unit(self) -> (&'static str, f64) {
+        match self {
+            JointKind::Revolute => ("°", 180.0 / std::f64::consts::PI),
+            JointKind::Prismatic => (" m", 1.0),
+        }
+    }
+}
+
+/// One actuated joint of the chain.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainJoint {
     pub name: String,
+    pub kind: JointKind,
     /// The joint frame in the parent joint's frame (or in the base link for the first
     /// joint) at q = 0, including the fixed joints between them.
     pub parent_from_joint: Isometry3<f64>,
     /// Unit axis in the joint frame.
     pub axis: Vector3<f64>,
-    /// Position limits (rad); ±∞ for continuous joints.
+    /// Position limits (rad, or m for a prismatic joint); ±∞ for continuous joints.
     pub lower: f64,
     pub upper: f64,
-    /// Effort limit (N m); [`LoadOptions::default_effort_nm`] when the URDF gives 0.
+    /// Effort limit (N m, or N for a prismatic joint); [`LoadOptions::default_effort_nm`]
+    /// when the URDF gives 0.
     pub effort: f64,
-    /// Velocity limit (rad/s); ∞ when the URDF gives 0.
+    /// Velocity limit (rad/s, or m/s); ∞ when the URDF gives 0.
     pub velocity: f64,
     /// The URDF link this joint moves.
     pub child_link: String,
@@ -449,15 +475,16 @@ impl RobotModel {
         let actuated: Vec<&urdf_rs::Joint> = path
             .iter()
             .filter(|j| {
-                matches!(
-                    j.joint_type,
-                    urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
-                )
+                use urdf_rs::JointType as T;
+                matches!(j.joint_type, T::Revolute | T::Continuous | T::Prismatic)
             })
             .collect();
         for j in &path {
             use urdf_rs::JointType as T;
-            if !matches!(j.joint_type, T::Revolute | T::Continuous | T::Fixed) {
+            if !matches!(
+                j.joint_type,
+                T::Revolute | T::Continuous | T::Prismatic | T::Fixed
+            ) {
                 return Err(UrdfError::UnsupportedJoint {
                     file: f(),
                     joint: j.name.clone(),
@@ -465,7 +492,7 @@ impl RobotModel {
                 });
             }
         }
-        if actuated.len() != 6 {
+        if actuated.len() < MIN_CHAIN_JOINTS {
             return Err(UrdfError::ActuatedJoints {
                 file: f(),
                 base: base_link.into(),
@@ -540,8 +567,14 @@ impl RobotModel {
                 ));
                 options.default_effort_nm
             };
+            let kind = if matches!(j.joint_type, urdf_rs::JointType::Prismatic) {
+                JointKind::Prismatic
+            } else {
+                JointKind::Revolute
+            };
             joints.push(ChainJoint {
                 name: j.name.clone(),
+                kind,
                 parent_from_joint: acc,
                 axis: axis / norm,
                 lower,

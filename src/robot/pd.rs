@@ -7,7 +7,7 @@
 use nalgebra::Vector3;
 
 use super::kinematics::{carried_point, ChainPoses, JointVector};
-use super::model::RobotModel;
+use super::model::{JointKind, RobotModel};
 use super::world::GRAVITY;
 
 /// The rigid-body model the controller uses for gravity compensation and gain sizing.
@@ -24,26 +24,31 @@ impl DynamicsModel {
     }
 
     /// `g(q)`: the joint torques that hold the arm still against gravity,
-    /// `g_i = −Σ_b m_b g·(z_i × (c_b − o_i))` over the links `b` that joint `i` carries.
+    /// `g_i = −Σ_b m_b g·(z_i × (c_b − o_i))` over the links `b` that joint `i` carries
+    /// (a prismatic joint's force `g_i = −Σ_b m_b g·z_i`).
     pub fn gravity_torques(&self, p: &ChainPoses) -> JointVector {
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
-        let mut tau = JointVector::zeros();
+        let mut tau = JointVector::zeros(p.axes_world.len());
         for l in &self.model.links {
             let Some(k) = l.carrier else { continue };
             let c = carried_point(p, l.carrier, &l.carrier_from_link, &l.com).coords;
             for i in 0..=k {
                 let o = p.world_from_joint[i].translation.vector;
                 let z = p.axes_world[i];
-                tau[i] -= l.mass * g.dot(&z.cross(&(c - o)));
+                tau[i] -= match p.kinds[i] {
+                    JointKind::Revolute => l.mass * g.dot(&z.cross(&(c - o))),
+                    JointKind::Prismatic => l.mass * g.dot(&z),
+                };
             }
         }
         tau
     }
 
     /// The inertia each joint sees about its own axis with the joints after it locked
-    /// (the composite rigid body's), an upper bound of the diagonal of M(q).
+    /// (the composite rigid body's), an upper bound of the diagonal of M(q); for a
+    /// prismatic joint the mass it carries (kg).
     pub fn axis_inertias(&self, p: &ChainPoses) -> JointVector {
-        let mut out = JointVector::zeros();
+        let mut out = JointVector::zeros(p.axes_world.len());
         for l in &self.model.links {
             let Some(k) = l.carrier else { continue };
             let frame = p.world_from_joint[k] * l.carrier_from_link;
@@ -53,8 +58,13 @@ impl DynamicsModel {
             for i in 0..=k {
                 let o = p.world_from_joint[i].translation.vector;
                 let z = p.axes_world[i];
-                let d = z.cross(&(c - o));
-                out[i] += (z.transpose() * inertia * z)[0] + l.mass * d.norm_squared();
+                out[i] += match p.kinds[i] {
+                    JointKind::Revolute => {
+                        let d = z.cross(&(c - o));
+                        (z.transpose() * inertia * z)[0] + l.mass * d.norm_squared()
+                    }
+                    JointKind::Prismatic => l.mass,
+                };
             }
         }
         out
@@ -91,12 +101,12 @@ impl PdGains {
 }
 
 /// One PD sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PdOutput {
     /// The torques to hold (clamped).
     pub torque: JointVector,
     /// Which joints hit their effort limit.
-    pub saturated: [bool; 6],
+    pub saturated: Vec<bool>,
 }
 
 /// The PD law with gravity compensation.
@@ -108,9 +118,10 @@ pub fn pd_torques(
     qd_ref: &JointVector,
     gravity: &JointVector,
 ) -> PdOutput {
-    let mut torque = JointVector::zeros();
-    let mut saturated = [false; 6];
-    for i in 0..6 {
+    let n = q.len();
+    let mut torque = JointVector::zeros(n);
+    let mut saturated = vec![false; n];
+    for i in 0..n {
         let t = gains.kp[i] * (q_ref[i] - q[i]) + gains.kd[i] * (qd_ref[i] - qd[i]) + gravity[i];
         let lim = gains.effort[i];
         saturated[i] = t.abs() > lim;

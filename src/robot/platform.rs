@@ -9,7 +9,7 @@ use nalgebra::{Isometry3, Vector3, Vector6};
 
 use super::dls::{dls_solve, DlsSettings};
 use super::kinematics::{JointVector, Kinematics};
-use super::model::RobotModel;
+use super::model::{JointKind, RobotModel};
 use super::pd::{pd_torques, DynamicsModel, PdGains};
 use super::world::{RobotWorld, WorldError};
 use crate::geometry::Twist;
@@ -39,6 +39,8 @@ pub struct RobotConfig {
     pub min_singular_value: f64,
     /// A joint reference closer than this to a limit (rad) ends the run as `joint_limit`.
     pub limit_tolerance: f64,
+    /// The same for prismatic joints (m).
+    pub limit_tolerance_m: f64,
     /// A joint torque saturated for longer than this (s) ends the run as `torque_limit`.
     pub torque_saturation_s: f64,
     /// Time given to the PD loop to settle after each acquisition move (s).
@@ -59,15 +61,15 @@ pub struct RobotPlatform {
     qd_ref: JointVector,
     steps_per_pd: u64,
     time_s: f64,
-    saturated_s: [f64; 6],
+    saturated_s: Vec<f64>,
     sigma_min: f64,
     samples: Vec<JointSample>,
     stats: TrackingSummary,
-    sq_sum: [f64; 6],
+    sq_sum: Vec<f64>,
 }
 
-fn arr(v: &JointVector) -> [f64; 6] {
-    [v[0], v[1], v[2], v[3], v[4], v[5]]
+fn arr(v: &JointVector) -> Vec<f64> {
+    v.as_slice().to_vec()
 }
 
 impl RobotPlatform {
@@ -78,18 +80,19 @@ impl RobotPlatform {
         let mut world = RobotWorld::new(&cfg.model, &cfg.armature, cfg.physics_rate_hz)?;
         world.set_solver_substeps(cfg.solver_substeps);
         let j = &cfg.model.joints;
-        let lower = JointVector::from_iterator(j.iter().map(|j| j.lower));
-        let upper = JointVector::from_iterator(j.iter().map(|j| j.upper));
-        let vel_limit = JointVector::from_iterator(j.iter().map(|j| j.velocity));
-        let effort = JointVector::from_iterator(j.iter().map(|j| j.effort));
-        let inertia = dynamics.axis_inertias(&kin.poses(q0)) + cfg.armature;
+        let n = j.len();
+        let lower = JointVector::from_iterator(n, j.iter().map(|j| j.lower));
+        let upper = JointVector::from_iterator(n, j.iter().map(|j| j.upper));
+        let vel_limit = JointVector::from_iterator(n, j.iter().map(|j| j.velocity));
+        let effort = JointVector::from_iterator(n, j.iter().map(|j| j.effort));
+        let inertia = dynamics.axis_inertias(&kin.poses(q0)) + &cfg.armature;
         let mut gains =
             PdGains::from_bandwidth(&inertia, cfg.bandwidth_hz, cfg.damping_ratio, effort);
-        if let Some(kp) = cfg.kp {
-            gains.kp = kp;
+        if let Some(kp) = &cfg.kp {
+            gains.kp = kp.clone();
         }
-        if let Some(kd) = cfg.kd {
-            gains.kd = kd;
+        if let Some(kd) = &cfg.kd {
+            gains.kd = kd.clone();
         }
         world.set_configuration(q0);
         let steps_per_pd = (cfg.physics_rate_hz / cfg.pd_rate_hz).round().max(1.0) as u64;
@@ -102,18 +105,21 @@ impl RobotPlatform {
             lower,
             upper,
             vel_limit,
-            q_ref: *q0,
-            qd_ref: JointVector::zeros(),
+            q_ref: q0.clone(),
+            qd_ref: JointVector::zeros(n),
             steps_per_pd,
             time_s: 0.0,
-            saturated_s: [0.0; 6],
+            saturated_s: vec![0.0; n],
             sigma_min: f64::NAN,
             samples: Vec::new(),
             stats: TrackingSummary {
+                max_error_deg: vec![0.0; n],
+                rms_error_deg: vec![0.0; n],
+                max_torque_nm: vec![0.0; n],
                 min_singular_value: f64::INFINITY,
                 ..Default::default()
             },
-            sq_sum: [0.0; 6],
+            sq_sum: vec![0.0; n],
         };
         p.pd_sample();
         Ok(p)
@@ -149,7 +155,7 @@ impl RobotPlatform {
     pub fn tracking(&self) -> TrackingSummary {
         let mut s = self.stats.clone();
         let n = s.pd_samples.max(1) as f64;
-        for i in 0..6 {
+        for i in 0..s.rms_error_deg.len() {
             s.rms_error_deg[i] = (self.sq_sum[i] / n).sqrt().to_degrees();
         }
         s.physics_steps = self.world.steps();
@@ -161,8 +167,8 @@ impl RobotPlatform {
     /// the goal and auxiliary poses to take their views, then to the initial pose).
     pub fn move_to(&mut self, q: &JointVector) -> Result<(), PlatformFault> {
         self.world.set_configuration(q);
-        self.q_ref = *q;
-        self.qd_ref = JointVector::zeros();
+        self.q_ref = q.clone();
+        self.qd_ref = JointVector::zeros(q.len());
         self.pd_sample();
         let n = (self.cfg.settle_s * self.cfg.physics_rate_hz).round() as u64;
         self.run_physics(n)
@@ -176,27 +182,27 @@ impl RobotPlatform {
         qd_ref: &JointVector,
         duration_s: f64,
     ) -> Result<(), PlatformFault> {
-        self.q_ref = *q_ref;
-        self.qd_ref = *qd_ref;
+        self.q_ref = q_ref.clone();
+        self.qd_ref = qd_ref.clone();
         let n = (duration_s * self.cfg.physics_rate_hz).round() as u64;
         self.run_physics(n)
     }
 
     /// The current joint reference.
     pub fn joint_reference(&self) -> JointVector {
-        self.q_ref
+        self.q_ref.clone()
     }
 
-    fn pd_sample(&mut self) -> [bool; 6] {
+    fn pd_sample(&mut self) -> Vec<bool> {
         let q = self.world.joint_positions();
         let qd = self.world.joint_velocities();
         let poses = self.kin.poses(&q);
         let g = self.dynamics.gravity_torques(&poses);
         let out = pd_torques(&self.gains, &q, &qd, &self.q_ref, &self.qd_ref, &g);
         self.world.set_torques(&out.torque, &poses.axes_world);
-        let e = self.q_ref - q;
+        let e = &self.q_ref - q;
         self.stats.pd_samples += 1;
-        for i in 0..6 {
+        for i in 0..e.len() {
             self.stats.max_error_deg[i] = self.stats.max_error_deg[i].max(e[i].abs().to_degrees());
             self.stats.max_torque_nm[i] = self.stats.max_torque_nm[i].max(out.torque[i].abs());
             self.sq_sum[i] += e[i] * e[i];
@@ -228,7 +234,7 @@ impl RobotPlatform {
                     }
                 }
             }
-            self.q_ref += self.qd_ref * dt;
+            self.q_ref.axpy(dt, &self.qd_ref, 1.0);
             self.world.step();
             self.time_s += dt;
         }
@@ -244,7 +250,7 @@ impl RobotPlatform {
             qd: arr(&self.world.joint_velocities()),
             qd_ref: arr(&self.qd_ref),
             torque: arr(&self.world.torques()),
-            tracking_error: arr(&(self.q_ref - q)),
+            tracking_error: arr(&(&self.q_ref - &q)),
             sigma_min: self.sigma_min,
         });
     }
@@ -272,6 +278,13 @@ impl Platform for RobotPlatform {
                 .cross(&(world_from_tip.translation.vector - world_from_camera.translation.vector));
         let xd = Vector6::new(v_tip.x, v_tip.y, v_tip.z, omega.x, omega.y, omega.z);
         let j = super::kinematics::jacobian_of(&poses);
+        let null_space = super::redundancy::null_space_motion(
+            &self.kin,
+            &self.q_ref,
+            &self.lower,
+            &self.upper,
+            &self.cfg.dls,
+        );
         let sol = dls_solve(
             &j,
             &xd,
@@ -280,6 +293,7 @@ impl Platform for RobotPlatform {
             &self.upper,
             &self.vel_limit,
             &self.cfg.dls,
+            null_space.as_ref(),
         );
         self.sigma_min = sol.sigma_min;
         self.stats.min_singular_value = self.stats.min_singular_value.min(sol.sigma_min);
@@ -290,17 +304,22 @@ impl Platform for RobotPlatform {
                 sol.sigma_min, self.cfg.min_singular_value, self.time_s
             )));
         }
-        let next = self.q_ref + sol.qd * dt;
-        for i in 0..6 {
-            let tol = self.cfg.limit_tolerance;
+        let next = &self.q_ref + &sol.qd * dt;
+        for i in 0..next.len() {
+            let joint = self.cfg.model.joints[i].clone();
+            let tol = match joint.kind {
+                JointKind::Revolute => self.cfg.limit_tolerance,
+                JointKind::Prismatic => self.cfg.limit_tolerance_m,
+            };
             if next[i] < self.lower[i] + tol || next[i] > self.upper[i] - tol {
                 self.record();
+                let (unit, k) = joint.kind.file_unit();
                 return Err(PlatformFault::JointLimit(format!(
-                    "joint `{}` reference {:.2}° reaches its limit [{:.1}°, {:.1}°] at t = {:.3} s",
-                    self.cfg.model.joints[i].name,
-                    next[i].to_degrees(),
-                    self.lower[i].to_degrees(),
-                    self.upper[i].to_degrees(),
+                    "joint `{}` reference {:.2}{unit} reaches its limit [{:.1}{unit}, {:.1}{unit}] at t = {:.3} s",
+                    joint.name,
+                    next[i] * k,
+                    self.lower[i] * k,
+                    self.upper[i] * k,
                     self.time_s
                 )));
             }
@@ -315,7 +334,7 @@ impl Platform for RobotPlatform {
     }
 
     fn stop(&mut self) {
-        self.qd_ref = JointVector::zeros();
+        self.qd_ref.fill(0.0);
     }
 
     fn tracking(&self) -> Option<TrackingSummary> {

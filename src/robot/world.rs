@@ -15,7 +15,7 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use super::kinematics::JointVector;
-use super::model::RobotModel;
+use super::model::{JointKind, RobotModel};
 
 /// Standard gravity (m/s²), along −z of W.
 pub const GRAVITY: f64 = 9.81;
@@ -25,8 +25,12 @@ pub const GRAVITY: f64 = 9.81;
 pub enum WorldError {
     #[error("{file}: rapier did not build a multibody for the chain (link `{link}` has no multibody link)")]
     NoMultibody { file: String, link: String },
-    #[error("{file}: the multibody has {found} degrees of freedom, expected 6")]
-    Dofs { file: String, found: usize },
+    #[error("{file}: the multibody has {found} degrees of freedom, expected {expected} (one per chain joint)")]
+    Dofs {
+        file: String,
+        found: usize,
+        expected: usize,
+    },
 }
 
 /// rapier pose → nalgebra f64.
@@ -59,6 +63,7 @@ pub struct RobotWorld {
     dof: Vec<usize>,
     /// Multibody link id of each chain joint's child.
     mb_link: Vec<usize>,
+    kinds: Vec<JointKind>,
     multibody: MultibodyIndex,
     /// Pose of W (the base link) in rapier's world frame.
     rapier_from_base: Isometry3<f64>,
@@ -127,7 +132,7 @@ impl RobotWorld {
             multibody = Some(id.multibody);
             mb_link.push(id.id);
         }
-        let multibody = multibody.expect("six joints");
+        let multibody = multibody.expect("the chain has joints");
         let base = link_bodies[&model.base_link];
         let rapier_from_base = iso_from_rapier(world.bodies[base].position());
         let mut w = Self {
@@ -137,9 +142,10 @@ impl RobotWorld {
             link_bodies,
             dof: Vec::new(),
             mb_link,
+            kinds: model.joints.iter().map(|j| j.kind).collect(),
             multibody,
             rapier_from_base,
-            torques: JointVector::zeros(),
+            torques: JointVector::zeros(model.joints.len()),
             steps: 0,
         };
         // Settle the root type (fixed base) so that the DoF count is final.
@@ -153,10 +159,11 @@ impl RobotWorld {
                 .get_multibody_mut(multibody)
                 .expect("multibody exists");
             mb.forward_kinematics(bodies, true);
-            if mb.ndofs() != 6 {
+            if mb.ndofs() != model.joints.len() {
                 return Err(WorldError::Dofs {
                     file,
                     found: mb.ndofs(),
+                    expected: model.joints.len(),
                 });
             }
             w.dof = w
@@ -191,20 +198,28 @@ impl RobotWorld {
         self.steps
     }
 
-    /// Joint positions (rad), read from the multibody's generalized coordinates.
+    /// Joint positions (rad, m), read from the multibody's generalized coordinates.
     pub fn joint_positions(&self) -> JointVector {
         let mb = self.mb();
-        JointVector::from_iterator(self.mb_link.iter().map(|&l| {
-            let link = mb.link(l).expect("link");
-            // Revolute joints are rapier's AngX: the coordinate after the 3 linear ones.
-            link.joint.coords()[3] as f64
-        }))
+        JointVector::from_iterator(
+            self.mb_link.len(),
+            self.mb_link.iter().zip(&self.kinds).map(|(&l, kind)| {
+                let link = mb.link(l).expect("link");
+                // Revolute joints are rapier's AngX, the coordinate after the 3 linear
+                // ones; prismatic joints its LinX.
+                let coordinate = match kind {
+                    JointKind::Revolute => 3,
+                    JointKind::Prismatic => 0,
+                };
+                link.joint.coords()[coordinate] as f64
+            }),
+        )
     }
 
     /// Joint velocities (rad/s).
     pub fn joint_velocities(&self) -> JointVector {
         let v = self.mb().generalized_velocity();
-        JointVector::from_iterator(self.dof.iter().map(|&d| v[d] as f64))
+        JointVector::from_iterator(self.dof.len(), self.dof.iter().map(|&d| v[d] as f64))
     }
 
     /// Place the arm at `q`, at rest (a teleport, used before a run starts).
@@ -233,23 +248,39 @@ impl RobotWorld {
         }
     }
 
-    /// Hold the joint torques `tau` (N m) until the next call.
+    /// Hold the joint torques `tau` (N m; N along a prismatic joint's axis) until the
+    /// next call.
     pub fn set_torques(&mut self, tau: &JointVector, axes_world: &[Vector3<f64>]) {
-        self.torques = *tau;
+        self.torques.copy_from(tau);
         for h in self.link_bodies.values() {
-            self.world.bodies[*h].reset_torques(true);
+            let b = &mut self.world.bodies[*h];
+            b.reset_torques(true);
+            b.reset_forces(true);
         }
-        for k in 0..6 {
+        for k in 0..self.kinds.len() {
             let a = self.rapier_from_base.rotation * axes_world[k];
             let t = vec_to_rapier(&(a * tau[k]));
-            self.world.bodies[self.child_bodies[k]].add_torque(t, true);
-            self.world.bodies[self.parent_bodies[k]].add_torque(-t, true);
+            let (child, parent) = (self.child_bodies[k], self.parent_bodies[k]);
+            match self.kinds[k] {
+                JointKind::Revolute => {
+                    self.world.bodies[child].add_torque(t, true);
+                    self.world.bodies[parent].add_torque(-t, true);
+                }
+                JointKind::Prismatic => {
+                    // Equal and opposite forces along the axis, both through the
+                    // child's centre of mass (no moment on the child, the reaction's
+                    // moment on the parent).
+                    let at = self.world.bodies[child].center_of_mass();
+                    self.world.bodies[child].add_force(t, true);
+                    self.world.bodies[parent].add_force_at_point(-t, at, true);
+                }
+            }
         }
     }
 
     /// The torques being held.
     pub fn torques(&self) -> JointVector {
-        self.torques
+        self.torques.clone()
     }
 
     /// Substeps per physics step: rapier's `num_solver_iterations` (default 4) are the

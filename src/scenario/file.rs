@@ -141,14 +141,18 @@ pub struct RobotSpec {
     pub camera_link: Option<String>,
     /// Or the hand-eye transform (4.3) itself: the camera frame in the tip frame.
     pub camera_mount: Option<PoseSpec>,
-    /// Initial guess of the joint positions for the inverse kinematics (deg).
-    pub joint_guess_deg: Option<[f64; 6]>,
-    /// Reflected motor inertia per joint (kg m²).
-    #[serde(default = "default_armature")]
-    pub armature: [f64; 6],
-    /// PD gains (N m/rad, N m s/rad); default: from `bandwidth_hz` and `damping_ratio`.
-    pub kp: Option<[f64; 6]>,
-    pub kd: Option<[f64; 6]>,
+    /// Initial guess of the joint positions for the inverse kinematics, one per chain
+    /// joint (deg; m for a prismatic joint).
+    pub joint_guess_deg: Option<Vec<f64>>,
+    /// Reflected motor inertia per chain joint (kg m²; kg for a prismatic joint).
+    /// Default for a six-joint arm: [`DEFAULT_ARMATURE_6`]; an arm with another number
+    /// of joints gives it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub armature: Option<Vec<f64>>,
+    /// PD gains per chain joint (N m/rad, N m s/rad; N/m, N s/m for a prismatic joint);
+    /// default: from `bandwidth_hz` and `damping_ratio`.
+    pub kp: Option<Vec<f64>>,
+    pub kd: Option<Vec<f64>>,
     #[serde(default = "default_bandwidth")]
     pub bandwidth_hz: f64,
     #[serde(default = "one")]
@@ -164,6 +168,9 @@ pub struct RobotSpec {
     pub min_singular_value: f64,
     #[serde(default = "default_limit_tol")]
     pub limit_tolerance_deg: f64,
+    /// The same tolerance for prismatic joints (mm).
+    #[serde(default = "default_limit_tol_mm")]
+    pub limit_tolerance_mm: f64,
     #[serde(default = "default_saturation")]
     pub torque_saturation_s: f64,
     #[serde(default = "default_settle")]
@@ -188,9 +195,9 @@ pub struct RobotSpec {
     pub default_effort_nm: f64,
 }
 
-fn default_armature() -> [f64; 6] {
-    [8.0, 8.0, 4.0, 0.6, 0.6, 0.3]
-}
+/// The reflected motor inertia (kg m²) of a six-axis arm's joints when `armature` is not
+/// given: about 0.003 s² times the shipped KR 16's effort limits (N m), rounded.
+pub const DEFAULT_ARMATURE_6: [f64; 6] = [8.0, 8.0, 4.0, 0.6, 0.6, 0.3];
 fn default_bandwidth() -> f64 {
     4.0
 }
@@ -211,6 +218,9 @@ fn default_min_sigma() -> f64 {
 }
 fn default_limit_tol() -> f64 {
     0.5
+}
+fn default_limit_tol_mm() -> f64 {
+    1.0
 }
 fn default_saturation() -> f64 {
     0.05

@@ -75,15 +75,20 @@ pub fn check_robot(
         ));
         ok = false;
     }
-    if !(spec.limit_tolerance_deg.is_finite() && spec.limit_tolerance_deg >= 0.0) {
-        errs.push(fe("robot.limit_tolerance_deg", "must be ≥ 0".into()));
-        ok = false;
+    for (field, v) in [
+        ("robot.limit_tolerance_deg", spec.limit_tolerance_deg),
+        ("robot.limit_tolerance_mm", spec.limit_tolerance_mm),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            errs.push(fe(field, "must be ≥ 0".into()));
+            ok = false;
+        }
     }
     if !(spec.settle_s.is_finite() && spec.settle_s >= 0.0) {
         errs.push(fe("robot.settle_s", "must be ≥ 0".into()));
         ok = false;
     }
-    for (i, a) in spec.armature.iter().enumerate() {
+    for (i, a) in spec.armature.iter().flatten().enumerate() {
         if !(a.is_finite() && *a > 0.0) {
             errs.push(fe(
                 &format!("robot.armature[{i}]"),
@@ -199,14 +204,71 @@ pub fn check_robot(
             }
         },
     };
+    // Per-joint lists: one value per chain joint.
+    let n = model.joints.len();
+    let chain = format!(
+        "the {n} joints of the chain {} → {} ({})",
+        spec.base_link,
+        spec.tip_link,
+        model
+            .joints
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let mut per_joint = |field: &str, v: Option<&Vec<f64>>| -> Result<Option<JointVector>, ()> {
+        let Some(v) = v else { return Ok(None) };
+        if v.len() != n {
+            errs.push(fe(
+                &format!("robot.{field}"),
+                format!("{} values for {chain}", v.len()),
+            ));
+            return Err(());
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            errs.push(fe(
+                &format!("robot.{field}[{i}]"),
+                format!("must be finite, got {}", v[i]),
+            ));
+            return Err(());
+        }
+        Ok(Some(JointVector::from_row_slice(v)))
+    };
+    let armature = per_joint("armature", spec.armature.as_ref());
+    let kp = per_joint("kp", spec.kp.as_ref());
+    let kd = per_joint("kd", spec.kd.as_ref());
+    let guess = per_joint("joint_guess_deg", spec.joint_guess_deg.as_ref());
+    let (Ok(armature), Ok(kp), Ok(kd), Ok(guess)) = (armature, kp, kd, guess) else {
+        return None;
+    };
+    let armature = match armature {
+        Some(a) => a,
+        None if n == 6 => JointVector::from_row_slice(&super::file::DEFAULT_ARMATURE_6),
+        None => {
+            errs.push(fe(
+                "robot.armature",
+                format!(
+                    "missing: the default is for six joints; give the reflected motor inertia (kg m², kg for a prismatic joint) of each of {chain}"
+                ),
+            ));
+            return None;
+        }
+    };
+    // The guess in SI: degrees → rad for revolute joints, metres as given.
+    let guess = guess.map(|g| {
+        JointVector::from_iterator(
+            n,
+            g.iter()
+                .zip(&model.joints)
+                .map(|(v, j)| v / j.kind.file_unit().1),
+        )
+    });
     if !ok {
         return None;
     }
     let kin = Kinematics::new(&model);
-    let guess = spec
-        .joint_guess_deg
-        .map(|g| JointVector::from_iterator(g.iter().map(|d| d.to_radians())))
-        .unwrap_or_else(JointVector::zeros);
+    let guess = guess.unwrap_or_else(|| JointVector::zeros(n));
     let world_from_target = pose_of(target_pose);
     let mut solve =
         |field: &str, tip: &Isometry3<f64>, seed: &JointVector| -> Option<JointVector> {
@@ -222,9 +284,9 @@ pub fn check_robot(
     let wg = pose_of(&f.poses.goal);
     let wa = f.poses.auxiliary.as_ref().map(pose_of);
     let qi = solve("poses.initial", &wi, &guess);
-    let seed = qi.unwrap_or(guess);
+    let seed = qi.clone().unwrap_or(guess);
     let qg = solve("poses.goal", &wg, &seed);
-    let qa = wa.map(|w| solve("poses.auxiliary", &w, &qg.unwrap_or(seed)));
+    let qa = wa.map(|w| solve("poses.auxiliary", &w, qg.as_ref().unwrap_or(&seed)));
     let (qi, qg) = (qi?, qg?);
     let qa = match qa {
         Some(None) => return None,
@@ -235,9 +297,9 @@ pub fn check_robot(
     let config = RobotConfig {
         tip_from_camera,
         world_from_target,
-        armature: JointVector::from_row_slice(&spec.armature),
-        kp: spec.kp.map(|k| JointVector::from_row_slice(&k)),
-        kd: spec.kd.map(|k| JointVector::from_row_slice(&k)),
+        armature,
+        kp,
+        kd,
         bandwidth_hz: spec.bandwidth_hz,
         damping_ratio: spec.damping_ratio,
         pd_rate_hz: spec.pd_rate_hz,
@@ -246,6 +308,7 @@ pub fn check_robot(
         dls: DlsSettings::default(),
         min_singular_value: spec.min_singular_value,
         limit_tolerance: spec.limit_tolerance_deg.to_radians(),
+        limit_tolerance_m: spec.limit_tolerance_mm / 1000.0,
         torque_saturation_s: spec.torque_saturation_s,
         settle_s: spec.settle_s,
         model,
