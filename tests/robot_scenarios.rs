@@ -159,12 +159,48 @@ fn a_prismatic_joint_on_the_chain_converges() {
 
 /// Experiment I with its goal as printed (t_y = +0.6, `tests/data/`): the goal is reachable
 /// only with the elbow below the shoulder–wrist line, the initial pose only above it, so
-/// the servo drives the wrist into A5's limit (docs/results.md, "Target placement and lost
-/// numbers"); the run ends `joint_limit`, naming the joint, its reference and its range.
+/// the servo would drive the wrist into A5's limit (docs/results.md, "Target placement and
+/// lost numbers"). The plan checked in joint space finds it before the arm moves: the run
+/// ends `plan_infeasible` at t = 0, naming the joint, the time along the plan and the
+/// limits, and the summary's `plan.joint_check` reports every variant tried.
+#[test]
+fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
+    let path = common::root().join("tests/data/robot_exp01_as_printed.toml");
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    assert_eq!(sm.status, Status::PlanInfeasible, "{}", sm.status_detail);
+    assert!(
+        sm.status_detail.contains("joint `joint_a5`")
+            && sm.status_detail.contains("along the plan")
+            && sm.status_detail.contains("[-130.0°, 130.0°]"),
+        "{}",
+        sm.status_detail
+    );
+    assert_eq!(sm.steps, 0, "no control step ran");
+    assert!(out.trace.is_empty());
+    let checks = &sm.plan.joint_check;
+    assert!(!checks.is_empty());
+    for c in checks {
+        assert!(!c.feasible, "{c:?}");
+        let v = c.violation.as_ref().expect("a violation");
+        assert!(v.time_s > 0.0 && v.time_s < 10.0, "{v:?}");
+    }
+    let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
+    assert_eq!(expect.check(sm), Ok(()));
+}
+
+/// The same without the check (`[robot] plan_check = false`): the servo drives the wrist
+/// into A5's limit; the run ends `joint_limit`, naming the joint, its reference and its
+/// range.
 #[test]
 fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
     let path = common::root().join("tests/data/robot_exp01_as_printed.toml");
-    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor), "fixture layout changed");
+    let text = text.replace(anchor, &format!("{anchor}plan_check = false\n"));
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(sm.status, Status::JointLimit, "{}", sm.status_detail);
     assert!(
@@ -172,8 +208,6 @@ fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
         "{}",
         sm.status_detail
     );
-    let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
-    assert_eq!(expect.check(&sm), Ok(()));
 }
 
 /// Experiment V with `[robot] min_singular_value = 0.21`: the arm's smallest singular
@@ -186,7 +220,11 @@ fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
     let text = std::fs::read_to_string(&path).unwrap();
     let anchor = "camera_link = \"camera_link\"\n";
     assert!(text.contains(anchor), "robot_exp05 layout changed");
-    let text = text.replace(anchor, &format!("{anchor}min_singular_value = 0.21\n"));
+    // The run's fault, not the plan check's.
+    let text = text.replace(
+        anchor,
+        &format!("{anchor}min_singular_value = 0.21\nplan_check = false\n"),
+    );
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(

@@ -24,7 +24,8 @@ task (initial-to-goal camera motion) to the thesis'. `place_target` takes any ta
 points and any camera poses.
 
 Experiments I and V use the goal t_y = -0.6 instead of the printed +0.6 (GOAL_Y_NOTE);
-experiment I as printed is written to tests/data/ as the test of a `joint_limit` end, with
+experiment I as printed is written to tests/data/ as the test of the joint-space plan
+check (`plan_infeasible`; without the check the run ends `joint_limit`), with
 the target on the goal camera's optical axis (`solve_axis`).
 
 Run from the repository root: python3 scenarios/robot_open/generate_robot_scenarios.py
@@ -618,12 +619,14 @@ def main():
               True, K_INIT, K_GOAL,
               "The thesis lost the goal position of §6.2.4; its attitude is §6.2.1's goal, so this file uses §6.2.1's goal position (-0.9, -0.4, 0.8).",
               intr)
-    # Experiment I as printed (goal t_y = +0.6), kept as a test of the `joint_limit` end
+    # Experiment I as printed (goal t_y = +0.6), kept as a test of the plan check
     # (tests/robot_scenarios.rs): the goal needs the elbow down, the initial pose has it up.
     write("robot_exp01_as_printed", "§6.2.2 experiment I with the goal as printed (t_y = +0.6).",
           True, A, ((-1.2, 0.6, 0.8), (-37, -31.5, 40)),
-          "Not a shipped scenario: the test that a run into a joint limit ends `joint_limit`.",
-          folder="tests/data", status="joint_limit", axis=True)
+          "Not a shipped scenario: the test that the plan is checked in joint space before the\n"
+          "# arm moves (it ends `plan_infeasible`; with `[robot] plan_check = false` the run\n"
+          "# drives into A5's limit and ends `joint_limit`).",
+          folder="tests/data", status="plan_infeasible", axis=True)
 
 
 if __name__ == "__main__":

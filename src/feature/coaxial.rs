@@ -618,6 +618,7 @@ impl FeatureFrontEnd for CoaxialFrontEnd<'_> {
             reason: "coaxial helix of §5.1.3.2 about the requested axis; margins predicted with the self-calibrated K".to_owned(),
             helix: None,
             variants: Vec::new(),
+            joint_check: Vec::new(),
         }
     }
 

@@ -8,6 +8,7 @@
 //! (4.29) for them: the target's own points ([`points`], thesis §4.3) or the
 //! quadrangle of a solid of revolution ([`coaxial`], (5.8)–(5.11)).
 
+pub(crate) mod arm_plan;
 pub(crate) mod coaxial;
 pub(crate) mod plan_files;
 pub(crate) mod points;

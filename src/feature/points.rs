@@ -46,6 +46,8 @@ pub struct OfflineTask {
     /// Wall time (s) of the reconstruction and of the planning.
     pub reconstruction_s: f64,
     pub planning_s: f64,
+    /// On the robot: the joint-space check of each variant tried (`feature::arm_plan`).
+    pub joint_check: Vec<crate::robot::JointCheck>,
 }
 
 /// Why the off-line stage failed.
@@ -198,6 +200,7 @@ pub fn prepare_views(
         plan,
         reconstruction_s,
         planning_s: started.elapsed().as_secs_f64(),
+        joint_check: Vec::new(),
     })
 }
 
@@ -328,8 +331,12 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             goal,
             auxiliary,
         };
-        let task = prepare_views(self.scenario, views, planning)
+        let mut task = prepare_views(self.scenario, views, planning)
             .map_err(|e| Ending::new(e.status(), e.to_string()))?;
+        if let Err(ending) = super::arm_plan::check_on_the_arm(self.scenario, &mut task) {
+            self.task = Some(task);
+            return Err(ending);
+        }
         let sc = self.scenario;
         let (_, d_i) = sc.true_initial_plane();
         let scale = PathScale {
@@ -512,6 +519,11 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
                     reason: choice.reason.clone(),
                     helix: Some(chosen.helix),
                     variants: choice.reports.clone(),
+                    joint_check: self
+                        .task
+                        .as_ref()
+                        .map(|t| t.joint_check.clone())
+                        .unwrap_or_default(),
                 }
             }
             None => PlanSummary {
@@ -528,6 +540,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
                 },
                 helix: None,
                 variants: Vec::new(),
+                joint_check: Vec::new(),
             },
         }
     }

@@ -24,6 +24,9 @@ pub enum Status {
     ReconstructionFailed,
     /// The planner refused its inputs.
     PlanningFailed,
+    /// Robot: no planned path passes the joint-space check before the arm moves (a joint
+    /// limit, a singularity, the reach, a joint's speed or torque: `plan.joint_check`).
+    PlanInfeasible,
     /// Robot: a joint reference reached a joint limit (within `robot.limit_tolerance_deg`).
     JointLimit,
     /// Robot: the arm's Jacobian lost rank (σ_min < `robot.min_singular_value`).
@@ -39,7 +42,7 @@ pub enum Status {
 }
 
 /// Every status with its name, in declaration order: the one source of the names.
-const TABLE: [(Status, &str); 12] = [
+const TABLE: [(Status, &str); 13] = [
     (Status::Converged, "converged"),
     (Status::Timeout, "timeout"),
     (Status::FeaturesLost, "features_lost"),
@@ -47,6 +50,7 @@ const TABLE: [(Status, &str); 12] = [
     (Status::Singular, "singular"),
     (Status::ReconstructionFailed, "reconstruction_failed"),
     (Status::PlanningFailed, "planning_failed"),
+    (Status::PlanInfeasible, "plan_infeasible"),
     (Status::JointLimit, "joint_limit"),
     (Status::KinematicSingularity, "kinematic_singularity"),
     (Status::TorqueLimit, "torque_limit"),

@@ -105,6 +105,10 @@ pub struct PlanSummary {
     pub helix: Option<HelixParameters>,
     /// The prediction of every variant.
     pub variants: Vec<FovReport>,
+    /// Robot runs: the joint-space check of every variant checked, in the order tried
+    /// (the first feasible one is executed).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub joint_check: Vec<crate::robot::JointCheck>,
 }
 
 /// The two-view reconstruction against ground truth.

@@ -10,6 +10,7 @@ pub mod kinematics;
 pub(crate) mod meshes;
 pub mod model;
 pub(crate) mod pd;
+pub(crate) mod plan_check;
 pub(crate) mod platform;
 pub(crate) mod recording;
 pub(crate) mod redundancy;
@@ -24,6 +25,9 @@ pub use model::{
     DEFAULT_EFFORT_NM, MIN_CHAIN_JOINTS,
 };
 pub use pd::{pd_torques, DynamicsModel, PdGains, PdOutput};
+pub use plan_check::{
+    check_camera_path, JointCheck, PlanCheckSettings, PlanViolation, PLAN_LIMIT_MARGIN_DEG,
+};
 pub use platform::{RobotConfig, RobotPlatform};
 pub use redundancy::{manipulability, null_space_motion};
 pub use world::{RobotWorld, WorldError};

@@ -171,6 +171,13 @@ pub struct RobotSpec {
     /// The same tolerance for prismatic joints (mm).
     #[serde(default = "default_limit_tol_mm")]
     pub limit_tolerance_mm: f64,
+    /// Check the planned path in joint space before the arm moves (planar targets).
+    #[serde(default = "yes")]
+    pub plan_check: bool,
+    /// The check's margin to a joint limit beyond `limit_tolerance_deg` (deg; mm for a
+    /// prismatic joint beyond `limit_tolerance_mm`).
+    #[serde(default = "default_plan_margin")]
+    pub plan_limit_margin_deg: f64,
     #[serde(default = "default_saturation")]
     pub torque_saturation_s: f64,
     #[serde(default = "default_settle")]
@@ -221,6 +228,12 @@ fn default_limit_tol() -> f64 {
 }
 fn default_limit_tol_mm() -> f64 {
     1.0
+}
+fn yes() -> bool {
+    true
+}
+fn default_plan_margin() -> f64 {
+    crate::robot::PLAN_LIMIT_MARGIN_DEG
 }
 fn default_saturation() -> f64 {
     0.05

@@ -9,8 +9,8 @@ use nalgebra::Isometry3;
 use super::file::ScenarioFile;
 use super::{fe, pose_of, FieldError};
 use crate::robot::{
-    solve_ik, DlsSettings, JointVector, Kinematics, LoadOptions, PackagePaths, RobotConfig,
-    RobotModel, UrdfError,
+    solve_ik, DlsSettings, JointVector, Kinematics, LoadOptions, PackagePaths, PlanCheckSettings,
+    RobotConfig, RobotModel, UrdfError,
 };
 
 /// A checked robot setup.
@@ -20,6 +20,9 @@ pub struct RobotScenario {
     pub q_initial: JointVector,
     pub q_goal: JointVector,
     pub q_auxiliary: Option<JointVector>,
+    /// Whether the planned path is checked in joint space before the arm moves, and
+    /// with which margins.
+    pub plan_check: Option<PlanCheckSettings>,
     /// End-effector poses in W.
     pub world_from_initial_tip: Isometry3<f64>,
     pub world_from_goal_tip: Isometry3<f64>,
@@ -78,6 +81,7 @@ pub fn check_robot(
     for (field, v) in [
         ("robot.limit_tolerance_deg", spec.limit_tolerance_deg),
         ("robot.limit_tolerance_mm", spec.limit_tolerance_mm),
+        ("robot.plan_limit_margin_deg", spec.plan_limit_margin_deg),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             errs.push(fe(field, "must be ≥ 0".into()));
@@ -313,6 +317,11 @@ pub fn check_robot(
         settle_s: spec.settle_s,
         model,
     };
+    let plan_check = spec.plan_check.then(|| PlanCheckSettings {
+        limit_margin: config.limit_tolerance + spec.plan_limit_margin_deg.to_radians(),
+        limit_margin_m: config.limit_tolerance_m + spec.plan_limit_margin_deg / 1000.0,
+        ..PlanCheckSettings::for_config(&config)
+    });
     Some(CheckedRobot {
         target_from_initial: cam(&wi),
         target_from_goal: cam(&wg),
@@ -322,6 +331,7 @@ pub fn check_robot(
             q_initial: qi,
             q_goal: qg,
             q_auxiliary: qa,
+            plan_check,
             world_from_initial_tip: wi,
             world_from_goal_tip: wg,
         },

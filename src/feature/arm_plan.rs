@@ -1,0 +1,131 @@
+//! The planar plan checked on the arm before it moves ([`crate::robot::plan_check`]):
+//! every helix variant the field-of-view prediction allows is mapped into joint space,
+//! in the order the planner prefers them (the chosen variant first, then the others by
+//! their image margin); the first that passes is executed. When none passes the run ends
+//! before any motion as `plan_infeasible`, naming what stopped each.
+//!
+//! The planned path is in the initial camera's frame with its translation over `d_i`
+//! (4.43); the arm's encoders at the goal and initial views give the metric distance
+//! between the two cameras, hence `d_i = ‖t_f^i‖ / ‖ts_f^i‖`.
+
+use nalgebra::Isometry3;
+
+use super::points::OfflineTask;
+use super::Ending;
+use crate::outcome::Status;
+use crate::planning::{ImagePlan, ReferencePath, VariantChoice};
+use crate::robot::{check_camera_path, Kinematics};
+use crate::scenario::Scenario;
+
+/// Check `task`'s plan on the scenario's arm (nothing without an arm or a plan): fills
+/// `task.joint_check`, replaces the plan by the first variant that passes, or ends the
+/// run as `plan_infeasible`.
+pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> Result<(), Ending> {
+    let (Some(robot), Some(choice)) = (&scenario.robot, task.plan.as_mut()) else {
+        return Ok(());
+    };
+    let Some(settings) = &robot.plan_check else {
+        return Ok(());
+    };
+    let cfg = &robot.config;
+    let kin = Kinematics::new(&cfg.model);
+    let world_from_initial = kin.forward(&robot.q_initial) * cfg.tip_from_camera;
+    let world_from_goal = kin.forward(&robot.q_goal) * cfg.tip_from_camera;
+    let path = &choice.plan.path;
+    let r_f_i = path.rotation(1.0);
+    let ts = path.goal_translation();
+    let n_i = path.normal();
+    let metric = (world_from_initial.inverse() * world_from_goal)
+        .translation
+        .vector
+        .norm();
+    let d_i = if ts.norm() > 1e-9 {
+        metric / ts.norm()
+    } else {
+        1.0
+    };
+    // The variants to try: the chosen one, then (when the planner chose) the others the
+    // field of view allows, by their margin.
+    let chosen = choice.plan.path.variant();
+    let mut order = vec![chosen];
+    if matches!(scenario.planner().variant, VariantChoice::Auto) {
+        let mut others: Vec<_> = choice
+            .reports
+            .iter()
+            .filter(|r| r.variant != chosen && r.feasible)
+            .collect();
+        others.sort_by(|a, b| b.min_margin_px.total_cmp(&a.min_margin_px));
+        order.extend(others.into_iter().map(|r| r.variant));
+    }
+    let rate = scenario.control().rate_hz;
+    let m_i = task.initial_normalized.clone();
+    for variant in order {
+        let plan: ImagePlan = if variant == chosen {
+            choice.plan.clone()
+        } else {
+            ImagePlan::new(
+                ReferencePath::new(&r_f_i, &ts, &n_i, variant),
+                choice.plan.time_law,
+                &m_i,
+            )
+        };
+        let world_from_camera = |t: f64| -> Isometry3<f64> {
+            let mut initial_from_planned = plan.path.scaled_pose(plan.time_law.s(t));
+            initial_from_planned.translation.vector *= d_i;
+            world_from_initial * initial_from_planned
+        };
+        let check = check_camera_path(
+            cfg,
+            &robot.q_initial,
+            &world_from_camera,
+            plan.duration(),
+            rate,
+            settings,
+            variant.name(),
+        );
+        let feasible = check.feasible;
+        task.joint_check.push(check);
+        if feasible {
+            if variant != chosen {
+                choice.reason = format!(
+                    "{}; on the arm the {} variant is infeasible ({}), the {} variant is taken",
+                    choice.reason,
+                    chosen.name(),
+                    why(&task.joint_check[0]),
+                    variant.name()
+                );
+                choice.plan = plan;
+            }
+            return Ok(());
+        }
+    }
+    let reasons: Vec<String> = task
+        .joint_check
+        .iter()
+        .map(|c| format!("{}: {}", c.variant, why(c)))
+        .collect();
+    Err(Ending::new(
+        Status::PlanInfeasible,
+        format!(
+            "no planned path passes the joint-space check before the arm moves ({})",
+            reasons.join("; ")
+        ),
+    ))
+}
+
+/// What stopped a check, in words.
+fn why(c: &crate::robot::JointCheck) -> String {
+    match &c.violation {
+        Some(v) => format!(
+            "{}{} at t = {:.2} s along the plan: {}",
+            v.kind,
+            v.joint
+                .as_ref()
+                .map(|j| format!(" of joint `{j}`"))
+                .unwrap_or_default(),
+            v.time_s,
+            v.reason
+        ),
+        None => "passes".to_owned(),
+    }
+}
