@@ -190,6 +190,35 @@ fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
     assert_eq!(expect.check(sm), Ok(()));
 }
 
+/// Experiment III asking for 18.6° of clearance to every joint limit beyond the run's
+/// 0.5° (`[robot] plan_limit_margin_deg = 18.6`): the planner's original helix comes to
+/// 19.1° of a limit and is rejected before the arm moves; the convexity flip, which the
+/// field of view also allows, keeps 19.6° and is taken; the run converges on it.
+#[test]
+fn an_infeasible_variant_is_rejected_and_the_next_feasible_one_taken() {
+    let path = scenario("robot_exp03");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor), "robot_exp03 layout changed");
+    let text = text.replace(anchor, &format!("{anchor}plan_limit_margin_deg = 18.6\n"));
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+    assert!(sm.final_error.translation_norm_mm < 1.0);
+    let checks = &sm.plan.joint_check;
+    assert_eq!(checks.len(), 2, "{checks:?}");
+    assert_eq!(checks[0].variant, "original");
+    assert!(!checks[0].feasible);
+    let v = checks[0].violation.as_ref().expect("a violation");
+    assert_eq!(v.kind, "joint_limit");
+    assert!(v.joint.is_some(), "{v:?}");
+    assert!(checks[1].feasible, "{:?}", checks[1]);
+    assert_eq!(sm.plan.variant, checks[1].variant);
+    assert!(sm.plan.reason.contains("infeasible"), "{}", sm.plan.reason);
+    assert!(checks[1].min_limit_distance_deg > 19.1);
+}
+
 /// The same without the check (`[robot] plan_check = false`): the servo drives the wrist
 /// into A5's limit; the run ends `joint_limit`, naming the joint, its reference and its
 /// range.
