@@ -693,9 +693,12 @@ fn ros_package_path_resolves_package_meshes_and_warnings_are_shown() {
     );
     let warnings = summary["warnings"].as_array().unwrap();
     assert!(
-        warnings
-            .iter()
-            .any(|w| w.as_str().unwrap().contains("replaced by a 5 cm box")),
+        warnings.iter().any(|w| {
+            let w = w.as_str().unwrap();
+            w.contains("package `servocell_test_gripper` not found")
+                && (w.contains("replaced by a 5 cm box")
+                    || w.contains("replaced by the link's collision geometry"))
+        }),
         "{warnings:?}"
     );
 }

@@ -91,33 +91,64 @@ pub(crate) fn resolve(
     Ok(urdf_dir.join(uri))
 }
 
+/// `path` as a user finds it: absolute (from the working folder), with `.` and `..`
+/// taken out lexically (`scenarios/../assets/a.stl` → `/…/assets/a.stl`).
+pub(crate) fn shown(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let absolute = if path.is_absolute() {
+        path.to_owned()
+    } else {
+        std::env::current_dir()
+            .map(|d| d.join(path))
+            .unwrap_or_else(|_| path.to_owned())
+    };
+    let mut out = PathBuf::new();
+    for c in absolute.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                out.pop();
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
 /// Why rapier's mesh loader cannot turn the file into a collision shape, if it cannot
 /// (rapier3d-urdf would then drop the shape without a word).
 fn read_problem(path: &Path) -> Option<String> {
     let converter = rapier3d::geometry::MeshConverter::TriMesh;
     let scale = rapier3d::math::Vector::splat(1.0);
     match rapier3d_meshloader::load_from_path(path, &converter, scale) {
-        Err(e) => Some(format!("{} cannot be read: {e}", path.display())),
-        Ok(shapes) if shapes.is_empty() => Some(format!("{} holds no mesh", path.display())),
+        Err(e) => Some(format!("{} cannot be read: {e}", shown(path).display())),
+        Ok(shapes) if shapes.is_empty() => Some(format!("{} holds no mesh", shown(path).display())),
         Ok(shapes) => shapes.into_iter().find_map(|s| {
-            s.err()
-                .map(|e| format!("{} is not a valid triangle mesh: {e}", path.display()))
+            s.err().map(|e| {
+                format!(
+                    "{} is not a valid triangle mesh: {e}",
+                    shown(path).display()
+                )
+            })
         }),
     }
 }
 
 /// Every mesh's file name becomes the path it resolves to; meshes that cannot be found or
 /// read (unknown package, missing file, unknown format, unreadable or empty contents) are
-/// replaced by a small box so that the link keeps a shape. Each replacement is reported.
+/// replaced so that the link keeps a shape: a visual mesh by the link's first collision
+/// geometry that loads (at its origin), anything else by a small box. Each replacement
+/// is reported, with the file's absolute path.
 pub(crate) fn resolve_meshes(
     urdf: &mut urdf_rs::Robot,
     urdf_dir: &Path,
     packages: &PackagePaths,
 ) -> Vec<String> {
     let mut warnings = Vec::new();
-    let mut check = |link: &str, what: &str, g: &mut urdf_rs::Geometry| {
+    // The problem with a mesh geometry (its file name resolved when there is none).
+    let check = |link: &str, what: &str, g: &mut urdf_rs::Geometry| -> Option<String> {
         let urdf_rs::Geometry::Mesh { filename, .. } = g else {
-            return;
+            return None;
         };
         let problem = match resolve(filename, urdf_dir, packages) {
             Err(p) => Some(p),
@@ -129,7 +160,7 @@ pub(crate) fn resolve_meshes(
                 let problem = if !matches!(ext.as_str(), "stl" | "obj" | "dae") {
                     Some(format!("format `.{ext}` is not supported (stl, obj, dae)"))
                 } else if !path.is_file() {
-                    Some(format!("{} does not exist", path.display()))
+                    Some(format!("{} does not exist", shown(&path).display()))
                 } else {
                     read_problem(&path)
                 };
@@ -139,22 +170,38 @@ pub(crate) fn resolve_meshes(
                 problem
             }
         };
-        if let Some(p) = problem {
-            warnings.push(format!(
-                "<link name=\"{link}\"> <{what}> mesh `{filename}`: {p}; replaced by a 5 cm box"
-            ));
-            *g = urdf_rs::Geometry::Box {
-                size: urdf_rs::Vec3([0.05, 0.05, 0.05]),
-            };
-        }
+        problem.map(|p| format!("<link name=\"{link}\"> <{what}> mesh `{filename}`: {p}"))
+    };
+    let the_box = || urdf_rs::Geometry::Box {
+        size: urdf_rs::Vec3([0.05, 0.05, 0.05]),
     };
     for l in &mut urdf.links {
         let name = l.name.clone();
-        for v in &mut l.visual {
-            check(&name, "visual", &mut v.geometry);
-        }
+        // Collision geometry first: a missing visual mesh falls back to it.
+        let mut usable = None;
         for c in &mut l.collision {
-            check(&name, "collision", &mut c.geometry);
+            match check(&name, "collision", &mut c.geometry) {
+                Some(w) => {
+                    warnings.push(format!("{w}; replaced by a 5 cm box"));
+                    c.geometry = the_box();
+                }
+                None => usable = usable.or_else(|| Some((c.geometry.clone(), c.origin.clone()))),
+            }
+        }
+        for v in &mut l.visual {
+            if let Some(w) = check(&name, "visual", &mut v.geometry) {
+                match &usable {
+                    Some((geometry, origin)) => {
+                        warnings.push(format!("{w}; replaced by the link's collision geometry"));
+                        v.geometry = geometry.clone();
+                        v.origin = origin.clone();
+                    }
+                    None => {
+                        warnings.push(format!("{w}; replaced by a 5 cm box"));
+                        v.geometry = the_box();
+                    }
+                }
+            }
         }
     }
     warnings
@@ -187,6 +234,20 @@ mod tests {
         assert!(e.contains("ROS_PACKAGE_PATH is not set"), "{e}");
         let e = resolve("http://example.com/a.stl", dir, &p).unwrap_err();
         assert!(e.contains("`http://` URIs are not supported"), "{e}");
+    }
+
+    #[test]
+    fn shown_paths_are_absolute_without_dots() {
+        assert_eq!(
+            shown(Path::new("/a/scenarios/../assets/./m.stl")),
+            Path::new("/a/assets/m.stl")
+        );
+        let relative = shown(Path::new("x/../y.stl"));
+        assert!(
+            relative.is_absolute() && relative.ends_with("y.stl"),
+            "{relative:?}"
+        );
+        assert!(!relative.to_string_lossy().contains(".."));
     }
 
     #[test]

@@ -20,6 +20,7 @@ pub(crate) mod xml;
 pub use dls::{dls_solve, DlsOutput, DlsSettings};
 pub use ik::{solve_ik, Unreachable};
 pub use kinematics::{jacobian_of, pose_error, ChainPoses, Jacobian, JointVector, Kinematics};
+pub(crate) use meshes::shown as shown_path;
 pub use model::{
     JointKind, LoadOptions, PackagePaths, RobotModel, UrdfError, DEFAULT_DENSITY_KG_M3,
     DEFAULT_EFFORT_NM, MIN_CHAIN_JOINTS,

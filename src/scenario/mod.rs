@@ -108,7 +108,10 @@ impl Scenario {
         // The warnings are the URDF's.
         if let Some(r) = &s.robot {
             for w in &s.warnings {
-                tracing::warn!("{}: {w}", r.config.model.file.display());
+                tracing::warn!(
+                    "{}: {w}",
+                    crate::robot::shown_path(&r.config.model.file).display()
+                );
             }
         }
         Ok(s)
