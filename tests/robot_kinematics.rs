@@ -352,7 +352,7 @@ fn package_uris_resolve_through_package_paths_and_the_search_path() {
         }
         g => panic!("the palm's mesh became {g:?}"),
     }
-    // Unresolved: a warning, and a box instead.
+    // Unresolved: a warning, and the link's collision geometry instead.
     let m = load_gripper(&LoadOptions::default()).unwrap();
     let w = warning(
         &m,
@@ -361,7 +361,7 @@ fn package_uris_resolve_through_package_paths_and_the_search_path() {
     .unwrap();
     assert!(
         w.contains("package `servocell_test_gripper` not found")
-            && w.contains("replaced by a 5 cm box"),
+            && w.contains("replaced by the link's collision geometry"),
         "{w}"
     );
 }
