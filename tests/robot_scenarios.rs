@@ -29,7 +29,7 @@ fn check_scenario(name: &str, s: &Scenario) {
         sm.status_detail,
         e.translation_mm,
         e.rotation_deg,
-        sm.robot.as_ref().map(|r| r.max_error_deg)
+        sm.robot.as_ref().map(|r| &r.max_error_deg)
     );
     assert_eq!(sm.status, Status::Converged, "{name}: {}", sm.status_detail);
     assert_eq!(e.euler, "rpy");
@@ -112,14 +112,124 @@ fn calib_40() {
     check("robot_calib_40");
 }
 
+/// The shipped published arms (assets/robots/README.md), projected sensing.
+#[test]
+fn ur5e_projected() {
+    check("robot_ur5e_projected");
+}
+#[test]
+fn irb2400_projected() {
+    check("robot_irb2400_projected");
+}
+
+/// The seven-joint Panda: damped least squares with the null space used for joint-limit
+/// avoidance and manipulability; it converges.
+#[test]
+fn panda_seven_joints_projected() {
+    let s = Scenario::load(&scenario("robot_panda_projected")).unwrap_or_else(|e| panic!("{e}"));
+    let robot = s.robot.as_ref().expect("a robot scenario");
+    assert_eq!(robot.config.model.joints.len(), 7);
+    check_scenario("robot_panda_projected", &s);
+}
+
+/// A seven-joint chain whose first joint is prismatic (the KR 16 on a linear track): the
+/// track moves, and the run converges.
+#[test]
+fn a_prismatic_joint_on_the_chain_converges() {
+    let path = common::root().join("tests/data/kr16_on_track.toml");
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    assert_eq!(
+        out.summary.status,
+        Status::Converged,
+        "{}",
+        out.summary.status_detail
+    );
+    assert!(out.summary.final_error.translation_norm_mm < 1.0);
+    let track: Vec<f64> = out
+        .trace
+        .iter()
+        .filter_map(|r| r.joints.as_ref().map(|j| j.q[0]))
+        .collect();
+    let moved = track
+        .iter()
+        .fold(0.0f64, |m, q| m.max((q - track[0]).abs()));
+    assert!(moved > 0.01, "the track moved {moved} m");
+}
+
 /// Experiment I with its goal as printed (t_y = +0.6, `tests/data/`): the goal is reachable
 /// only with the elbow below the shoulder–wrist line, the initial pose only above it, so
-/// the servo drives the wrist into A5's limit (docs/results.md, "Target placement and lost
-/// numbers"); the run ends `joint_limit`, naming the joint, its reference and its range.
+/// the servo would drive the wrist into A5's limit (docs/results.md, "Target placement and
+/// lost numbers"). The plan checked in joint space finds it before the arm moves: the run
+/// ends `plan_infeasible` at t = 0, naming the joint, the time along the plan and the
+/// limits, and the summary's `plan.joint_check` reports every variant tried.
+#[test]
+fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
+    let path = common::root().join("tests/data/robot_exp01_as_printed.toml");
+    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    assert_eq!(sm.status, Status::PlanInfeasible, "{}", sm.status_detail);
+    assert!(
+        sm.status_detail.contains("joint `joint_a5`")
+            && sm.status_detail.contains("along the plan")
+            && sm.status_detail.contains("[-130.0°, 130.0°]"),
+        "{}",
+        sm.status_detail
+    );
+    assert_eq!(sm.steps, 0, "no control step ran");
+    assert!(out.trace.is_empty());
+    let checks = &sm.plan.joint_check;
+    assert!(!checks.is_empty());
+    for c in checks {
+        assert!(!c.feasible, "{c:?}");
+        let v = c.violation.as_ref().expect("a violation");
+        assert!(v.time_s > 0.0 && v.time_s < 10.0, "{v:?}");
+    }
+    let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
+    assert_eq!(expect.check(sm), Ok(()));
+}
+
+/// Experiment III asking for 18.6° of clearance to every joint limit beyond the run's
+/// 0.5° (`[robot] plan_limit_margin_deg = 18.6`): the planner's original helix comes to
+/// 19.1° of a limit and is rejected before the arm moves; the convexity flip, which the
+/// field of view also allows, keeps 19.6° and is taken; the run converges on it.
+#[test]
+fn an_infeasible_variant_is_rejected_and_the_next_feasible_one_taken() {
+    let path = scenario("robot_exp03");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor), "robot_exp03 layout changed");
+    let text = text.replace(anchor, &format!("{anchor}plan_limit_margin_deg = 18.6\n"));
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+    assert!(sm.final_error.translation_norm_mm < 1.0);
+    let checks = &sm.plan.joint_check;
+    assert_eq!(checks.len(), 2, "{checks:?}");
+    assert_eq!(checks[0].variant, "original");
+    assert!(!checks[0].feasible);
+    let v = checks[0].violation.as_ref().expect("a violation");
+    assert_eq!(v.kind, "joint_limit");
+    assert!(v.joint.is_some(), "{v:?}");
+    assert!(checks[1].feasible, "{:?}", checks[1]);
+    assert_eq!(sm.plan.variant, checks[1].variant);
+    assert!(sm.plan.reason.contains("infeasible"), "{}", sm.plan.reason);
+    assert!(checks[1].min_limit_distance_deg > 19.1);
+}
+
+/// The same without the check (`[robot] plan_check = false`): the servo drives the wrist
+/// into A5's limit; the run ends `joint_limit`, naming the joint, its reference and its
+/// range.
 #[test]
 fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
     let path = common::root().join("tests/data/robot_exp01_as_printed.toml");
-    let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor), "fixture layout changed");
+    let text = text.replace(anchor, &format!("{anchor}plan_check = false\n"));
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(sm.status, Status::JointLimit, "{}", sm.status_detail);
     assert!(
@@ -127,8 +237,6 @@ fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
         "{}",
         sm.status_detail
     );
-    let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
-    assert_eq!(expect.check(&sm), Ok(()));
 }
 
 /// Experiment V with `[robot] min_singular_value = 0.21`: the arm's smallest singular
@@ -141,7 +249,11 @@ fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
     let text = std::fs::read_to_string(&path).unwrap();
     let anchor = "camera_link = \"camera_link\"\n";
     assert!(text.contains(anchor), "robot_exp05 layout changed");
-    let text = text.replace(anchor, &format!("{anchor}min_singular_value = 0.21\n"));
+    // The run's fault, not the plan check's.
+    let text = text.replace(
+        anchor,
+        &format!("{anchor}min_singular_value = 0.21\nplan_check = false\n"),
+    );
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(
@@ -337,7 +449,7 @@ fn every_thesis_pose_is_reachable_in_w_and_the_kuka_flange_frame() {
                     Translation3::new(p[0], p[1], p[2]),
                     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
                 );
-                solve_ik(&model, &kin, &pose, &JointVector::zeros()).is_ok()
+                solve_ik(&model, &kin, &pose, &JointVector::zeros(6)).is_ok()
             })
             .collect()
     };

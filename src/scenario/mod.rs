@@ -115,7 +115,10 @@ impl Scenario {
         }
         if let Some(r) = &s.robot {
             for w in urdf {
-                tracing::warn!("{}: {w}", r.config.model.file.display());
+                tracing::warn!(
+                    "{}: {w}",
+                    crate::robot::shown_path(&r.config.model.file).display()
+                );
             }
         }
         Ok(s)
