@@ -81,18 +81,23 @@ type Scene = (
     Vec<Vector2<f64>>,
 );
 
+/// `n` random points in the 0.4 × 0.4 × 0.3 m box centred at T's origin.
+fn box_points(rng: &mut ChaCha8Rng, n: usize) -> Vec<Point3<f64>> {
+    (0..n)
+        .map(|_| {
+            Point3::new(
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.2..0.2),
+                rng.random_range(-0.15..0.15),
+            )
+        })
+        .collect()
+}
+
 fn scene(rng: &mut ChaCha8Rng) -> Scene {
     loop {
         let n = rng.random_range(8..=12);
-        let pts: Vec<Point3<f64>> = (0..n)
-            .map(|_| {
-                Point3::new(
-                    rng.random_range(-0.2..0.2),
-                    rng.random_range(-0.2..0.2),
-                    rng.random_range(-0.15..0.15),
-                )
-            })
-            .collect();
+        let pts = box_points(rng, n);
         let ci = random_view(rng, (0.8, 1.6), 50.0);
         let cf = random_view(rng, (0.8, 1.6), 50.0);
         if (ci.translation.vector - cf.translation.vector).norm() < 0.1 {
@@ -272,15 +277,7 @@ fn with_half_a_pixel_of_noise_the_general_method_stays_within_its_measured_bound
     let mut failures = [0usize; 2];
     while g_err.len() + failures[0] < 200 {
         // The general target: 12 points in the 0.4 × 0.4 × 0.3 m box.
-        let pts: Vec<Point3<f64>> = (0..n)
-            .map(|_| {
-                Point3::new(
-                    rng.random_range(-0.2..0.2),
-                    rng.random_range(-0.2..0.2),
-                    rng.random_range(-0.15..0.15),
-                )
-            })
-            .collect();
+        let pts = box_points(&mut rng, n);
         let ci = random_view(&mut rng, (0.8, 1.6), 50.0);
         let cf = random_view(&mut rng, (0.8, 1.6), 50.0);
         let ca = random_view(&mut rng, (0.8, 1.6), 50.0);
