@@ -14,6 +14,7 @@ use servocell::scenario::Scenario;
 use servocell::servo::RunOptions;
 use servocell::session::{record_run, OutputOptions};
 
+use common::json_schema::validate;
 use common::{scenario_path, tmpdir};
 
 /// The published schema of `name` (`foxglove.SceneUpdate` → `SceneUpdate.json`).
@@ -64,92 +65,6 @@ fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
             .find_map(|(i, (p, q))| first_difference(p, q, &format!("{at}[{i}]"))),
         _ => (a != b).then(|| format!("{at}: {a} vs {b}")),
     }
-}
-
-/// Validate `value` against the JSON-schema keywords the published schemas use
-/// (`type`, `properties`, `required`, `items`, `minItems`, `maxItems`, `minimum`,
-/// `maximum`, `oneOf` of `const`s, `contentEncoding: base64`).
-fn validate(schema: &Value, value: &Value, at: &str) -> Result<(), String> {
-    if let Some(options) = schema.get("oneOf").and_then(Value::as_array) {
-        let matching = options
-            .iter()
-            .filter(|o| validate(o, value, at).is_ok())
-            .count();
-        if matching != 1 {
-            return Err(format!("{at}: {value} matches {matching} of oneOf"));
-        }
-    }
-    if let Some(c) = schema.get("const") {
-        if c != value {
-            return Err(format!("{at}: {value} is not {c}"));
-        }
-    }
-    if let Some(n) = schema.get("minimum").and_then(Value::as_f64) {
-        if value.as_f64().is_some_and(|v| v < n) {
-            return Err(format!("{at}: {value} < {n}"));
-        }
-    }
-    if let Some(n) = schema.get("maximum").and_then(Value::as_f64) {
-        if value.as_f64().is_some_and(|v| v > n) {
-            return Err(format!("{at}: {value} > {n}"));
-        }
-    }
-    match schema.get("type").and_then(Value::as_str) {
-        Some("object") => {
-            let obj = value.as_object().ok_or(format!("{at}: not an object"))?;
-            for r in schema["required"].as_array().into_iter().flatten() {
-                let key = r.as_str().unwrap();
-                if !obj.contains_key(key) {
-                    return Err(format!("{at}: missing required field `{key}`"));
-                }
-            }
-            let props = schema.get("properties").and_then(Value::as_object);
-            for (k, v) in obj {
-                let s = props
-                    .and_then(|p| p.get(k))
-                    .ok_or(format!("{at}: field `{k}` not in the schema"))?;
-                validate(s, v, &format!("{at}.{k}"))?;
-            }
-        }
-        Some("array") => {
-            let arr = value.as_array().ok_or(format!("{at}: not an array"))?;
-            let n = arr.len() as u64;
-            if schema
-                .get("minItems")
-                .and_then(Value::as_u64)
-                .is_some_and(|m| n < m)
-            {
-                return Err(format!("{at}: {n} items, fewer than minItems"));
-            }
-            if schema
-                .get("maxItems")
-                .and_then(Value::as_u64)
-                .is_some_and(|m| n > m)
-            {
-                return Err(format!("{at}: {n} items, more than maxItems"));
-            }
-            if let Some(items) = schema.get("items") {
-                for (i, v) in arr.iter().enumerate() {
-                    validate(items, v, &format!("{at}[{i}]"))?;
-                }
-            }
-        }
-        Some("number") if !value.is_number() => return Err(format!("{at}: not a number")),
-        Some("integer") if !(value.is_u64() || value.is_i64()) => {
-            return Err(format!("{at}: not an integer"))
-        }
-        Some("string") => {
-            let s = value.as_str().ok_or(format!("{at}: not a string"))?;
-            if schema.get("contentEncoding").and_then(Value::as_str) == Some("base64")
-                && servocell::foxglove::base64_decode(s).is_none()
-            {
-                return Err(format!("{at}: not base64"));
-            }
-        }
-        Some("boolean") if !value.is_boolean() => return Err(format!("{at}: not a boolean")),
-        _ => {}
-    }
-    Ok(())
 }
 
 /// Check every foxglove channel of `path`; returns the messages per topic checked.

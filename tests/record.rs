@@ -16,6 +16,7 @@ use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions, RunOutput};
 use servocell::session::{record_run, OutputOptions, RunFiles};
 
+use common::json_schema::validate;
 use common::{scenario_path, tmpdir};
 
 /// sim1 with `from` replaced by `to`.
@@ -24,50 +25,6 @@ fn sim1_with(from: &str, to: &str) -> Scenario {
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains(from), "sim1 has no `{from}`");
     Scenario::from_toml(&text.replacen(from, to, 1), &path).unwrap()
-}
-
-/// Check `value` against the `required` fields (and nested `properties` / `items`) of
-/// a JSON schema; returns the path of the first violation.
-fn check_required(schema: &Value, value: &Value, at: &str) -> Result<(), String> {
-    match schema.get("type").and_then(Value::as_str) {
-        Some("object") => {
-            let obj = value.as_object().ok_or(format!("{at}: not an object"))?;
-            for r in schema["required"].as_array().into_iter().flatten() {
-                let key = r.as_str().unwrap();
-                if !obj.contains_key(key) {
-                    return Err(format!("{at}: missing required field `{key}`"));
-                }
-            }
-            if let Some(props) = schema.get("properties").and_then(Value::as_object) {
-                for (k, s) in props {
-                    if let Some(v) = obj.get(k) {
-                        check_required(s, v, &format!("{at}.{k}"))?;
-                    }
-                }
-            }
-        }
-        Some("array") => {
-            let arr = value.as_array().ok_or(format!("{at}: not an array"))?;
-            if let Some(n) = schema.get("minItems").and_then(Value::as_u64) {
-                if (arr.len() as u64) < n {
-                    return Err(format!("{at}: {} items < {n}", arr.len()));
-                }
-            }
-            if let Some(items) = schema.get("items") {
-                for (i, v) in arr.iter().enumerate() {
-                    check_required(items, v, &format!("{at}[{i}]"))?;
-                }
-            }
-        }
-        Some("number") if !value.is_number() => return Err(format!("{at}: not a number")),
-        Some("integer") if !(value.is_u64() || value.is_i64()) => {
-            return Err(format!("{at}: not an integer"))
-        }
-        Some("string") if !value.is_string() => return Err(format!("{at}: not a string")),
-        Some("boolean") if !value.is_boolean() => return Err(format!("{at}: not a boolean")),
-        _ => {}
-    }
-    Ok(())
 }
 
 /// What a file holds, per topic.
@@ -100,7 +57,7 @@ fn read_mcap(path: &Path) -> BTreeMap<String, TopicLog> {
             .expect("every channel has a schema");
         let schema_json: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
         let value: Value = serde_json::from_slice(&m.data).expect("message is JSON");
-        if let Err(e) = check_required(&schema_json, &value, &m.channel.topic) {
+        if let Err(e) = validate(&schema_json, &value, &m.channel.topic) {
             panic!("{} ({}): {e}", m.channel.topic, schema.name);
         }
         let log = topics.entry(m.channel.topic.clone()).or_default();

@@ -1,8 +1,9 @@
 //! Shared by the test binaries (each uses part of it): the shipped scenarios, temporary
 //! folders, a renderer or a skip, a run checked against its scenario's `[expect]`, and
-//! the fuzz tests' mutations.
+//! the fuzz tests' mutations, the recordings' JSON-schema validator.
 #![allow(dead_code)]
 
+pub mod json_schema;
 pub mod mutation;
 
 use std::path::{Path, PathBuf};
