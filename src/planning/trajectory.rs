@@ -87,29 +87,29 @@ impl<P: HomographyPath> ImagePlan<P> {
 
     /// `q_j(s)` and `dq_j/ds` of every point: `H_d m̃_i` on the plane (up to the
     /// point's scale), `R_dᵀ (ζ m̃_i − ts_d)` off it.
-    fn mapped_with_derivative(&self, s: f64) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        match &self.scaled_depths {
-            None => {
-                let h = self.path.homography(s);
-                let dh = self.path.homography_derivative(s);
-                self.initial_points
-                    .iter()
-                    .map(|m| (h * m, dh * m))
-                    .collect()
-            }
-            Some(zeta) => {
+    fn mapped_with_derivative(
+        &self,
+        s: f64,
+    ) -> impl Iterator<Item = (Vector3<f64>, Vector3<f64>)> + '_ {
+        let zeta = self.scaled_depths.as_deref().unwrap_or_default();
+        let map = match self.scaled_depths {
+            None => PointMap::Plane(self.path.homography(s), self.path.homography_derivative(s)),
+            Some(_) => {
                 let (r, ts) = self.path.motion(s);
                 let (dr, dts) = self.path.motion_derivative(s);
-                self.initial_points
-                    .iter()
-                    .zip(zeta)
-                    .map(|(m, z)| {
-                        let p = m * *z - ts;
-                        (r.transpose() * p, dr.transpose() * p - r.transpose() * dts)
-                    })
-                    .collect()
+                PointMap::Off(r.transpose(), ts, dr.transpose(), r.transpose() * dts)
             }
-        }
+        };
+        self.initial_points
+            .iter()
+            .enumerate()
+            .map(move |(j, m)| match &map {
+                PointMap::Plane(h, dh) => (h * m, dh * m),
+                PointMap::Off(rt, ts, drt, rt_dts) => {
+                    let p = m * zeta[j] - ts;
+                    (rt * p, drt * p - rt_dts)
+                }
+            })
     }
 
     /// Number of feature points `n`.
@@ -123,22 +123,22 @@ impl<P: HomographyPath> ImagePlan<P> {
     }
 
     /// `q = H_d(s) m̃_i` for every point (off the plane: `R_dᵀ (ζ m̃_i − ts_d)`).
-    fn mapped(&self, s: f64) -> Vec<Vector3<f64>> {
-        match &self.scaled_depths {
-            None => {
-                let h = self.path.homography(s);
-                self.initial_points.iter().map(|m| h * m).collect()
-            }
-            Some(zeta) => {
+    fn mapped(&self, s: f64) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        let zeta = self.scaled_depths.as_deref().unwrap_or_default();
+        let map = match self.scaled_depths {
+            None => Ok(self.path.homography(s)),
+            Some(_) => {
                 let (r, ts) = self.path.motion(s);
-                let rt = r.transpose();
-                self.initial_points
-                    .iter()
-                    .zip(zeta)
-                    .map(|(m, z)| rt * (m * *z - ts))
-                    .collect()
+                Err((r.transpose(), ts))
             }
-        }
+        };
+        self.initial_points
+            .iter()
+            .enumerate()
+            .map(move |(j, m)| match &map {
+                Ok(h) => h * m,
+                Err((rt, ts)) => rt * (m * zeta[j] - ts),
+            })
     }
 
     /// Eq. (4.43): the planned normalized points `m_d(t)`, the perspective division of
@@ -146,7 +146,6 @@ impl<P: HomographyPath> ImagePlan<P> {
     /// [`Self::depth_ratios`]) this is the mirrored projection.
     pub fn features(&self, t: f64) -> Vec<Vector2<f64>> {
         self.mapped(self.time_law.s(t))
-            .into_iter()
             .map(|q| Vector2::new(q.x / q.z, q.y / q.z))
             .collect()
     }
@@ -158,7 +157,6 @@ impl<P: HomographyPath> ImagePlan<P> {
         let s = self.time_law.s(t);
         let s_dot = self.time_law.s_dot(t);
         self.mapped_with_derivative(s)
-            .into_iter()
             .map(|(q, dq)| {
                 let z2 = q.z * q.z;
                 Vector2::new(dq.x * q.z - q.x * dq.z, dq.y * q.z - q.y * dq.z) * (s_dot / z2)
@@ -175,8 +173,8 @@ impl<P: HomographyPath> ImagePlan<P> {
     pub fn depth_ratios(&self, t: f64) -> Vec<f64> {
         let q = self.mapped(self.time_law.s(t));
         match &self.scaled_depths {
-            None => q.iter().map(|q| q.z).collect(),
-            Some(zeta) => q.iter().zip(zeta).map(|(q, z)| q.z / z).collect(),
+            None => q.map(|q| q.z).collect(),
+            Some(zeta) => q.zip(zeta).map(|(q, z)| q.z / z).collect(),
         }
     }
 
@@ -189,6 +187,13 @@ impl<P: HomographyPath> ImagePlan<P> {
     pub fn x_d_dot(&self, t: f64) -> DVector<f64> {
         stack(&self.feature_velocities(t))
     }
+}
+
+/// How [`ImagePlan`] maps a point at one `s`: the homography and its derivative (points
+/// of the plane), or `R_dᵀ`, `ts_d`, `dR_dᵀ/ds`, `R_dᵀ dts_d/ds` (points at their depths).
+enum PointMap {
+    Plane(Matrix3<f64>, Matrix3<f64>),
+    Off(Matrix3<f64>, Vector3<f64>, Matrix3<f64>, Vector3<f64>),
 }
 
 fn stack(points: &[Vector2<f64>]) -> DVector<f64> {
