@@ -307,14 +307,16 @@ impl PointsFrontEnd<'_> {
     /// Ground truth of the plane the reconstruction's `n_i` and `d_i` refer to: the
     /// target's plane, or a non-planar target's first virtual plane once chosen.
     fn true_plane(&self) -> (Vector3<f64>, f64) {
-        match self
-            .task
-            .as_ref()
-            .and_then(|t| t.reconstruction.plane_triple())
-        {
-            Some(triple) => self.scenario.true_initial_plane_through(triple),
-            None => self.scenario.true_initial_plane(),
-        }
+        true_plane_of(self.scenario, self.task.as_ref().map(|t| &t.reconstruction))
+    }
+}
+
+/// Ground truth of the plane `geometry`'s `n_i` and `d_i` refer to (see
+/// [`PointsFrontEnd::true_plane`]).
+fn true_plane_of(scenario: &Scenario, geometry: Option<&PointGeometry>) -> (Vector3<f64>, f64) {
+    match geometry.and_then(PointGeometry::plane_triple) {
+        Some(triple) => scenario.true_initial_plane_through(triple),
+        None => scenario.true_initial_plane(),
     }
 }
 
@@ -435,9 +437,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
             return Err(ending);
         }
         let sc = self.scenario;
-        self.task = Some(task);
-        let (_, d_i) = self.true_plane();
-        let task = self.task.take().expect("just set");
+        let (_, d_i) = true_plane_of(sc, Some(&task.reconstruction));
         let scale = PathScale {
             target_from_initial: sc.target_from_initial,
             d_i,
