@@ -304,6 +304,18 @@ fn bad_inputs_name_file_field_and_reason() {
     }
 }
 
+/// `sim_nonplanar.toml` sensed `rendered`, with the first `from` replaced by `to`.
+fn rendered_nonplanar(tag: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scenario("sim_nonplanar.toml")).unwrap();
+    assert!(text.contains(from), "sim_nonplanar has no `{from}`");
+    let text =
+        text.replacen(from, to, 1)
+            .replacen("kind = \"projected\"", "kind = \"rendered\"", 1);
+    let path = tmpdir(tag).join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn bad_nonplanar_targets_name_file_field_and_reason() {
     let text = std::fs::read_to_string(scenario("sim_nonplanar.toml")).unwrap();
@@ -341,13 +353,17 @@ fn bad_nonplanar_targets_name_file_field_and_reason() {
             &["target.points", "one plane", "kind = \"planar\""][..],
         ),
         (
-            variant_of_nonplanar("np_rendered", "kind = \"projected\"", "kind = \"rendered\""),
-            &["sensing.kind", "projected"][..],
+            rendered_nonplanar("np_rendered_no_solid", "[[target.boxes]]\nmin_m = [-0.1, -0.1, -0.1]\nmax_m = [0.1, 0.1, 0.1]\n", ""),
+            &["target.boxes", "missing", "faces of its solid"][..],
+        ),
+        (
+            rendered_nonplanar("np_rendered_marker", "[sensing]", "[render]\nmarker_point = 12\n\n[sensing]"),
+            &["render.marker_point", "one of the 12 target points"][..],
         ),
         (
             variant_of_nonplanar(
                 "np_no_parallax",
-                "position_m = [0.65, 0.1625, 0.2925]\neuler = \"zyz\"\nangles_deg = [-165.9638, 113.5844, 35.0]",
+                "position_m = [0.6700, 0.4020, 0.4467]\neuler = \"zyz\"\nangles_deg = [-149.0362, 119.7550, 70.0]",
                 "position_m = [0.3575, 0.325, 0.39]\neuler = \"zyz\"\nangles_deg = [-137.7263, 128.9107, 30.0]",
             ),
             &["target.points", "parallax"][..],
@@ -355,8 +371,8 @@ fn bad_nonplanar_targets_name_file_field_and_reason() {
         (
             variant_of_nonplanar(
                 "np_hidden",
-                "position_m = [0.65, 0.1625, 0.2925]",
-                "position_m = [0.65, 0.1625, 0.08]",
+                "position_m = [0.6700, 0.4020, 0.4467]\neuler = \"zyz\"\nangles_deg = [-149.0362, 119.7550, 70.0]",
+                "position_m = [0.7, 0.5, 0.06]\neuler = \"zyz\"\nangles_deg = [-144.4623, 93.9898, 70.0]",
             ),
             &["poses.initial", "target point 8", "hidden by the target's own solid"][..],
         ),

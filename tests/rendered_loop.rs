@@ -69,6 +69,23 @@ fn sim2_converges_on_rendered_images() {
     assert_converged_on_plan(&out);
 }
 
+/// The non-planar target on rendered images: the dots on the cube's three faces are
+/// detected by tiles, labelled by the known layout, tracked, and the virtual-plane plan
+/// is followed to the goal (issue bounds: 1 mm, 0.05°).
+#[test]
+fn sim_nonplanar_converges_on_rendered_images() {
+    let _turn = turn();
+    let (text, path) = scenario_text("sim_nonplanar.toml");
+    let out = run(&rendered(&text, &path), &RunOptions::default());
+    assert_converged_on_plan(&out);
+    let rec = out.summary.reconstruction.as_ref().unwrap();
+    assert!(rec.rotation_error_deg < 0.5, "{rec:?}");
+    assert!(
+        rec.virtual_planes.is_some(),
+        "the summary reports the virtual planes"
+    );
+}
+
 /// The `convexity_flip` variant of Simulation I leaves the image (its planned margin is
 /// about −208 px): the tracker reports which point left, at which frame, and the run
 /// ends `features_lost` with the camera at rest.

@@ -519,8 +519,14 @@ fn hold_joints_and_package_paths_are_checked_by_name() {
     );
 }
 
-/// A non-planar target on the arm (§3.3.1.1, two views; projected sensing).
+/// A non-planar target on the arm (§3.3.1.1, two views), sensed on the rendered images:
+/// a step whose dots lie on two parallel faces 2.5 cm apart, labelled by the known layout.
 #[test]
 fn nonplanar() {
-    check("robot_nonplanar");
+    let s = Scenario::load(&scenario("robot_nonplanar")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        s.file.sensing.kind,
+        servocell::sensing::SensingKind::Rendered
+    );
+    check_scenario("robot_nonplanar", &s);
 }

@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """Writes scenarios/robot_nonplanar.toml: thesis §6.2.2 experiment II's flange poses (as
-placed in scenarios/robot_exp02.toml) with a non-planar target, a 6 cm cube carrying four
-dots on each of three faces (thesis §3.3.1.1, the virtual plane).
+placed in scenarios/robot_exp02.toml) with a non-planar target (thesis §3.3.1.1, the
+virtual plane): a step, a 10 cm square slab with a 4 cm block on it, six dots on the
+slab's top face around the block and four on the block's top, 2.5 cm higher.
 
-The cube's centre is where robot_exp02 puts its square; its orientation turns the
-diagonal (1, 1, 1) of T towards the two cameras, spun about that diagonal to the angle
-that leaves every dot farthest inside both images, so that both views see the three
-dotted faces. Frames and helpers: generate_robot_scenarios.py.
+The two cameras see the target from directions 48° apart: no solid with dots on three
+mutually orthogonal faces (a cube seen from its corner) can show every face to both at
+less than about 77° from its normal, which leaves the dots of one face as slivers. The
+step's dotted faces are parallel, so the target's z axis is turned to the bisector of
+the two cameras' directions (each then sees every dot within about 24° of facing it),
+and spun about it to the angle that leaves every dot farthest inside both images.
+Frames and helpers: generate_robot_scenarios.py.
 
 Run from the repository root: python3 scenarios/robot_open/generate_robot_nonplanar.py
 """
@@ -17,26 +21,21 @@ import sys
 sys.path.insert(0, os.path.dirname(__file__))
 import generate_robot_scenarios as g  # noqa: E402
 
-SIDE = 0.06
-H = SIDE / 2
-FACE = [(-0.6, -0.5), (0.55, -0.6), (0.5, 0.6), (-0.45, 0.4)]  # in half-sides
+SLAB = ([-0.05, -0.05, -0.02], [0.05, 0.05, 0.0])
+BLOCK = ([-0.02, -0.02, 0.0], [0.02, 0.02, 0.025])
+# Slab top (z = 0) around the block, then the block's top (z = 0.03); irregular, so that
+# no turn of the step maps the dots onto themselves.
+SLAB_DOTS = [(-0.042, -0.038), (0.039, -0.043), (0.043, 0.037), (-0.036, 0.042), (0.003, -0.042), (-0.043, 0.004)]
+BLOCK_DOTS = [(-0.012, -0.010), (0.011, -0.013), (0.013, 0.012), (-0.010, 0.008)]
 K = (1120.10, 1120.19, 342.05, 199.57)
 W, HGT = 640, 480
 INITIAL = ([-0.8, -0.16, 0.62], [-111.782277, 29.910420, 18.325213])
 GOAL = ([-0.8, -0.3, 1.2], [-91.7, 23.0, 83.0])
-MIN_FACING = 0.1  # cosine: a dotted face at most 84° from facing each camera
 CENTRE = [-1.215339, -0.391218, 1.251971]
 
 
 def points():
-    p = []
-    for a, b in FACE:
-        p.append([H, a * H, b * H])
-    for a, b in FACE:
-        p.append([b * H, H, a * H])
-    for a, b in FACE:
-        p.append([a * H, b * H, H])
-    return p
+    return [[x, y, SLAB[1][2]] for x, y in SLAB_DOTS] + [[x, y, BLOCK[1][2]] for x, y in BLOCK_DOTS]
 
 
 def views():
@@ -47,12 +46,36 @@ def views():
     return out
 
 
+def hidden(eye, p):
+    """Whether the block hides the point p (T) from eye (T): the segment between them
+    passes through the block's interior (slab test)."""
+    t0, t1 = 0.0, 1.0
+    for k in range(3):
+        lo, hi = BLOCK[0][k] + 1e-9, BLOCK[1][k] - 1e-9
+        d = p[k] - eye[k]
+        if abs(d) < 1e-15:
+            if eye[k] <= lo or eye[k] >= hi:
+                return False
+            continue
+        a, b = (lo - eye[k]) / d, (hi - eye[k]) / d
+        if a > b:
+            a, b = b, a
+        t0, t1 = max(t0, a), min(t1, b)
+        if t0 >= t1:
+            return False
+    return True
+
+
 def margin(rot, pts, cams):
     """Smallest distance (px) of a dot to the image border over both views, and the
-    smallest cosine between a dotted face's outward normal and the line to a camera."""
+    smallest cosine between the dotted faces' normal (+z of T) and the line to a camera."""
     best, facing = float("inf"), float("inf")
+    n = g.mv(rot, [0.0, 0.0, 1.0])
     for c, rc in cams:
-        for k, p in enumerate(pts):
+        eye = g.mv(g.tr(rot), g.sub(c, CENTRE))
+        for p in pts:
+            if hidden(eye, p):
+                return -1e9, -1.0
             pw = g.add(CENTRE, g.mv(rot, p))
             pc = g.mv(g.tr(rc), g.sub(pw, c))
             if pc[2] <= 0:
@@ -60,7 +83,6 @@ def margin(rot, pts, cams):
             u = K[0] * pc[0] / pc[2] + K[2]
             v = K[1] * pc[1] / pc[2] + K[3]
             best = min(best, u, v, W - u, HGT - v)
-            n = g.mv(rot, [1.0 if k // 4 == a else 0.0 for a in range(3)])
             facing = min(facing, g.dot(n, g.norm(g.sub(c, pw))))
     return best, facing
 
@@ -69,24 +91,25 @@ def main():
     pts = points()
     cams = views()
     u = g.norm(g.add(g.norm(g.sub(cams[0][0], CENTRE)), g.norm(g.sub(cams[1][0], CENTRE))))
-    d = g.norm([1.0, 1.0, 1.0])
+    d = [0.0, 0.0, 1.0]
     ax = g.cross(d, u)
     base = g.axis_angle(ax, math.atan2(math.sqrt(g.dot(ax, ax)), g.dot(d, u)))
     best = None
     for k in range(360):
         rot = g.mm(g.axis_angle(u, math.radians(k)), base)
         m, f = margin(rot, pts, cams)
-        if f > MIN_FACING and (best is None or m > best[0]):
+        if m > 0 and (best is None or m > best[0]):
             best = (m, f, rot, k)
     m, f, rot, k = best
     rpy = g.to_rpy(rot)
     fmt = lambda v: "[" + ", ".join(f"{x:.6f}" for x in v) + "]"
     pts_txt = ",\n".join(f"  [{p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}]" for p in pts)
     text = f"""# Generated by scenarios/robot_open/generate_robot_nonplanar.py: thesis §6.2.2
-# experiment II's flange poses (as in robot_exp02.toml) with a non-planar target, a
-# {SIDE * 100:.0f} cm cube with four dots on each of three faces (§3.3.1.1, the virtual plane;
-# two views). Its diagonal (1, 1, 1) faces the cameras, spun {k}° about it: every dot at
-# least {m:.0f} px inside both images, each dotted face at most {math.degrees(math.acos(f)):.0f}° from facing a camera.
+# experiment II's flange poses (as in robot_exp02.toml) with a non-planar target (§3.3.1.1,
+# the virtual plane; two views): a step, a 10 cm slab with a 4 cm block on it, six dots on
+# the slab around the block and four on the block, 2.5 cm higher. Its z axis faces the
+# cameras, spun {k}° about it: every dot at least {m:.0f} px inside both images, the dotted
+# faces at most {math.degrees(math.acos(f)):.0f}° from facing a camera. Sensed on the rendered images.
 name = "robot_nonplanar"
 platform = "robot"
 
@@ -105,8 +128,12 @@ points = [
 ]
 
 [[target.boxes]]
-min_m = [{-H}, {-H}, {-H}]
-max_m = [{H}, {H}, {H}]
+min_m = {fmt(SLAB[0])}
+max_m = {fmt(SLAB[1])}
+
+[[target.boxes]]
+min_m = {fmt(BLOCK[0])}
+max_m = {fmt(BLOCK[1])}
 
 [target.pose_in_world]
 position_m = {fmt(CENTRE)}
@@ -129,13 +156,16 @@ position_m = {fmt(GOAL[0])}
 euler = "rpy"
 angles_deg = {fmt(GOAL[1])}
 
+[sensing]
+kind = "rendered"
+
 [planner]
 enabled = true
 duration_s = 10
 
 [stop]
 max_time_s = 30
-image_rms_px = 0.05   # f32 physics leaves ~1e-2 px of jitter
+image_rms_px = 0.1    # the arm's f32 physics adds its jitter to the rendered one
 
 [expect]
 status = "converged"

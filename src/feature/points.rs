@@ -444,12 +444,41 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
         };
         let camera = sc.controller_camera.clone();
         let reference = match &task.plan {
-            Some(choice) => Reference::planned(
-                choice.plan.clone(),
-                task.goal_normalized.clone(),
-                camera,
-                scale,
-            ),
+            Some(choice) => {
+                let planned = Reference::planned(
+                    choice.plan.clone(),
+                    task.goal_normalized.clone(),
+                    camera,
+                    scale,
+                );
+                match &task.reconstruction {
+                    // The virtual-plane plan ends at the initial points moved by the
+                    // estimated motion with their triangulated depths: from measured
+                    // points (rendered, noisy) a few hundredths of a pixel off the
+                    // measured goal, an image no pose gives, where the loop would settle
+                    // on a least-squares residual. The offsets end it on the measured
+                    // goal (and start it on the measured initial points).
+                    PointGeometry::General(_) => {
+                        let plan = &choice.plan;
+                        let start = plan.features(0.0);
+                        let end = plan.features(plan.duration());
+                        let offsets = [
+                            task.initial_normalized
+                                .iter()
+                                .zip(&start)
+                                .map(|(a, b)| a - b)
+                                .collect(),
+                            task.goal_normalized
+                                .iter()
+                                .zip(&end)
+                                .map(|(a, b)| a - b)
+                                .collect(),
+                        ];
+                        planned.with_offsets(offsets)
+                    }
+                    PointGeometry::Planar(_) => planned,
+                }
+            }
             None => Reference::goal(task.goal_normalized.clone(), camera, scale),
         };
         let prepared = Prepared {

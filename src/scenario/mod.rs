@@ -2,7 +2,8 @@
 //! [`Scenario`] the run can use. Every error names the file, the field and the reason.
 
 pub(crate) mod file;
-pub(crate) mod robot;
+mod nonplanar;
+mod robot;
 pub(crate) mod scene;
 
 pub use robot::RobotScenario;
@@ -13,7 +14,7 @@ pub use scene::{
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use crate::control::DepthSettings;
 use crate::geometry::{Camera, EulerConvention, Intrinsics};
@@ -190,7 +191,7 @@ impl Scenario {
         }
         let mut warnings = Vec::new();
         if let (Some(boxes), Some(points)) = (&file.target.boxes, &points) {
-            check_boxes(file.target.kind, boxes, points, &mut errs);
+            nonplanar::check_boxes(file.target.kind, boxes, points, &mut errs);
         }
         if file.poses.auxiliary.is_some() && file.target.kind == TargetKind::Points {
             warnings.push(
@@ -198,10 +199,7 @@ impl Scenario {
             );
         }
         if file.target.kind == TargetKind::Points && file.sensing.kind == SensingKind::Rendered {
-            errs.push(fe(
-                "sensing.kind",
-                "`rendered` sensing draws dot boards and solids of revolution; a `points` target is sensed `projected`".into(),
-            ));
+            nonplanar::check_rendered_target(&file, points.as_deref(), &mut errs);
         }
         if file.poses.auxiliary.is_none() && file.target.kind == TargetKind::Planar {
             errs.push(fe(
@@ -312,7 +310,7 @@ impl Scenario {
             for (field, pose) in views {
                 if let Some(pose) = pose {
                     let s = ProjectedSensor::new(camera.clone(), points.clone(), 0.0, 0)
-                        .with_solid(solid_of(&file.target));
+                        .with_solid(nonplanar::solid_of(&file.target));
                     if let Err(lost) = s.project_exact(&pose) {
                         errs.push(fe(
                             field,
@@ -341,7 +339,23 @@ impl Scenario {
             file.target.kind,
             errs.is_empty(),
         ) {
-            check_general_views(camera, points, &initial, &goal, &mut errs);
+            nonplanar::check_general_views(camera, points, &initial, &goal, &mut errs);
+            if let (SensingKind::Rendered, Some(believed), true) =
+                (file.sensing.kind, &controller_camera, errs.is_empty())
+            {
+                let layout = crate::vision::solid_layout::SolidLayout::new(
+                    points.clone(),
+                    file.render.marker_point,
+                    believed.clone(),
+                    nonplanar::solid_of(&file.target),
+                );
+                nonplanar::check_labelling(
+                    &layout,
+                    camera,
+                    &[("poses.initial", &initial), ("poses.goal", &goal)],
+                    &mut errs,
+                );
+            }
         }
         if !errs.is_empty() {
             return Err(ScenarioError::Invalid {
@@ -403,8 +417,8 @@ impl Scenario {
     }
 
     /// The solid carrying a non-planar target's points (`[[target.boxes]]`), if any.
-    pub fn solid(&self) -> Option<crate::sensing::Solid> {
-        solid_of(&self.file.target)
+    pub fn solid(&self) -> Option<crate::geometry::Solid> {
+        nonplanar::solid_of(&self.file.target)
     }
 
     pub fn planner(&self) -> &PlannerSpec {
@@ -655,7 +669,7 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
         }
     }
     if t.kind == TargetKind::Points {
-        let flatness = coplanarity(&points);
+        let flatness = nonplanar::coplanarity(&points);
         if flatness < 1e-6 {
             errs.push(fe(
                 "target.points",
@@ -688,119 +702,6 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
         }
     }
     Some(points)
-}
-
-fn solid_of(t: &TargetSpec) -> Option<crate::sensing::Solid> {
-    t.boxes
-        .as_ref()
-        .map(|b| crate::sensing::Solid::new(b.iter().map(|b| (b.min_m, b.max_m))))
-}
-
-/// `[[target.boxes]]`: `points` targets only, each box non-empty and finite, every point
-/// on a face of one.
-fn check_boxes(
-    kind: TargetKind,
-    boxes: &[file::BoxSpec],
-    points: &[Point3<f64>],
-    errs: &mut Vec<FieldError>,
-) {
-    if kind != TargetKind::Points {
-        errs.push(fe(
-            "target.boxes",
-            "the solid carrying the dots is for `points` targets".into(),
-        ));
-        return;
-    }
-    for (b, spec) in boxes.iter().enumerate() {
-        let finite = spec.min_m.iter().chain(&spec.max_m).all(|v| v.is_finite());
-        if !finite || (0..3).any(|k| spec.min_m[k] >= spec.max_m[k]) {
-            errs.push(fe(
-                &format!("target.boxes[{b}]"),
-                format!(
-                    "min_m must be below max_m on every axis, both finite; got {:?} and {:?}",
-                    spec.min_m, spec.max_m
-                ),
-            ));
-            return;
-        }
-    }
-    for (j, p) in points.iter().enumerate() {
-        let p = [p.x, p.y, p.z];
-        let faces = |b: &file::BoxSpec| {
-            file::BoxSpec::FACES
-                .iter()
-                .filter(|f| b.face_holds(**f, &p, 1e-6))
-                .count()
-        };
-        if boxes.iter().any(|b| faces(b) > 1) {
-            errs.push(fe(
-                &format!("target.points[{j}]"),
-                format!("{p:?} is on an edge of target.boxes: a dot is drawn inside one face"),
-            ));
-        } else if boxes.iter().all(|b| faces(b) == 0) {
-            errs.push(fe(
-                &format!("target.points[{j}]"),
-                format!("{p:?} is on no face of target.boxes: a dot is drawn on a face"),
-            ));
-        }
-    }
-}
-
-/// How far points are from lying in one plane: the smallest singular value of their
-/// centred coordinates over the largest (0: coplanar).
-fn coplanarity(points: &[Point3<f64>]) -> f64 {
-    let n = points.len() as f64;
-    let mean = points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n;
-    let mut m = nalgebra::Matrix3::zeros();
-    for p in points {
-        let d = p.coords - mean;
-        m += d * d.transpose();
-    }
-    let s = m.symmetric_eigenvalues();
-    let (lo, hi) = (s.min().max(0.0), s.max());
-    if hi > 0.0 {
-        (lo / hi).sqrt()
-    } else {
-        0.0
-    }
-}
-
-/// The two views of a `points` target (thesis §3.3.1.1) must allow the virtual-plane
-/// reconstruction on exact data: triples non-collinear in both views, parallax (a
-/// translation between the views), no critical configuration.
-fn check_general_views(
-    camera: &Camera,
-    points: &[Point3<f64>],
-    initial: &Isometry3<f64>,
-    goal: &Isometry3<f64>,
-    errs: &mut Vec<FieldError>,
-) {
-    let s = ProjectedSensor::new(camera.clone(), points.to_vec(), 0.0, 0);
-    let (Ok(p_i), Ok(p_f)) = (s.project_exact(initial), s.project_exact(goal)) else {
-        return; // reported by the visibility check
-    };
-    // Ideal (undistorted) pixels, as the off-line stage reconstructs from.
-    let k = &camera.intrinsics;
-    let ideal = |p: &[Vector2<f64>]| -> Option<Vec<Vector2<f64>>> {
-        p.iter()
-            .map(|x| {
-                camera
-                    .pixel_to_normalized(*x)
-                    .ok()
-                    .map(|m| k.normalized_to_pixel(m))
-            })
-            .collect()
-    };
-    let (Some(p_i), Some(p_f)) = (ideal(&p_i), ideal(&p_f)) else {
-        return;
-    };
-    if let Err(e) = crate::twoview::reconstruct_general(k, &p_i, &p_f) {
-        let reason = match e {
-            crate::twoview::TwoViewError::NoParallax => "the initial and goal views see the points under one homography (no translation between them, or the points coplanar): the virtual-plane method needs parallax".to_owned(),
-            e => format!("the virtual-plane reconstruction fails on these two exact views: {e}"),
-        };
-        errs.push(fe("target.points", reason));
-    }
 }
 
 fn check_pose(p: &PoseSpec, field: &str, errs: &mut Vec<FieldError>) -> Option<Isometry3<f64>> {

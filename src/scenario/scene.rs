@@ -5,7 +5,9 @@ use nalgebra::Vector3;
 
 use crate::render::{BackendChoice, RenderError};
 use crate::render::{RenderSettings, Renderer};
+use crate::sensing::TargetLayout;
 use crate::sensing::{RenderedSensor, VisionSettings};
+use crate::vision::solid_layout::SolidLayout;
 use crate::vision::PlanarLayout;
 use nalgebra::Isometry3;
 
@@ -269,7 +271,7 @@ pub fn scenario_settings(
     })
 }
 
-/// The rendered sensor of a planar scenario: its `[render]` scene and settings
+/// The rendered sensor of a point scenario (planar or not): its `[render]` scene and settings
 /// (`backend` from the command line overrides the scenario's), its marker point, its
 /// occluder.
 pub fn rendered_sensor(
@@ -279,9 +281,24 @@ pub fn rendered_sensor(
     let settings = scenario_settings(s, backend)?;
     let renderer = Renderer::new(&s.camera, &settings)?;
     let scene = renderer.upload(&scenario_scene(s))?;
-    let layout = PlanarLayout::new(&s.points, s.file.render.marker_point)
-        .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?;
-    let mut sensor = RenderedSensor::new(renderer, scene, layout, VisionSettings::default());
+    let layout: TargetLayout = if s.file.target.kind == TargetKind::Points {
+        SolidLayout::new(
+            s.points.clone(),
+            s.file.render.marker_point,
+            s.controller_camera.clone(),
+            s.solid(),
+        )
+        .into()
+    } else {
+        PlanarLayout::new(&s.points, s.file.render.marker_point)
+            .map_err(|e| RenderError::Config(format!("render.marker_point: {e}")))?
+            .into()
+    };
+    let mut vision = VisionSettings::default();
+    // A solid's faces are shaded differently: a dot next to a brighter face is split
+    // from its own face by the window's second threshold.
+    vision.tracker.dots.nested_levels = matches!(layout, TargetLayout::Solid(_));
+    let mut sensor = RenderedSensor::new(renderer, scene, layout, vision);
     sensor.set_occluder(s.file.occluder);
     Ok(sensor)
 }

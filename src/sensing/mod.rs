@@ -8,15 +8,13 @@ pub(crate) mod camera_image;
 pub(crate) mod occluder;
 pub(crate) mod projected;
 pub(crate) mod rendered;
-pub(crate) mod solid;
 
 use nalgebra::{Isometry3, Vector2};
 use serde::{Deserialize, Serialize};
 
 pub use occluder::Occluder;
 pub use projected::ProjectedSensor;
-pub use rendered::{RenderedSensor, VisionSettings};
-pub use solid::Solid;
+pub use rendered::{RenderedSensor, TargetLayout, VisionSettings};
 
 pub use crate::vision::{FeatureLost, LossReason};
 pub use camera_image::{CameraImage, ImageEllipse};

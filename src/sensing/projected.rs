@@ -7,8 +7,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{FeatureLost, LossReason, Occluder, SensingError, Sensor, SensorBusy, Solid};
+use super::{FeatureLost, LossReason, Occluder, SensingError, Sensor, SensorBusy};
 use crate::geometry::Camera;
+use crate::geometry::Solid;
 
 /// Projects target points (target frame) into the camera.
 #[derive(Debug, Clone)]

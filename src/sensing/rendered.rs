@@ -5,7 +5,11 @@
 //! - A **new view** (each off-line view, and the first frame of the on-line loop) is
 //!   rendered in colour; every dot of the whole image is detected, the marker is found
 //!   by its colour ([`crate::vision::colour`]; by its hole for a grey image) and the
-//!   dots are labelled by the rule of [`crate::vision::correspondence`].
+//!   dots are labelled: a planar target's by the rule of
+//!   [`crate::vision::correspondence`]; a non-planar target's dots, on the differently
+//!   shaded faces of its solid, are detected by tiles ([`crate::vision::tiles`]) and
+//!   labelled by the target's known layout ([`crate::vision::solid_layout`]), the
+//!   points its solid hides reported as occluded.
 //! - The **following frames** are rendered in grey and tracked
 //!   ([`crate::vision::tracking`]): each dot is searched in a window around its
 //!   prediction (its last position moved by the planned image motion given by
@@ -16,7 +20,10 @@
 //!   `region_readout_measures_as_whole_frames`). A search that must leave its region
 //!   (a dot cut by its window) takes the whole frame.
 //!
-//! The pixels returned are the measured (distorted, when the lens is) centroids; the
+//! The pixels returned are the measured (distorted, when the lens is) centroids
+//! (a planar target's corrected for the perspective bias, [`crate::vision::perspective`];
+//! a non-planar target's as measured: the bias of a few hundredths of a pixel is the
+//! same in the goal image, where the loop ends); the
 //! loop undistorts and normalizes them with the camera model (§2.4.4.1), exactly as it
 //! does for the projected sensor.
 
@@ -31,10 +38,58 @@ use crate::render::effects::luminance;
 use crate::render::{GpuScene, RenderError, RenderInfo, Renderer};
 use crate::vision::colour::{has_colour, mark_colour_markers};
 use crate::vision::perspective::corrected_centres;
+use crate::vision::solid_layout::{LabellingError, SolidLayout};
+use crate::vision::tiles::{detect_by_tiles, TileSettings};
 use crate::vision::tracking::Prior;
 use crate::vision::{
-    Dot, DotDetector, DotSettings, PlanarLayout, Tracker, TrackerSettings, Window,
+    Dot, DotDetector, DotSettings, FeatureLost, LossReason, PlanarLayout, Tracker, TrackerSettings,
+    Window,
 };
+
+/// How a rendered sensor labels the dots of a new view.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TargetLayout {
+    /// Dots on a plane: the hull rule ([`crate::vision::correspondence`]).
+    Planar(PlanarLayout),
+    /// Points on a solid: the known layout ([`crate::vision::solid_layout`]).
+    Solid(SolidLayout),
+}
+
+impl From<PlanarLayout> for TargetLayout {
+    fn from(l: PlanarLayout) -> Self {
+        Self::Planar(l)
+    }
+}
+
+impl From<SolidLayout> for TargetLayout {
+    fn from(l: SolidLayout) -> Self {
+        Self::Solid(l)
+    }
+}
+
+/// A labelling failure as the loop reports it: a point hidden by the target's solid or
+/// outside the image is a lost feature (by index and reason), anything else an
+/// unidentified view.
+fn labelling_error(e: LabellingError, cut: usize) -> SensingError {
+    let lost = |points: &[usize], reason| {
+        SensingError::Lost(FeatureLost {
+            feature: points[0],
+            reason,
+        })
+    };
+    match &e {
+        LabellingError::Hidden { points } if !points.is_empty() => {
+            lost(points, LossReason::Occluded)
+        }
+        LabellingError::OutOfView { points } if !points.is_empty() => {
+            lost(points, LossReason::OutOfView)
+        }
+        _ if cut > 0 => {
+            SensingError::Unidentified(format!("{e} ({cut} more dots cut by the image border)"))
+        }
+        _ => SensingError::Unidentified(e.to_string()),
+    }
+}
 
 /// Settings of the vision chain of a rendered sensor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,7 +130,7 @@ impl Default for VisionSettings {
 pub struct RenderedSensor {
     renderer: Renderer,
     scene: GpuScene,
-    layout: PlanarLayout,
+    layout: TargetLayout,
     settings: VisionSettings,
     detector: DotDetector,
     tracker: Option<Tracker>,
@@ -98,9 +153,10 @@ impl RenderedSensor {
     pub fn new(
         renderer: Renderer,
         scene: GpuScene,
-        layout: PlanarLayout,
+        layout: impl Into<TargetLayout>,
         settings: VisionSettings,
     ) -> Self {
+        let layout = layout.into();
         let (w, h) = (renderer.camera().width, renderer.camera().height);
         Self {
             renderer,
@@ -144,11 +200,11 @@ impl RenderedSensor {
     /// centroids when no vanishing line can be estimated.
     fn centres(&self) -> Vec<Vector2<f64>> {
         let dots = self.dots();
-        if std::env::var("DBG_NOCORR").is_ok() {
-            return dots.iter().map(|d| d.centre).collect();
+        match &self.layout {
+            TargetLayout::Planar(layout) => corrected_centres(layout.points(), dots, 2)
+                .unwrap_or_else(|| dots.iter().map(|d| d.centre).collect()),
+            TargetLayout::Solid(_) => dots.iter().map(|d| d.centre).collect(),
         }
-        corrected_centres(self.layout.points(), dots, 2)
-            .unwrap_or_else(|| dots.iter().map(|d| d.centre).collect())
     }
 
     fn render_error(e: RenderError) -> SensingError {
@@ -174,34 +230,59 @@ impl RenderedSensor {
     /// Detect and label the dots of the new view in `self.rgb` / `self.grey`.
     fn label_view(&mut self) -> Result<Vec<Vector2<f64>>, SensingError> {
         self.dots.clear();
-        let window = Window::full(&self.grey);
-        let levels = self
-            .detector
-            .detect(&self.grey, &window, &mut self.dots)
-            .ok_or_else(|| {
-                SensingError::Unidentified("the image has too little contrast to hold dots".into())
-            })?;
-        if has_colour(&self.rgb, 2) {
-            mark_colour_markers(
-                &self.rgb,
-                &self.grey,
-                &levels,
-                &mut self.dots,
-                self.settings.min_marker_excess,
-                self.settings.tracker.dots.pad_px,
-            );
+        let colour = has_colour(&self.rgb, 2);
+        match &self.layout {
+            TargetLayout::Planar(_) => {
+                let window = Window::full(&self.grey);
+                let levels = self
+                    .detector
+                    .detect(&self.grey, &window, &mut self.dots)
+                    .ok_or_else(|| {
+                        SensingError::Unidentified(
+                            "the image has too little contrast to hold dots".into(),
+                        )
+                    })?;
+                if colour {
+                    mark_colour_markers(
+                        &self.rgb,
+                        &self.grey,
+                        &levels,
+                        &mut self.dots,
+                        self.settings.min_marker_excess,
+                        self.settings.tracker.dots.pad_px,
+                    );
+                }
+            }
+            TargetLayout::Solid(_) => {
+                let tiles = TileSettings {
+                    min_marker_excess: self.settings.min_marker_excess,
+                    ..TileSettings::default()
+                };
+                detect_by_tiles(
+                    &mut self.detector,
+                    &self.grey,
+                    colour.then_some(&self.rgb),
+                    &tiles,
+                    &mut self.dots,
+                );
+            }
         }
         // Blobs cut by the image border (the background beyond the board's corner, a
         // dot leaving the view) cannot be measured: they are left out of the labelling.
         let cut = self.dots.iter().filter(|d| d.at_image_border).count();
         self.dots.retain(|d| !d.at_image_border);
-        let order = self.layout.order(&self.dots).map_err(|e| {
-            SensingError::Unidentified(if cut > 0 {
-                format!("{e} ({cut} more cut by the image border)")
-            } else {
-                e.to_string()
-            })
-        })?;
+        let order = match &self.layout {
+            TargetLayout::Planar(layout) => layout.order(&self.dots).map_err(|e| {
+                SensingError::Unidentified(if cut > 0 {
+                    format!("{e} ({cut} more cut by the image border)")
+                } else {
+                    e.to_string()
+                })
+            })?,
+            TargetLayout::Solid(layout) => layout
+                .order(&self.dots)
+                .map_err(|e| labelling_error(e, cut))?,
+        };
         let ordered: Vec<Dot> = order.iter().map(|&i| self.dots[i]).collect();
         // The labelled dots are measured once more by the tracker, in the same image: its
         // windowed thresholds (not the whole image's) weigh the pixels, so that a view
@@ -396,5 +477,69 @@ mod tests {
             assert!((a - b).norm() < 0.05, "{a} vs {b}");
         }
         assert!(matches!(sensor.image(), Some(CameraImage::Gray(g)) if g.width() == 640));
+    }
+}
+
+#[cfg(test)]
+mod solid_tests {
+    use super::*;
+    use crate::sensing::ProjectedSensor;
+
+    fn cube_scenario() -> crate::scenario::Scenario {
+        let p =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sim_nonplanar.toml");
+        crate::scenario::Scenario::load(&p).expect("shipped scenario")
+    }
+
+    /// The two views of `sim_nonplanar` rendered: the dots on the cube's three faces
+    /// (shaded differently) are all found, labelled by the layout and measured near the
+    /// analytic projections of the points (centroids, without the perspective correction
+    /// of planar boards): mean 0.011 and 0.018 px, max 0.028 px on llvmpipe.
+    #[test]
+    fn a_solid_targets_views_are_labelled_and_measured() {
+        let s = cube_scenario();
+        let mut sensor = crate::scenario::rendered_sensor(&s, None).expect("a renderer");
+        let exact = ProjectedSensor::new(s.camera.clone(), s.points.clone(), 0.0, 0);
+        for (name, pose) in [
+            ("initial", s.target_from_initial),
+            ("goal", s.target_from_goal),
+        ] {
+            sensor.new_view();
+            let m = sensor
+                .measure(&pose)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let truth = exact.project_exact(&pose).unwrap();
+            let err: Vec<f64> = m.iter().zip(&truth).map(|(a, b)| (a - b).norm()).collect();
+            let mean = err.iter().sum::<f64>() / err.len() as f64;
+            let max = err.iter().copied().fold(0.0, f64::max);
+            eprintln!("{name}: mean {mean:.4} px, max {max:.4} px");
+            assert!(mean < 0.05 && max < 0.1, "{name}: errors {err:.4?} px");
+        }
+    }
+
+    /// A view from which the cube hides a face: the points on it are reported as
+    /// occluded (by index), not matched to other dots.
+    #[test]
+    fn points_hidden_by_the_solid_are_reported_occluded() {
+        let s = cube_scenario();
+        let mut sensor = crate::scenario::rendered_sensor(&s, None).expect("a renderer");
+        // Seen from +x, +z and a little −y: the +y face (points 4–7) is turned away.
+        let eye = nalgebra::Vector3::new(0.5, -0.05, 0.45);
+        let z = (-eye).normalize();
+        let x = nalgebra::Vector3::x().cross(&z).normalize();
+        let y = z.cross(&x);
+        let r = nalgebra::Rotation3::from_basis_unchecked(&[x, y, z]);
+        let pose = Isometry3::from_parts(
+            nalgebra::Translation3::from(eye),
+            nalgebra::UnitQuaternion::from_rotation_matrix(&r),
+        );
+        sensor.new_view();
+        match sensor.measure(&pose) {
+            Err(SensingError::Lost(FeatureLost {
+                feature,
+                reason: LossReason::Occluded,
+            })) => assert!((4..8).contains(&feature), "point {feature}"),
+            other => panic!("{other:?}"),
+        }
     }
 }

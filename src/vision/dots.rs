@@ -17,7 +17,7 @@ use nalgebra::{Matrix2, Vector2};
 use serde::Serialize;
 
 use super::components::{Labeller, Polarity, Window};
-use super::threshold::{histogram, otsu, Levels};
+use super::threshold::{histogram, otsu, otsu_below, Levels};
 use crate::geometry::conic::Ellipse;
 
 /// Filters and options of the detector.
@@ -46,6 +46,10 @@ pub struct DotSettings {
     /// cut into pieces where its coverage dips under one half. `None`: Otsu's
     /// threshold alone.
     pub weak_coverage: Option<f64>,
+    /// Search the window's dark class again at its own Otsu split
+    /// ([`super::threshold::otsu_below`]): dots on a shaded face next to a brighter one
+    /// (a solid's edge in the window), which the first split merges with their face.
+    pub nested_levels: bool,
 }
 
 impl Default for DotSettings {
@@ -62,6 +66,7 @@ impl Default for DotSettings {
             max_pad_px: 5,
             min_hole_px: 2,
             weak_coverage: None,
+            nested_levels: false,
         }
     }
 }
@@ -87,10 +92,33 @@ pub struct Dot {
 }
 
 impl Dot {
+    /// A nominal dot at `centre` (a disc of radius 3 px): what a labelling rule sees of
+    /// an exact projection.
+    pub fn at(centre: Vector2<f64>, marker: bool) -> Self {
+        let r2 = 9.0;
+        Self {
+            centre,
+            area_px: std::f64::consts::PI * r2,
+            covariance: Matrix2::identity() * (r2 / 4.0),
+            marker,
+            at_image_border: false,
+            clipped: false,
+            bbox: (0, 0, 0, 0),
+        }
+    }
+
     /// The ellipse with the same area-normalized second moments (semi-axes `2√λ`): the
     /// image ellipse itself for an ideal filled disc.
     pub fn moment_ellipse(&self) -> Ellipse {
         Ellipse::from_moments(self.centre, &self.covariance)
+    }
+
+    /// Whether `other` is this dot measured again (by another window or threshold): its
+    /// centre within half the smaller of the two radii (at least half a pixel). A blob
+    /// holding the dot (its face) has its centre elsewhere.
+    pub fn same_place(&self, other: &Dot) -> bool {
+        let r = self.radius_px().min(other.radius_px()).max(1.0);
+        (self.centre - other.centre).norm() < 0.5 * r
     }
 
     /// Radius (pixels) of the disc of the same area.
@@ -125,10 +153,93 @@ impl DotDetector {
         out: &mut Vec<Dot>,
     ) -> Option<Levels> {
         let s = self.settings;
-        let levels = otsu(&histogram(image, window))?;
+        let hist = histogram(image, window);
+        let levels = otsu(&hist)?;
         if levels.contrast() < s.min_contrast {
             return None;
         }
+        let first = out.len();
+        self.detect_at(image, window, &levels, out);
+        if s.nested_levels {
+            if let Some(sub) = otsu_below(&hist, &levels).filter(|l| l.contrast() >= s.min_contrast)
+            {
+                let mut nested = Vec::new();
+                self.detect_at(image, window, &sub, &mut nested);
+                for d in nested {
+                    // The split's light level is its middle population's (a face, or the
+                    // background); the dot's coverage is measured against its own
+                    // surround.
+                    let d = self.remeasure(image, window, &sub, &d).unwrap_or(d);
+                    if out[first..].iter().any(|o| o.same_place(&d)) {
+                        continue;
+                    }
+                    // A blob of the first split holding this dot is its face, not a dot.
+                    let holds = |o: &Dot| {
+                        let (x0, y0, x1, y1) = o.bbox;
+                        d.centre.x >= x0 as f64
+                            && d.centre.x < x1 as f64
+                            && d.centre.y >= y0 as f64
+                            && d.centre.y < y1 as f64
+                    };
+                    let mut k = first;
+                    while k < out.len() {
+                        if holds(&out[k]) {
+                            out.remove(k);
+                        } else {
+                            k += 1;
+                        }
+                    }
+                    out.push(d);
+                }
+            }
+        }
+        Some(levels)
+    }
+
+    /// `dot` (found at the split `levels`) measured again with the light level of its
+    /// own surround: the most frequent level above the threshold around its box.
+    fn remeasure(
+        &mut self,
+        image: &GrayImage,
+        window: &Window,
+        levels: &Levels,
+        dot: &Dot,
+    ) -> Option<Dot> {
+        let (x0, y0, x1, y1) = dot.bbox;
+        let around = Window { x0, y0, x1, y1 }.padded(self.settings.max_pad_px + 1, window);
+        let hist = histogram(image, &around);
+        let t = levels.threshold as usize;
+        let light = (t + 1..256).max_by_key(|&i| (hist[i], std::cmp::Reverse(i)))?;
+        if hist[light] == 0 {
+            return None;
+        }
+        let own = Levels {
+            light: light as u8,
+            ..*levels
+        };
+        let mut found = Vec::new();
+        self.detect_at(image, &around, &own, &mut found);
+        found
+            .into_iter()
+            .filter(|f| !f.clipped || f.at_image_border == dot.at_image_border && !dot.clipped)
+            .min_by(|a, b| {
+                (a.centre - dot.centre)
+                    .norm_squared()
+                    .total_cmp(&(b.centre - dot.centre).norm_squared())
+            })
+            .filter(|f| (f.centre - dot.centre).norm() < dot.radius_px().max(1.0))
+    }
+
+    /// The dots of `window` at the split `levels` (threshold and class levels).
+    fn detect_at(
+        &mut self,
+        image: &GrayImage,
+        window: &Window,
+        levels: &Levels,
+        out: &mut Vec<Dot>,
+    ) {
+        let s = self.settings;
+        let levels = *levels;
         let weak = match s.weak_coverage {
             None => levels.threshold,
             Some(c) => {
@@ -301,7 +412,6 @@ impl DotDetector {
                 bbox: (b.x0, b.y0, b.x1, b.y1),
             });
         }
-        Some(levels)
     }
 
     /// Every dot of the whole image.

@@ -12,6 +12,9 @@
 //! - [`robust_fit`]: RANSAC and refits of rim points on the direct ellipse fit of
 //!   [`crate::geometry::conic`] (where the conic of (2.6) and the ellipse live);
 //! - [`correspondence`]: the automatic labelling rule between views;
+//! - [`solid_layout`]: labelling the dots of a non-planar target by its known layout
+//!   (P3P hypotheses, a DLT refit), hidden points reported as hidden;
+//! - [`tiles`]: detection by tiles, each with its own threshold (shaded solids);
 //! - [`tracking`]: identities kept frame to frame, losses reported by feature and reason;
 //! - [`detection`]: one-shot detection of a whole image (`servocell detect`);
 //! - [`undistort`]: measured pixels to undistorted ones (§2.4.4.1).
@@ -26,7 +29,9 @@ pub(crate) mod edges;
 pub(crate) mod loss;
 pub(crate) mod perspective;
 pub(crate) mod robust_fit;
+pub mod solid_layout;
 pub(crate) mod threshold;
+pub(crate) mod tiles;
 pub(crate) mod tracking;
 #[cfg(test)]
 mod undistort;

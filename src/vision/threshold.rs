@@ -90,6 +90,17 @@ pub fn otsu(hist: &[u32; 256]) -> Option<Levels> {
     })
 }
 
+/// Otsu's split of the dark class of `levels` alone (the histogram up to its threshold):
+/// where a window holds three populations (dots on a face turned from the light, next to
+/// a face lit more), the first split separates the faces and this one the dots from
+/// their own face. `None` when the dark class holds a single level.
+pub fn otsu_below(hist: &[u32; 256], levels: &Levels) -> Option<Levels> {
+    let mut dark = [0u32; 256];
+    let t = levels.threshold as usize;
+    dark[..=t].copy_from_slice(&hist[..=t]);
+    otsu(&dark)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -107,6 +118,24 @@ mod tests {
             assert!(l.threshold >= dark && l.threshold < light, "{l:?}");
             assert_eq!((l.dark, l.light), (dark, light));
         }
+        // Three populations: the faces split first, then the dots from their face.
+        let mut img = GrayImage::from_pixel(60, 30, image::Luma([210]));
+        for y in 0..30 {
+            for x in 30..60 {
+                img.put_pixel(x, y, image::Luma([130]));
+            }
+        }
+        for y in 12..16 {
+            for x in 40..44 {
+                img.put_pixel(x, y, image::Luma([8]));
+            }
+        }
+        let h = histogram(&img, &Window::full(&img));
+        let l = otsu(&h).unwrap();
+        assert!(l.threshold >= 130 && l.threshold < 210, "{l:?}");
+        let sub = otsu_below(&h, &l).unwrap();
+        assert!(sub.threshold >= 8 && sub.threshold < 130, "{sub:?}");
+        assert_eq!(sub.light, 130);
         let flat = GrayImage::from_pixel(8, 8, image::Luma([90]));
         assert!(otsu(&histogram(&flat, &Window::full(&flat))).is_none());
     }

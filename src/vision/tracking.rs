@@ -9,7 +9,8 @@
 //! **Search.** A square window of half-size `max(min_half_window_px, window_radii · r +
 //! |predicted motion|)` around the prediction (`r` the dot's radius), thresholded with
 //! its own Otsu level; the dot nearest the prediction whose area is within
-//! `[min_area_ratio, max_area_ratio]` of the last one is taken. A dot cut by the window
+//! `[min_area_ratio, max_area_ratio]` of the last one is taken (on the first frame,
+//! whose areas come from the detection's windows, the nearest dot). A dot cut by the window
 //! is searched again in a window twice as large.
 //!
 //! **Loss.** A feature is lost, with its index and the frame, when its prediction or its
@@ -244,6 +245,9 @@ impl Tracker {
             p.x >= 0.0 && p.y >= 0.0 && p.x <= (w - 1) as f64 && p.y <= (h - 1) as f64
         };
         let predictions = self.predictions(prior);
+        // The first frame measures each dot in its own window for the first time: the
+        // area it was detected with (another window's threshold) is not compared.
+        let first = self.frame == 0;
         self.chosen.clear();
         for (j, t) in self.tracks.iter().enumerate() {
             let pred = predictions[j];
@@ -266,7 +270,7 @@ impl Tracker {
                     .iter()
                     .filter(|d| {
                         let r = d.area_px / t.area;
-                        r >= self.settings.min_area_ratio
+                        first || r >= self.settings.min_area_ratio
                     })
                     .min_by(|a, b| {
                         (a.centre - pred)
@@ -296,7 +300,7 @@ impl Tracker {
             if d.at_image_border {
                 return Err(lost(j, LossReason::OutOfView));
             }
-            if d.area_px > self.settings.max_area_ratio * t.area {
+            if !first && d.area_px > self.settings.max_area_ratio * t.area {
                 let (x0, y0, x1, y1) = d.bbox;
                 let covers_other = predictions.iter().enumerate().any(|(k, p)| {
                     k != j
