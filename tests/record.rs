@@ -666,8 +666,8 @@ fn coaxial_runs_are_recorded() {
     );
 }
 
-/// With rendered sensing the recording carries the rendered camera image and the dots'
-/// fitted ellipses (36-point loops) in the annotations.
+/// With rendered sensing the recording carries the rendered camera image, in colour on
+/// every frame, and the dots' fitted ellipses (36-point loops) in the annotations.
 #[test]
 fn rendered_runs_record_the_image_and_the_dots_ellipses() {
     let mut s = Scenario::load(&scenario_path("sim1_planar.toml")).unwrap();
@@ -688,6 +688,26 @@ fn rendered_runs_record_the_image_and_the_dots_ellipses() {
             .filter(|p| p["points"].as_array().is_some_and(|v| v.len() == 36))
             .count();
         assert_eq!(loops, 4, "one ellipse per dot");
+    }
+    // Every frame, the tracked ones too, is the colour render: the marker dot is red.
+    let images = &log[topics::IMAGE].messages;
+    assert_eq!(images.len(), output.trace.len());
+    for m in images.iter().step_by(97) {
+        let png = base64_decode(m["data"].as_str().unwrap()).unwrap();
+        let img = image::load_from_memory(&png).unwrap();
+        assert!(
+            matches!(img, image::DynamicImage::ImageRgb8(_)),
+            "a colour PNG"
+        );
+        let reddish = img
+            .to_rgb8()
+            .pixels()
+            .filter(|p| p.0[0] as i32 - p.0[1] as i32 > 20)
+            .count();
+        assert!(
+            reddish > 3,
+            "the marker in colour: {reddish} reddish pixels"
+        );
     }
 }
 

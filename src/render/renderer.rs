@@ -686,6 +686,33 @@ impl Renderer {
         Ok(&self.rgb)
     }
 
+    /// The scene in colour and in grey: the grey image exactly as [`Self::render`] makes
+    /// it (the luminance of the same pixels, then the same pixel-noise draws), the colour
+    /// one noise-free (read it with [`Self::last_rgb`]; use it for display only when
+    /// [`Self::has_noise`] is false, as it is then the grey image's colour).
+    pub fn render_with_colour(
+        &mut self,
+        scene: &GpuScene,
+        target_from_camera: &Isometry3<f64>,
+    ) -> Result<&GrayImage, RenderError> {
+        self.draw(scene, target_from_camera)?;
+        luminance(&self.rgb, &mut self.grey);
+        if let Some(n) = &mut self.noise {
+            n.apply_grey(&mut self.grey);
+        }
+        Ok(&self.grey)
+    }
+
+    /// The colour image of the last [`Self::render_rgb`] or [`Self::render_with_colour`].
+    pub fn last_rgb(&self) -> &RgbImage {
+        &self.rgb
+    }
+
+    /// Whether the frames carry pixel noise (`RenderSettings::noise_levels`).
+    pub fn has_noise(&self) -> bool {
+        self.noise.is_some()
+    }
+
     /// The grey image of the last [`Self::render`].
     pub fn last_grey(&self) -> &GrayImage {
         &self.grey

@@ -18,7 +18,9 @@
 //!   read back, as a camera's region-of-interest readout; the pixels there are those of
 //!   the whole frame, so the measurements are identical (test
 //!   `region_readout_measures_as_whole_frames`). A search that must leave its region
-//!   (a dot cut by its window) takes the whole frame.
+//!   (a dot cut by its window) takes the whole frame. A whole frame that someone looks
+//!   at is kept in colour when the frames carry no pixel noise (the grey image is then
+//!   its luminance, measured alike); with noise, the noisy grey image the vision saw.
 //!
 //! The pixels returned are the measured (distorted, when the lens is) centroids
 //! (a planar target's corrected for the perspective bias, [`crate::vision::perspective`];
@@ -143,6 +145,9 @@ pub struct RenderedSensor {
     whole_frames: bool,
     /// The last frame holds only the tracker's regions.
     partial: bool,
+    /// `rgb` is the last frame in colour (a new view, or a tracked whole frame without
+    /// pixel noise).
+    colour_frame: bool,
     /// The scenario's occluder (the scene's first extra mesh) and the time it is at.
     occluder: Option<super::Occluder>,
 }
@@ -172,6 +177,7 @@ impl RenderedSensor {
             busy: SensorBusy::default(),
             whole_frames: true,
             partial: false,
+            colour_frame: false,
             occluder: None,
         }
     }
@@ -219,6 +225,7 @@ impl RenderedSensor {
             .render_rgb(&self.scene, pose)
             .map_err(Self::render_error)?;
         self.rgb.copy_from_slice(rgb);
+        self.colour_frame = true;
         luminance(&self.rgb, &mut self.grey);
         let rendered = Instant::now();
         self.busy.render_s += (rendered - start).as_secs_f64();
@@ -306,6 +313,7 @@ impl Sensor for RenderedSensor {
     ) -> Result<Vec<Vector2<f64>>, SensingError> {
         self.busy.frames += 1;
         self.partial = false;
+        self.colour_frame = false;
         let Some(tracker) = self.tracker.as_mut() else {
             return self.detect_view(target_from_camera);
         };
@@ -344,11 +352,23 @@ impl Sensor for RenderedSensor {
             Some(t) => t,
             None => {
                 let start = Instant::now();
-                let grey = self
-                    .renderer
-                    .render(&self.scene, target_from_camera)
-                    .map_err(Self::render_error)?;
-                self.grey.copy_from_slice(grey);
+                // A frame someone looks at is kept in colour when that is what the grey
+                // one is the luminance of (no pixel noise): the measurement is the same.
+                if self.whole_frames && !self.renderer.has_noise() {
+                    let grey = self
+                        .renderer
+                        .render_with_colour(&self.scene, target_from_camera)
+                        .map_err(Self::render_error)?;
+                    self.grey.copy_from_slice(grey);
+                    self.rgb.copy_from_slice(self.renderer.last_rgb());
+                    self.colour_frame = true;
+                } else {
+                    let grey = self
+                        .renderer
+                        .render(&self.scene, target_from_camera)
+                        .map_err(Self::render_error)?;
+                    self.grey.copy_from_slice(grey);
+                }
                 let rendered = Instant::now();
                 self.busy.render_s += (rendered - start).as_secs_f64();
                 let t = tracker
@@ -387,7 +407,11 @@ impl Sensor for RenderedSensor {
     }
 
     fn image(&self) -> Option<CameraImage<'_>> {
-        (!self.partial).then_some(CameraImage::Gray(&self.grey))
+        match (self.partial, self.colour_frame) {
+            (true, _) => None,
+            (false, true) => Some(CameraImage::Rgb(&self.rgb)),
+            (false, false) => Some(CameraImage::Gray(&self.grey)),
+        }
     }
 
     fn busy(&self) -> SensorBusy {
@@ -476,7 +500,20 @@ mod tests {
         for (a, b) in tracked.iter().zip(&truth) {
             assert!((a - b).norm() < 0.05, "{a} vs {b}");
         }
-        assert!(matches!(sensor.image(), Some(CameraImage::Gray(g)) if g.width() == 640));
+        // Without pixel noise the frame is kept in colour, its luminance the grey image
+        // the dots were measured in.
+        match sensor.image() {
+            Some(CameraImage::Rgb(rgb)) => {
+                let mut grey = GrayImage::new(rgb.width(), rgb.height());
+                luminance(rgb, &mut grey);
+                assert_eq!(grey, sensor.grey, "the colour frame is the measured one");
+                assert!(has_colour(rgb, 2), "the marker is in colour");
+            }
+            other => panic!(
+                "expected a colour frame, got {:?}",
+                other.map(|i| i.dimensions())
+            ),
+        }
     }
 }
 
