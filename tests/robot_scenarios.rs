@@ -191,7 +191,7 @@ fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
 }
 
 /// Experiment III asking for 18.6° of clearance to every joint limit beyond the run's
-/// 0.5° (`[robot] plan_limit_margin_deg = 18.6`): the planner's original helix comes to
+/// 0.5° (`[robot] plan_check = { limit_margin_deg = 18.6 }`): the planner's original helix comes to
 /// 19.1° of a limit and is rejected before the arm moves; the convexity flip, which the
 /// field of view also allows, keeps 19.6° and is taken; the run converges on it.
 #[test]
@@ -200,7 +200,7 @@ fn an_infeasible_variant_is_rejected_and_the_next_feasible_one_taken() {
     let text = std::fs::read_to_string(&path).unwrap();
     let anchor = "camera_link = \"camera_link\"\n";
     assert!(text.contains(anchor), "robot_exp03 layout changed");
-    let text = text.replace(anchor, &format!("{anchor}plan_limit_margin_deg = 18.6\n"));
+    let text = text.replace(anchor, &format!("{anchor}plan_check = {{ limit_margin_deg = 18.6 }}\n"));
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let out = run(&s, &RunOptions::default());
     let sm = &out.summary;

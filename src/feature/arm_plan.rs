@@ -76,6 +76,7 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
         };
         let check = check_camera_path(
             cfg,
+            robot.collision.as_ref(),
             &robot.q_initial,
             &world_from_camera,
             plan.duration(),
@@ -113,6 +114,16 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
     ))
 }
 
+/// The pairs of bodies the scenario's collision test leaves out (none without the check).
+pub(crate) fn excluded_pairs(scenario: &Scenario) -> Vec<crate::robot::ExcludedPair> {
+    scenario
+        .robot
+        .as_ref()
+        .and_then(|r| r.collision.as_ref())
+        .map(|c| c.excluded.clone())
+        .unwrap_or_default()
+}
+
 /// What stopped a check, in words.
 fn why(c: &crate::robot::JointCheck) -> String {
     match &c.violation {
@@ -122,6 +133,7 @@ fn why(c: &crate::robot::JointCheck) -> String {
             v.joint
                 .as_ref()
                 .map(|j| format!(" of joint `{j}`"))
+                .or_else(|| v.bodies.as_ref().map(|[a, b]| format!(" of {a} and {b}")))
                 .unwrap_or_default(),
             v.time_s,
             v.reason

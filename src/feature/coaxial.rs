@@ -623,6 +623,7 @@ impl FeatureFrontEnd for CoaxialFrontEnd<'_> {
             helix: None,
             variants: Vec::new(),
             joint_check: Vec::new(),
+            collision_excluded: Vec::new(),
         }
     }
 

@@ -626,6 +626,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
                         .as_ref()
                         .map(|t| t.joint_check.clone())
                         .unwrap_or_default(),
+                    collision_excluded: super::arm_plan::excluded_pairs(self.scenario),
                 }
             }
             None => PlanSummary {
@@ -643,6 +644,7 @@ impl FeatureFrontEnd for PointsFrontEnd<'_> {
                 helix: None,
                 variants: Vec::new(),
                 joint_check: Vec::new(),
+                collision_excluded: Vec::new(),
             },
         }
     }

@@ -128,6 +128,10 @@ pub struct PlanSummary {
     /// (the first feasible one is executed).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub joint_check: Vec<crate::robot::JointCheck>,
+    /// Robot runs: the pairs of bodies the check's collision test leaves out, and why
+    /// (adjacent links, pairs within the clearance at rest).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub collision_excluded: Vec<crate::robot::ExcludedPair>,
 }
 
 /// The two-view reconstruction against ground truth.

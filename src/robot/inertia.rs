@@ -2,13 +2,12 @@
 //! its collision geometry (or, without any, its visual geometry) as a uniform solid of a
 //! given density; meshes by their convex hull.
 
-use nalgebra::{Isometry3, Matrix3, Point3};
-use rapier3d::geometry::{MeshConverter, SharedShape};
-use rapier3d::math::{Pose, Rotation, Vector};
+use nalgebra::{Matrix3, Point3};
 use rapier3d::prelude::MassProperties;
 use rapier3d_urdf::urdf_rs;
 
 use super::model::urdf_pose;
+use super::shapes::{geometry_shapes, pose_to_rapier};
 
 /// Mass (kg), centre of mass and inertia about it (kg m², link axes), in the link frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,53 +53,6 @@ impl Solid {
     }
 }
 
-fn pose_to_rapier(p: &Isometry3<f64>) -> Pose {
-    let t = p.translation.vector;
-    let q = p.rotation.coords;
-    Pose::from_parts(
-        Vector::new(t.x as f32, t.y as f32, t.z as f32),
-        Rotation::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32).normalize(),
-    )
-}
-
-/// The shapes of one URDF geometry, with their poses in the geometry's frame (meshes as
-/// convex hulls; a mesh that cannot be read gives none).
-fn shapes(g: &urdf_rs::Geometry) -> Vec<(SharedShape, Pose)> {
-    use urdf_rs::Geometry as G;
-    match g {
-        G::Box { size } => vec![(
-            SharedShape::cuboid(
-                size[0] as f32 / 2.0,
-                size[1] as f32 / 2.0,
-                size[2] as f32 / 2.0,
-            ),
-            Pose::IDENTITY,
-        )],
-        // URDF cylinders are along z, rapier's along y.
-        G::Cylinder { radius, length } => vec![(
-            SharedShape::cylinder(*length as f32 / 2.0, *radius as f32),
-            Pose::rotation(Vector::X * std::f32::consts::FRAC_PI_2),
-        )],
-        G::Capsule { radius, length } => vec![(
-            SharedShape::capsule_z(*length as f32 / 2.0, *radius as f32),
-            Pose::IDENTITY,
-        )],
-        G::Sphere { radius } => vec![(SharedShape::ball(*radius as f32), Pose::IDENTITY)],
-        G::Mesh { filename, scale } => {
-            let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-            let scale = Vector::new(s[0].abs() as f32, s[1].abs() as f32, s[2].abs() as f32);
-            match rapier3d_meshloader::load_from_path(filename, &MeshConverter::ConvexHull, scale) {
-                Ok(loaded) => loaded
-                    .into_iter()
-                    .filter_map(|l| l.ok())
-                    .map(|l| (l.shape, l.pose))
-                    .collect(),
-                Err(_) => Vec::new(),
-            }
-        }
-    }
-}
-
 /// The link's collision geometry (or, without any, its visual geometry) as a solid of
 /// `density` (kg/m³), and which geometry it came from; `None` without geometry.
 pub(crate) fn from_geometry(link: &urdf_rs::Link, density: f64) -> Option<(Solid, &'static str)> {
@@ -127,7 +79,7 @@ pub(crate) fn from_geometry(link: &urdf_rs::Link, density: f64) -> Option<(Solid
     let mut total = MassProperties::default();
     for (origin, geometry) in parts {
         let at = urdf_pose(origin);
-        for (shape, pose) in shapes(geometry) {
+        for (shape, pose) in geometry_shapes(geometry) {
             let mp = shape
                 .mass_properties(density as f32)
                 .transform_by(&(pose_to_rapier(&at) * pose));

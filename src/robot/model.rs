@@ -169,6 +169,16 @@ pub struct LinkMass {
     pub inertia: Matrix3<f64>,
 }
 
+/// Where a link is: rigidly carried by chain joint `carrier` (`None`: the base).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkFrame {
+    pub link: String,
+    /// Index of the last chain joint before this link (`None`: fixed to the base).
+    pub carrier: Option<usize>,
+    /// The link frame in the carrier joint's frame (in W for the base).
+    pub carrier_from_link: Isometry3<f64>,
+}
+
 /// A serial arm loaded from URDF.
 #[derive(Debug, Clone)]
 pub struct RobotModel {
@@ -181,6 +191,9 @@ pub struct RobotModel {
     pub last_from_tip: Isometry3<f64>,
     /// Every link carried by the chain (and the base's own), for the dynamics model.
     pub links: Vec<LinkMass>,
+    /// Every link carried by the chain (and the base's own), with or without mass, for
+    /// the collision bodies.
+    pub frames: Vec<LinkFrame>,
     /// Non-fatal problems: meshes that cannot be loaded and were replaced, joints off the
     /// chain held rigid, masses taken from geometry, unknown effort limits.
     pub warnings: Vec<String>,
@@ -660,6 +673,14 @@ impl RobotModel {
             };
             l.inertial = solid.to_urdf();
         }
+        let frames = carried
+            .iter()
+            .map(|(link, carrier, pose)| LinkFrame {
+                link: link.clone(),
+                carrier: *carrier,
+                carrier_from_link: *pose,
+            })
+            .collect();
         let mut links = Vec::new();
         for (name, carrier, pose) in carried {
             let l = urdf.links.iter().find(|l| l.name == name).expect("checked");
@@ -689,6 +710,7 @@ impl RobotModel {
             joints,
             last_from_tip,
             links,
+            frames,
             warnings,
             urdf,
         })

@@ -12,13 +12,15 @@
 //!   damping or a limit);
 //! - a joint asked for more than its velocity limit (`speed`);
 //! - a joint torque `g(q) + (I_axis(q) + armature) q̈` above its effort limit (`torque`;
-//!   the diagonal inertia bound of [`DynamicsModel::axis_inertias`]).
-//!
-//! Collisions (the arm with itself and with the workcell) are not checked.
+//!   the diagonal inertia bound of [`DynamicsModel::axis_inertias`]);
+//! - two bodies closer than `clearance_m` (`collision`): the arm with itself, the camera
+//!   body, the workcell's bodies (obstacles, the target) — the pairs and exclusions of
+//!   [`CollisionModel`], at the same samples as the joint limits.
 
 use nalgebra::{Isometry3, Vector6};
 use serde::Serialize;
 
+use super::collision::CollisionModel;
 use super::dls::dls_solve;
 use super::kinematics::{jacobian_of, pose_error, JointVector, Kinematics};
 use super::model::JointKind;
@@ -32,6 +34,9 @@ use super::redundancy::null_space_motion;
 /// degree is ample.
 pub const PLAN_LIMIT_MARGIN_DEG: f64 = 0.2;
 
+/// The check's default clearance between two bodies (mm): closer is a collision.
+pub const PLAN_CLEARANCE_MM: f64 = 10.0;
+
 /// Margins of the check.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanCheckSettings {
@@ -39,21 +44,34 @@ pub struct PlanCheckSettings {
     pub limit_margin: f64,
     /// The same for a prismatic joint (m).
     pub limit_margin_m: f64,
+    /// σ_min(J) below this is a `singularity`.
+    pub min_singular_value: f64,
+    /// The fraction of a joint's velocity limit (`speed`) and effort limit (`torque`)
+    /// the path may ask for.
+    pub speed_factor: f64,
+    pub torque_factor: f64,
     /// The tip may trail the planned path by this much (m, rad).
     pub max_position_error_m: f64,
     pub max_rotation_error_rad: f64,
+    /// Two bodies closer than this (m) collide.
+    pub clearance_m: f64,
 }
 
 impl PlanCheckSettings {
-    /// The margins for a run with `cfg`: [`PLAN_LIMIT_MARGIN_DEG`] (that many mm for a
-    /// prismatic joint) beyond the run's own limit tolerance, and 2 mm / 0.5° of path
-    /// following (scenarios set the limit margin: `[robot] plan_limit_margin_deg`).
+    /// The defaults for a run with `cfg`: [`PLAN_LIMIT_MARGIN_DEG`] (that many mm for a
+    /// prismatic joint) beyond the run's own limit tolerance, the run's σ_min bound, the
+    /// full velocity and effort limits, 2 mm / 0.5° of path following and
+    /// [`PLAN_CLEARANCE_MM`] between bodies (scenarios set each: `[robot.plan_check]`).
     pub fn for_config(cfg: &RobotConfig) -> Self {
         Self {
             limit_margin: cfg.limit_tolerance + PLAN_LIMIT_MARGIN_DEG.to_radians(),
             limit_margin_m: cfg.limit_tolerance_m + PLAN_LIMIT_MARGIN_DEG / 1000.0,
+            min_singular_value: cfg.min_singular_value,
+            speed_factor: 1.0,
+            torque_factor: 1.0,
             max_position_error_m: 0.002,
             max_rotation_error_rad: 0.5f64.to_radians(),
+            clearance_m: PLAN_CLEARANCE_MM / 1000.0,
         }
     }
 }
@@ -61,10 +79,12 @@ impl PlanCheckSettings {
 /// What the check found first.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanViolation {
-    /// `joint_limit`, `singularity`, `reach`, `speed` or `torque`.
+    /// `joint_limit`, `singularity`, `reach`, `speed`, `torque` or `collision`.
     pub kind: &'static str,
-    /// The joint at fault (none for `singularity` and `reach`).
+    /// The joint at fault (none for `singularity`, `reach` and `collision`).
     pub joint: Option<String>,
+    /// The two bodies of a `collision`.
+    pub bodies: Option<[String; 2]>,
     /// Time along the plan (s).
     pub time_s: f64,
     /// In words, with the numbers.
@@ -86,12 +106,29 @@ pub struct JointCheck {
     pub min_limit_distance_deg: f64,
     pub max_speed_ratio: f64,
     pub max_torque_ratio: f64,
+    /// The closest pair of bodies over the checked part of the path (none without a
+    /// collision model or a checked pair).
+    pub closest_pair: Option<ClosestPair>,
+}
+
+/// The closest approach of two bodies along a path.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClosestPair {
+    pub a: String,
+    pub b: String,
+    /// Their distance (mm); negative: the penetration depth.
+    pub distance_mm: f64,
+    /// When, along the plan (s).
+    pub time_s: f64,
 }
 
 /// Check the camera path `world_from_camera(t)`, `t ∈ [0, duration_s]`, from the joint
-/// configuration `q0` (the arm at the path's start), at `rate_hz`.
+/// configuration `q0` (the arm at the path's start), at `rate_hz`; collisions with
+/// `collision`'s bodies when given.
+#[allow(clippy::too_many_arguments)]
 pub fn check_camera_path(
     cfg: &RobotConfig,
+    collision: Option<&CollisionModel>,
     q0: &JointVector,
     world_from_camera: &dyn Fn(f64) -> Isometry3<f64>,
     duration_s: f64,
@@ -119,6 +156,7 @@ pub fn check_camera_path(
         min_limit_distance_deg: f64::INFINITY,
         max_speed_ratio: 0.0,
         max_torque_ratio: 0.0,
+        closest_pair: None,
     };
     let mut q = q0.clone();
     let mut qd_prev = JointVector::zeros(n);
@@ -150,18 +188,19 @@ pub fn check_camera_path(
             Some(PlanViolation {
                 kind,
                 joint: joint.map(name),
+                bodies: None,
                 time_s: t,
                 reason,
             })
         };
         let mut violation = None;
-        if sol.sigma_min < cfg.min_singular_value {
+        if sol.sigma_min < settings.min_singular_value {
             violation = stop(
                 "singularity",
                 None,
                 format!(
                     "smallest singular value of the Jacobian {:.2e} < {:.1e}",
-                    sol.sigma_min, cfg.min_singular_value
+                    sol.sigma_min, settings.min_singular_value
                 ),
             );
         }
@@ -171,15 +210,17 @@ pub fn check_camera_path(
             }
             let ratio = sol.qd[i].abs() / velocity[i];
             out.max_speed_ratio = out.max_speed_ratio.max(ratio);
-            if ratio > 1.0 {
+            if ratio > settings.speed_factor {
                 let (unit, f) = model.joints[i].kind.file_unit();
                 violation = stop(
                     "speed",
                     Some(i),
                     format!(
-                        "needs {:.3}{unit}/s, its velocity limit is {:.3}{unit}/s",
+                        "needs {:.3}{unit}/s, {:.0} % of its velocity limit {:.3}{unit}/s (allowed: {:.0} %)",
                         sol.qd[i].abs() * f,
-                        velocity[i] * f
+                        ratio * 100.0,
+                        velocity[i] * f,
+                        settings.speed_factor * 100.0
                     ),
                 );
             }
@@ -221,23 +262,54 @@ pub fn check_camera_path(
                 let tau = g[i] + inertia[i] * qdd[i];
                 let ratio = tau.abs() / effort[i];
                 out.max_torque_ratio = out.max_torque_ratio.max(ratio);
-                if ratio > 1.0 {
+                if ratio > settings.torque_factor {
                     violation = stop(
                         "torque",
                         Some(i),
                         format!(
-                            "needs {:.0} N m (gravity {:.0} N m), its effort limit is {:.0} N m",
+                            "needs {:.0} N m (gravity {:.0} N m), {:.0} % of its effort limit {:.0} N m (allowed: {:.0} %)",
                             tau.abs(),
                             g[i],
-                            effort[i]
+                            ratio * 100.0,
+                            effort[i],
+                            settings.torque_factor * 100.0
                         ),
                     );
                     break;
                 }
             }
         }
+        let next_poses = kin.poses(&next);
         if violation.is_none() {
-            let reached = kin.forward(&next);
+            if let Some(model) = collision {
+                let below = out
+                    .closest_pair
+                    .as_ref()
+                    .map_or(f64::INFINITY, |c| c.distance_mm / 1000.0);
+                if let Some(p) = model.closest(&next_poses, below) {
+                    if p.distance_m < settings.clearance_m {
+                        violation = Some(PlanViolation {
+                            kind: "collision",
+                            joint: None,
+                            bodies: Some([p.a.clone(), p.b.clone()]),
+                            time_s: t,
+                            reason: super::collision::describe_distance(
+                                p.distance_m,
+                                settings.clearance_m,
+                            ),
+                        });
+                    }
+                    out.closest_pair = Some(ClosestPair {
+                        a: p.a,
+                        b: p.b,
+                        distance_mm: p.distance_m * 1000.0,
+                        time_s: t,
+                    });
+                }
+            }
+        }
+        if violation.is_none() {
+            let reached = next_poses.world_from_tip;
             let miss = pose_error(&goal_tip, &reached);
             let (dp, dr) = (
                 miss.fixed_rows::<3>(0).norm(),

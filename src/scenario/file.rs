@@ -171,13 +171,18 @@ pub struct RobotSpec {
     /// The same tolerance for prismatic joints (mm).
     #[serde(default = "default_limit_tol_mm")]
     pub limit_tolerance_mm: f64,
-    /// Check the planned path in joint space before the arm moves (planar targets).
-    #[serde(default = "yes")]
-    pub plan_check: bool,
-    /// The check's margin to a joint limit beyond `limit_tolerance_deg` (deg; mm for a
-    /// prismatic joint beyond `limit_tolerance_mm`).
-    #[serde(default = "default_plan_margin")]
-    pub plan_limit_margin_deg: f64,
+    /// Whether and how the planned path is checked in joint space before the arm moves:
+    /// `plan_check = false`, or a `[robot.plan_check]` table.
+    #[serde(default)]
+    pub plan_check: PlanCheckSpec,
+    /// Workcell bodies (boxes in W) the plan check keeps the arm and the camera clear of.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleSpec>,
+    /// The camera body's size for the plan check's collisions (m: width along x, height
+    /// along y, depth behind the optical centre along −z of the camera frame), when the
+    /// camera link has no `<collision>` geometry (or the camera is `camera_mount`ed).
+    #[serde(default = "default_camera_body")]
+    pub camera_body_m: [f64; 3],
     #[serde(default = "default_saturation")]
     pub torque_saturation_s: f64,
     #[serde(default = "default_settle")]
@@ -229,11 +234,117 @@ fn default_limit_tol() -> f64 {
 fn default_limit_tol_mm() -> f64 {
     1.0
 }
-fn yes() -> bool {
-    true
+fn default_camera_body() -> [f64; 3] {
+    crate::robot::DEFAULT_CAMERA_BODY_M
 }
-fn default_plan_margin() -> f64 {
-    crate::robot::PLAN_LIMIT_MARGIN_DEG
+
+/// `[robot.plan_check]`: the joint-space check of the planned path (thesis §4.3's
+/// camera path through the arm's resolved-rate solution), or `plan_check = false`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanCheckSpec {
+    /// Check at all.
+    pub enabled: bool,
+    /// The margin to a joint limit beyond `limit_tolerance_deg` (deg; mm for a prismatic
+    /// joint beyond `limit_tolerance_mm`).
+    pub limit_margin_deg: f64,
+    /// The smallest σ_min(J) allowed along the path (default: `robot.min_singular_value`).
+    pub min_singular_value: Option<f64>,
+    /// The fraction of each joint's velocity limit the path may ask for.
+    pub speed_factor: f64,
+    /// The fraction of each joint's effort limit the path may ask for.
+    pub torque_factor: f64,
+    /// How far the tip may trail the planned pose (mm, deg).
+    pub max_position_error_mm: f64,
+    pub max_rotation_error_deg: f64,
+    /// Two bodies closer than this collide (mm).
+    pub clearance_mm: f64,
+}
+
+impl Default for PlanCheckSpec {
+    fn default() -> Self {
+        PlanCheckTable::default().into()
+    }
+}
+
+/// The table form of [`PlanCheckSpec`], every field optional.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct PlanCheckTable {
+    enabled: bool,
+    limit_margin_deg: f64,
+    min_singular_value: Option<f64>,
+    speed_factor: f64,
+    torque_factor: f64,
+    max_position_error_mm: f64,
+    max_rotation_error_deg: f64,
+    clearance_mm: f64,
+}
+
+impl Default for PlanCheckTable {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            limit_margin_deg: crate::robot::PLAN_LIMIT_MARGIN_DEG,
+            min_singular_value: None,
+            speed_factor: 1.0,
+            torque_factor: 1.0,
+            max_position_error_mm: 2.0,
+            max_rotation_error_deg: 0.5,
+            clearance_mm: crate::robot::PLAN_CLEARANCE_MM,
+        }
+    }
+}
+
+impl From<PlanCheckTable> for PlanCheckSpec {
+    fn from(t: PlanCheckTable) -> Self {
+        Self {
+            enabled: t.enabled,
+            limit_margin_deg: t.limit_margin_deg,
+            min_singular_value: t.min_singular_value,
+            speed_factor: t.speed_factor,
+            torque_factor: t.torque_factor,
+            max_position_error_mm: t.max_position_error_mm,
+            max_rotation_error_deg: t.max_rotation_error_deg,
+            clearance_mm: t.clearance_mm,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for PlanCheckSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Form {
+            Flag(bool),
+            Table(toml::Table),
+        }
+        match Form::deserialize(d).map_err(|_| {
+            serde::de::Error::custom("must be `true`, `false` or a table of the check's settings")
+        })? {
+            Form::Flag(enabled) => Ok(PlanCheckSpec {
+                enabled,
+                ..Default::default()
+            }),
+            Form::Table(t) => PlanCheckTable::deserialize(t)
+                .map(Into::into)
+                .map_err(serde::de::Error::custom),
+        }
+    }
+}
+
+/// `[[robot.obstacles]]`: a box fixed in W.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSpec {
+    /// How reports name it.
+    pub name: String,
+    /// Full sizes along its x, y, z (m).
+    pub size_m: [f64; 3],
+    /// Its centre in W (m).
+    pub position_m: [f64; 3],
+    /// Its orientation in W: RPY `Rz(φ) Ry(θ) Rx(ψ)` (deg, `[φ, θ, ψ]`).
+    #[serde(default)]
+    pub rpy_deg: [f64; 3],
 }
 fn default_saturation() -> f64 {
     0.05

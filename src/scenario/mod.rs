@@ -4,6 +4,7 @@
 pub(crate) mod file;
 pub(crate) mod robot;
 pub(crate) mod scene;
+mod workcell;
 
 pub use robot::RobotScenario;
 pub use scene::{
@@ -181,7 +182,8 @@ impl Scenario {
         });
         let mut robot = None;
         if file.platform == PlatformKind::Robot && errs.is_empty() {
-            if let Some(r) = robot::check_robot(&file, path, &mut errs) {
+            let target = points.as_deref().unwrap_or_default();
+            if let Some(r) = robot::check_robot(&file, path, target, coaxial.as_ref(), &mut errs) {
                 initial = Some(r.target_from_initial);
                 goal = Some(r.target_from_goal);
                 auxiliary = r.target_from_auxiliary.map(Some);

@@ -8,9 +8,10 @@ use nalgebra::Isometry3;
 
 use super::file::ScenarioFile;
 use super::{fe, pose_of, FieldError};
+use crate::coaxial::CoaxialTarget;
 use crate::robot::{
-    solve_ik, DlsSettings, JointVector, Kinematics, LoadOptions, PackagePaths, PlanCheckSettings,
-    RobotConfig, RobotModel, UrdfError,
+    solve_ik, CameraBody, CollisionModel, DlsSettings, JointVector, Kinematics, LoadOptions,
+    PackagePaths, PlanCheckSettings, RobotConfig, RobotModel, UrdfError,
 };
 
 /// A checked robot setup.
@@ -23,6 +24,8 @@ pub struct RobotScenario {
     /// Whether the planned path is checked in joint space before the arm moves, and
     /// with which margins.
     pub plan_check: Option<PlanCheckSettings>,
+    /// The bodies the check keeps apart (with the plan check).
+    pub collision: Option<CollisionModel>,
     /// End-effector poses in W.
     pub world_from_initial_tip: Isometry3<f64>,
     pub world_from_goal_tip: Isometry3<f64>,
@@ -36,11 +39,15 @@ pub struct CheckedRobot {
     pub target_from_auxiliary: Option<Isometry3<f64>>,
 }
 
+/// `points` and `coaxial` are the target's (for its collision body).
 pub fn check_robot(
     f: &ScenarioFile,
     path: &Path,
+    points: &[nalgebra::Point3<f64>],
+    coaxial: Option<&CoaxialTarget>,
     errs: &mut Vec<FieldError>,
 ) -> Option<CheckedRobot> {
+    let errors_before = errs.len();
     let Some(spec) = &f.robot else {
         errs.push(fe(
             "robot",
@@ -78,10 +85,39 @@ pub fn check_robot(
         ));
         ok = false;
     }
+    let pc = &spec.plan_check;
+    for (field, v) in [
+        ("robot.plan_check.speed_factor", pc.speed_factor),
+        ("robot.plan_check.torque_factor", pc.torque_factor),
+        (
+            "robot.plan_check.max_position_error_mm",
+            pc.max_position_error_mm,
+        ),
+        (
+            "robot.plan_check.max_rotation_error_deg",
+            pc.max_rotation_error_deg,
+        ),
+    ] {
+        ok &= positive(errs, field, v);
+    }
+    if let Some(v) = pc.min_singular_value {
+        ok &= positive(errs, "robot.plan_check.min_singular_value", v);
+    }
+    if !spec.camera_body_m.iter().all(|v| v.is_finite() && *v > 0.0) {
+        errs.push(fe(
+            "robot.camera_body_m",
+            format!(
+                "sizes must be positive finite lengths (m), got {:?}",
+                spec.camera_body_m
+            ),
+        ));
+        ok = false;
+    }
     for (field, v) in [
         ("robot.limit_tolerance_deg", spec.limit_tolerance_deg),
         ("robot.limit_tolerance_mm", spec.limit_tolerance_mm),
-        ("robot.plan_limit_margin_deg", spec.plan_limit_margin_deg),
+        ("robot.plan_check.limit_margin_deg", pc.limit_margin_deg),
+        ("robot.plan_check.clearance_mm", pc.clearance_mm),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             errs.push(fe(field, "must be ≥ 0".into()));
@@ -317,10 +353,64 @@ pub fn check_robot(
         settle_s: spec.settle_s,
         model,
     };
-    let plan_check = spec.plan_check.then(|| PlanCheckSettings {
-        limit_margin: config.limit_tolerance + spec.plan_limit_margin_deg.to_radians(),
-        limit_margin_m: config.limit_tolerance_m + spec.plan_limit_margin_deg / 1000.0,
-        ..PlanCheckSettings::for_config(&config)
+    let plan_check = pc.enabled.then(|| PlanCheckSettings {
+        limit_margin: config.limit_tolerance + pc.limit_margin_deg.to_radians(),
+        limit_margin_m: config.limit_tolerance_m + pc.limit_margin_deg / 1000.0,
+        min_singular_value: pc.min_singular_value.unwrap_or(config.min_singular_value),
+        speed_factor: pc.speed_factor,
+        torque_factor: pc.torque_factor,
+        max_position_error_m: pc.max_position_error_mm / 1000.0,
+        max_rotation_error_rad: pc.max_rotation_error_deg.to_radians(),
+        clearance_m: pc.clearance_mm / 1000.0,
+    });
+    let link_names: Vec<&str> = config
+        .model
+        .urdf
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .collect();
+    let mut workcell = super::workcell::obstacles(&spec.obstacles, &link_names, errs);
+    if errs.len() > errors_before {
+        return None;
+    }
+    workcell.extend(super::workcell::target_body(
+        f,
+        points,
+        coaxial,
+        &world_from_target,
+    ));
+    let collision = plan_check.as_ref().map(|settings| {
+        let camera = match &spec.camera_link {
+            Some(link)
+                if config
+                    .model
+                    .urdf
+                    .links
+                    .iter()
+                    .any(|l| &l.name == link && !l.collision.is_empty()) =>
+            {
+                CameraBody::Link(link.clone())
+            }
+            _ => CameraBody::Box {
+                tip_from_camera,
+                size_m: spec.camera_body_m,
+            },
+        };
+        // The configurations the arm rests in before the plan runs (and the model's own
+        // rest, q = 0): a pair touching there is the model's, not the plan's.
+        let home = JointVector::zeros(n);
+        let mut rest = vec![("home (q = 0)", &home), ("goal", &qg), ("initial", &qi)];
+        if let Some(qa) = &qa {
+            rest.push(("auxiliary", qa));
+        }
+        CollisionModel::new(
+            &config.model,
+            &camera,
+            workcell,
+            &rest,
+            settings.clearance_m,
+        )
     });
     Some(CheckedRobot {
         target_from_initial: cam(&wi),
@@ -332,6 +422,7 @@ pub fn check_robot(
             q_goal: qg,
             q_auxiliary: qa,
             plan_check,
+            collision,
             world_from_initial_tip: wi,
             world_from_goal_tip: wg,
         },
