@@ -160,9 +160,12 @@ fn a_prismatic_joint_on_the_chain_converges() {
 /// Experiment I with its goal as printed (t_y = +0.6, `tests/data/`): the goal is reachable
 /// only with the elbow below the shoulder–wrist line, the initial pose only above it, so
 /// the servo would drive the wrist into A5's limit (docs/results.md, "Target placement and
-/// lost numbers"). The plan checked in joint space finds it before the arm moves: the run
-/// ends `plan_infeasible` at t = 0, naming the joint, the time along the plan and the
-/// limits, and the summary's `plan.joint_check` reports every variant tried.
+/// lost numbers"). The plan checked in joint space finds it before the arm moves: as A5
+/// nears its limit the flange (`link_6`) folds onto the forearm (`link_4`) and comes
+/// within the 10 mm clearance (at 5.0 s, A5 7.6° from its limit; with no clearance they
+/// touch at 5.27 s, A5's limit margin is reached at 5.3 s). The run ends
+/// `plan_infeasible` at t = 0, naming the pair, the time along the plan and the distance,
+/// and the summary's `plan.joint_check` reports every variant tried.
 #[test]
 fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
     let path = common::root().join("tests/data/robot_exp01_as_printed.toml");
@@ -171,9 +174,10 @@ fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
     let sm = &out.summary;
     assert_eq!(sm.status, Status::PlanInfeasible, "{}", sm.status_detail);
     assert!(
-        sm.status_detail.contains("joint `joint_a5`")
+        sm.status_detail
+            .contains("collision of link `link_4` and link `link_6`")
             && sm.status_detail.contains("along the plan")
-            && sm.status_detail.contains("[-130.0°, 130.0°]"),
+            && sm.status_detail.contains("mm"),
         "{}",
         sm.status_detail
     );
@@ -186,6 +190,8 @@ fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
         let v = c.violation.as_ref().expect("a violation");
         assert!(v.time_s > 0.0 && v.time_s < 10.0, "{v:?}");
     }
+    // A5 is within 8° of its limit when the wrist meets the forearm (7.6°).
+    assert!(checks[0].min_limit_distance_deg < 8.0, "{:?}", checks[0]);
     let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
     assert_eq!(expect.check(sm), Ok(()));
 }
@@ -200,7 +206,10 @@ fn an_infeasible_variant_is_rejected_and_the_next_feasible_one_taken() {
     let text = std::fs::read_to_string(&path).unwrap();
     let anchor = "camera_link = \"camera_link\"\n";
     assert!(text.contains(anchor), "robot_exp03 layout changed");
-    let text = text.replace(anchor, &format!("{anchor}plan_check = {{ limit_margin_deg = 18.6 }}\n"));
+    let text = text.replace(
+        anchor,
+        &format!("{anchor}plan_check = {{ limit_margin_deg = 18.6 }}\n"),
+    );
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let out = run(&s, &RunOptions::default());
     let sm = &out.summary;
@@ -523,4 +532,175 @@ fn hold_joints_and_package_paths_are_checked_by_name() {
 #[test]
 fn nonplanar() {
     check("robot_nonplanar");
+}
+
+/// Experiment I with `extra` appended to the scenario file.
+fn exp01_with(extra: &str) -> Scenario {
+    let path = scenario("robot_exp01");
+    let text = std::fs::read_to_string(&path).unwrap() + extra;
+    Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The camera's pose in W at each control step of experiment I as it runs unobstructed.
+fn exp01_camera_path() -> Vec<(f64, nalgebra::Isometry3<f64>)> {
+    let s = Scenario::load(&scenario("robot_exp01")).unwrap();
+    let out = run(&s, &RunOptions::default());
+    assert_eq!(out.summary.status, Status::Converged);
+    let world_from_target = s.robot.as_ref().unwrap().config.world_from_target;
+    out.trace
+        .iter()
+        .map(|r| (r.time_s, world_from_target * r.target_from_camera))
+        .collect()
+}
+
+fn obstacle(name: &str, size: f64, at: &nalgebra::Point3<f64>) -> String {
+    format!(
+        "\n[[robot.obstacles]]\nname = \"{name}\"\nsize_m = [{size}, {size}, {size}]\nposition_m = [{}, {}, {}]\n",
+        at.x, at.y, at.z
+    )
+}
+
+/// A 3 cm block put where experiment I's camera body is half-way along its run: the plan
+/// sweeps the camera through it, so the joint-space check rejects it before the arm
+/// moves, naming the obstacle and the arm's body that meets it, at or before that time.
+#[test]
+fn a_plan_through_a_declared_obstacle_is_rejected_before_the_arm_moves() {
+    let path = exp01_camera_path();
+    let (t_mid, world_from_camera) = path[path.len() / 2];
+    // The middle of the camera body (behind the optical centre, `camera_link`).
+    let centre = world_from_camera * nalgebra::Point3::new(0.0, 0.0, -0.03);
+    let s = exp01_with(&obstacle("fixture", 0.03, &centre));
+    let out = run(&s, &RunOptions::default());
+    let sm = &out.summary;
+    assert_eq!(sm.status, Status::PlanInfeasible, "{}", sm.status_detail);
+    assert_eq!(sm.steps, 0, "no control step ran");
+    assert!(out.trace.is_empty());
+    assert!(
+        sm.status_detail.contains("collision of")
+            && sm.status_detail.contains("obstacle `fixture`")
+            && sm.status_detail.contains("along the plan"),
+        "{}",
+        sm.status_detail
+    );
+    let checks = &sm.plan.joint_check;
+    assert!(!checks.is_empty());
+    for c in checks {
+        let v = c.violation.as_ref().expect("a violation");
+        assert_eq!(v.kind, "collision", "{v:?}");
+        let [a, b] = v.bodies.as_ref().expect("the pair");
+        assert_eq!(b, "obstacle `fixture`", "{v:?}");
+        assert!(a.starts_with("link `") || a.starts_with("camera"), "{v:?}");
+        assert!(v.time_s <= t_mid + 1e-9, "{v:?} after {t_mid} s");
+        let cp = c.closest_pair.as_ref().expect("the closest pair");
+        assert!(cp.distance_mm < 10.0, "{cp:?}");
+    }
+}
+
+/// The same block 4 cm in front of the camera's final position: the camera approaches
+/// it and stops short, the plan passes (a few cm is more than the 10 mm clearance), the
+/// closest pair is the camera and the block, and the run converges as without it.
+#[test]
+fn a_plan_passing_an_obstacle_at_a_few_cm_is_accepted() {
+    let path = exp01_camera_path();
+    let (_, world_from_camera) = *path.last().unwrap();
+    // camera_link's body ends 5 mm in front of the optical centre.
+    let gap = 0.04;
+    let centre = world_from_camera * nalgebra::Point3::new(0.0, 0.0, 0.005 + gap + 0.015);
+    let s = exp01_with(&obstacle("fixture", 0.03, &centre));
+    let sm = run(&s, &RunOptions::default()).summary;
+    assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+    assert!(sm.final_error.translation_norm_mm < 1.0);
+    let c = &sm.plan.joint_check[0];
+    assert!(c.feasible, "{c:?}");
+    let cp = c.closest_pair.as_ref().expect("the closest pair");
+    assert_eq!(
+        (cp.a.as_str(), cp.b.as_str()),
+        ("camera `camera_link`", "obstacle `fixture`"),
+        "{cp:?}"
+    );
+    assert!(
+        cp.distance_mm > 30.0 && cp.distance_mm < gap * 1000.0 + 0.5,
+        "{cp:?}"
+    );
+}
+
+/// No shipped robot scenario's plan is refused or changed by the check (no false
+/// positives of the collision test on the shipped arms and their workcells).
+#[test]
+fn every_shipped_robot_scenario_passes_the_plan_check() {
+    let dir = common::root().join("scenarios");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().into_owned();
+            n.starts_with("robot_") && n.ends_with(".toml")
+        })
+        .collect();
+    names.sort();
+    assert!(names.len() >= 20, "{names:?}");
+    let out = std::env::temp_dir().join(format!("servocell-plan-check-{}", std::process::id()));
+    for path in &names {
+        let s = Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
+        if !s.planner().enabled {
+            continue;
+        }
+        let line = servocell::servo::plan(&s, &RunOptions::default(), &out)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(!line.contains("on the arm"), "{}: {line}", path.display());
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `[[robot.obstacles]]` and `[robot.plan_check]` are validated field by field.
+#[test]
+fn obstacles_and_plan_check_settings_are_validated_by_field() {
+    let path = scenario("robot_exp01");
+    let base = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    for (extra, field) in [
+        (
+            "\n[[robot.obstacles]]\nname = \"t\"\nsize_m = [0.1, 0, 0.1]\nposition_m = [0, 0, 0]\n",
+            "robot.obstacles[0].size_m",
+        ),
+        (
+            "\n[[robot.obstacles]]\nname = \"t\"\nsize_m = [0.1, 0.1, 0.1]\nposition_m = [0, 0, 0]\n[[robot.obstacles]]\nname = \"t\"\nsize_m = [0.1, 0.1, 0.1]\nposition_m = [1, 0, 0]\n",
+            "robot.obstacles[1].name",
+        ),
+        (
+            "\n[[robot.obstacles]]\nname = \"link_2\"\nsize_m = [0.1, 0.1, 0.1]\nposition_m = [0, 0, 0]\n",
+            "robot.obstacles[0].name",
+        ),
+        (
+            "\n[[robot.obstacles]]\nname = \"t\"\nsize_m = [0.1, 0.1, 0.1]\nposition_m = [0, nan, 0]\n",
+            "robot.obstacles[0].position_m",
+        ),
+    ] {
+        let text = base.clone() + extra;
+        let e = Scenario::from_toml(&text, &path).expect_err(extra).to_string();
+        assert!(e.contains(field), "{extra}: {e}");
+    }
+    for (line, field) in [
+        (
+            "plan_check = { clearance_mm = -1 }",
+            "robot.plan_check.clearance_mm",
+        ),
+        (
+            "plan_check = { speed_factor = 0 }",
+            "robot.plan_check.speed_factor",
+        ),
+        (
+            "plan_check = { min_singular_value = -1 }",
+            "robot.plan_check.min_singular_value",
+        ),
+        ("camera_body_m = [0.1, 0.1, 0]", "robot.camera_body_m"),
+        ("plan_check = { clearence_mm = 5 }", "clearence_mm"),
+        ("plan_check = 3", "plan_check"),
+    ] {
+        let text = base.replace(anchor, &format!("{anchor}{line}\n"));
+        let e = Scenario::from_toml(&text, &path)
+            .expect_err(line)
+            .to_string();
+        assert!(e.contains(field), "{line}: {e}");
+    }
 }

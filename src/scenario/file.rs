@@ -319,7 +319,9 @@ impl<'de> Deserialize<'de> for PlanCheckSpec {
             Table(toml::Table),
         }
         match Form::deserialize(d).map_err(|_| {
-            serde::de::Error::custom("must be `true`, `false` or a table of the check's settings")
+            serde::de::Error::custom(
+                "`plan_check` must be `true`, `false` or a table of the check's settings",
+            )
         })? {
             Form::Flag(enabled) => Ok(PlanCheckSpec {
                 enabled,
