@@ -14,8 +14,8 @@ use super::points::OfflineTask;
 use super::Ending;
 use crate::outcome::Status;
 use crate::planning::{ImagePlan, ReferencePath, VariantChoice};
-use crate::robot::{check_camera_path, Kinematics};
-use crate::scenario::Scenario;
+use crate::robot::{check_camera_path, JointCheck, Kinematics};
+use crate::scenario::{RobotScenario, Scenario};
 
 /// Check `task`'s plan on the scenario's arm (nothing without an arm or a plan): fills
 /// `task.joint_check`, replaces the plan by the first variant that passes, or ends the
@@ -24,26 +24,14 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
     let (Some(robot), Some(choice)) = (&scenario.robot, task.plan.as_mut()) else {
         return Ok(());
     };
-    let Some(settings) = &robot.plan_check else {
+    if robot.plan_check.is_none() {
         return Ok(());
-    };
-    let cfg = &robot.config;
-    let kin = Kinematics::new(&cfg.model);
-    let world_from_initial = kin.forward(&robot.q_initial) * cfg.tip_from_camera;
-    let world_from_goal = kin.forward(&robot.q_goal) * cfg.tip_from_camera;
+    }
     let path = &choice.plan.path;
     let r_f_i = path.rotation(1.0);
     let ts = path.goal_translation();
     let n_i = path.normal();
-    let metric = (world_from_initial.inverse() * world_from_goal)
-        .translation
-        .vector
-        .norm();
-    let d_i = if ts.norm() > 1e-9 {
-        metric / ts.norm()
-    } else {
-        1.0
-    };
+    let arm = ArmPath::new(robot, ts.norm());
     // The variants to try: the chosen one, then (when the planner chose) the others the
     // field of view allows, by their margin.
     let chosen = choice.plan.path.variant();
@@ -57,7 +45,6 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
         others.sort_by(|a, b| b.min_margin_px.total_cmp(&a.min_margin_px));
         order.extend(others.into_iter().map(|r| r.variant));
     }
-    let rate = scenario.control().rate_hz;
     let m_i = task.initial_normalized.clone();
     for variant in order {
         let plan: ImagePlan = if variant == chosen {
@@ -69,19 +56,10 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
                 &m_i,
             )
         };
-        let world_from_camera = |t: f64| -> Isometry3<f64> {
-            let mut initial_from_planned = plan.path.scaled_pose(plan.time_law.s(t));
-            initial_from_planned.translation.vector *= d_i;
-            world_from_initial * initial_from_planned
-        };
-        let check = check_camera_path(
-            cfg,
-            robot.collision.as_ref(),
-            &robot.q_initial,
-            &world_from_camera,
+        let check = arm.check(
+            scenario,
+            &|t| plan.path.scaled_pose(plan.time_law.s(t)),
             plan.duration(),
-            rate,
-            settings,
             variant.name(),
         );
         let feasible = check.feasible;
@@ -100,18 +78,87 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
             return Ok(());
         }
     }
-    let reasons: Vec<String> = task
-        .joint_check
+    Err(infeasible(&task.joint_check))
+}
+
+/// A planned camera path as the arm would follow it: the initial camera's pose in W (at
+/// the joints of the initial view) and the metric scale `d_i` of the path's translation.
+pub(crate) struct ArmPath<'a> {
+    robot: &'a RobotScenario,
+    world_from_initial: Isometry3<f64>,
+    d_i: f64,
+}
+
+impl<'a> ArmPath<'a> {
+    /// `ts_norm` is `‖ts_f^i‖`, the planned goal translation in units of `d_i` (4.43); the
+    /// encoders at the two views give the metric `‖t_f^i‖`, hence `d_i`.
+    pub(crate) fn new(robot: &'a RobotScenario, ts_norm: f64) -> Self {
+        let cfg = &robot.config;
+        let kin = Kinematics::new(&cfg.model);
+        let world_from_initial = kin.forward(&robot.q_initial) * cfg.tip_from_camera;
+        let world_from_goal = kin.forward(&robot.q_goal) * cfg.tip_from_camera;
+        let metric = (world_from_initial.inverse() * world_from_goal)
+            .translation
+            .vector
+            .norm();
+        let d_i = if ts_norm > 1e-9 {
+            metric / ts_norm
+        } else {
+            1.0
+        };
+        Self {
+            robot,
+            world_from_initial,
+            d_i,
+        }
+    }
+
+    /// The joint-space check ([`check_camera_path`]) of the path whose pose at time `t`
+    /// is `initial_from_planned(t)` (translation in units of `d_i`), `t ∈ [0, duration]`.
+    /// Call only with the plan check on.
+    pub(crate) fn check(
+        &self,
+        scenario: &Scenario,
+        initial_from_planned: &dyn Fn(f64) -> Isometry3<f64>,
+        duration: f64,
+        variant: &str,
+    ) -> JointCheck {
+        let settings = self
+            .robot
+            .plan_check
+            .as_ref()
+            .expect("the plan check is on");
+        let world_from_camera = |t: f64| -> Isometry3<f64> {
+            let mut pose = initial_from_planned(t);
+            pose.translation.vector *= self.d_i;
+            self.world_from_initial * pose
+        };
+        check_camera_path(
+            &self.robot.config,
+            self.robot.collision.as_ref(),
+            &self.robot.q_initial,
+            &world_from_camera,
+            duration,
+            scenario.control().rate_hz,
+            settings,
+            variant,
+        )
+    }
+}
+
+/// The ending of a run none of whose planned paths passes the check.
+pub(crate) fn infeasible(checks: &[JointCheck]) -> Ending {
+    let reasons: Vec<String> = checks
         .iter()
         .map(|c| format!("{}: {}", c.variant, why(c)))
         .collect();
-    Err(Ending::new(
+    Ending::new(
         Status::PlanInfeasible,
         format!(
             "no planned path passes the joint-space check before the arm moves ({})",
             reasons.join("; ")
         ),
-    ))
+    )
 }
 
 /// The pairs of bodies the scenario's collision test leaves out (none without the check).
@@ -125,7 +172,7 @@ pub(crate) fn excluded_pairs(scenario: &Scenario) -> Vec<crate::robot::ExcludedP
 }
 
 /// What stopped a check, in words.
-fn why(c: &crate::robot::JointCheck) -> String {
+fn why(c: &JointCheck) -> String {
     match &c.violation {
         Some(v) => format!(
             "{}{} at t = {:.2} s along the plan: {}",
