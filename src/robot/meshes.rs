@@ -10,11 +10,13 @@ use rapier3d_urdf::urdf_rs;
 /// Where `package://NAME/…` URIs are looked up.
 #[derive(Debug, Clone, Default)]
 pub struct PackagePaths {
-    /// `NAME` → the package's folder, searched first.
+    /// `NAME` → the package's folder (or a folder holding it further down, found by its
+    /// `package.xml`), searched first.
     pub packages: BTreeMap<String, PathBuf>,
     /// Folders each holding package folders named `NAME` (the `ROS_PACKAGE_PATH`
     /// convention), searched in order; a folder that is itself named `NAME` is that
-    /// package.
+    /// package; then the packages further down each, by the name their `package.xml`
+    /// gives.
     pub search: Vec<PathBuf>,
 }
 
@@ -31,7 +33,11 @@ impl PackagePaths {
 
     fn package(&self, name: &str) -> Result<PathBuf, String> {
         if let Some(dir) = self.packages.get(name) {
-            return Ok(dir.clone());
+            // The package itself, or a folder holding it (a repository of packages).
+            if dir.join(PACKAGE_XML).is_file() || !dir.is_dir() {
+                return Ok(dir.clone());
+            }
+            return Ok(find_package(dir, name, PACKAGE_SEARCH_DEPTH).unwrap_or_else(|| dir.clone()));
         }
         for dir in &self.search {
             let inside = dir.join(name);
@@ -40,6 +46,12 @@ impl PackagePaths {
             }
             if dir.file_name().is_some_and(|n| n == name) && dir.is_dir() {
                 return Ok(dir.clone());
+            }
+        }
+        // Nested packages (a workspace's `src/REPO/NAME/package.xml`).
+        for dir in &self.search {
+            if let Some(found) = find_package(dir, name, PACKAGE_SEARCH_DEPTH) {
+                return Ok(found);
             }
         }
         let searched = if self.search.is_empty() {
@@ -58,6 +70,45 @@ impl PackagePaths {
             "package `{name}` not found: not in robot.package_paths, {searched}"
         ))
     }
+}
+
+/// A ROS package's manifest, naming it: `<package><name>NAME</name>…`.
+const PACKAGE_XML: &str = "package.xml";
+
+/// How many folder levels below a search folder a package is looked for.
+const PACKAGE_SEARCH_DEPTH: usize = 4;
+
+/// The name a `package.xml` gives its package, if it can be read.
+fn manifest_name(path: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let doc = roxmltree::Document::parse(&text).ok()?;
+    let root = doc.root_element();
+    let name = root.children().find(|n| n.has_tag_name("name"))?;
+    Some(name.text()?.trim().to_owned())
+}
+
+/// The folder under `dir` (itself included, at most `depth` levels down, hidden folders
+/// skipped, in name order) whose `package.xml` names package `name`.
+fn find_package(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
+    let manifest = dir.join(PACKAGE_XML);
+    if manifest.is_file() {
+        // A package does not hold other packages (the ROS convention).
+        return (manifest_name(&manifest).as_deref() == Some(name)).then(|| dir.to_owned());
+    }
+    if depth == 0 {
+        return None;
+    }
+    let mut subdirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+        .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+        .map(|e| e.path())
+        .collect();
+    subdirs.sort();
+    subdirs
+        .iter()
+        .find_map(|d| find_package(d, name, depth - 1))
 }
 
 /// The file a `<mesh filename>` names.
@@ -248,6 +299,46 @@ mod tests {
             "{relative:?}"
         );
         assert!(!relative.to_string_lossy().contains(".."));
+    }
+
+    /// A package two folders down a search folder (or a `package_paths` folder) is found
+    /// by the name its `package.xml` gives, not by its folder's name.
+    #[test]
+    fn nested_packages_are_found_by_their_manifest() {
+        let root = std::env::temp_dir().join(format!("servocell-pkg-{}", std::process::id()));
+        let pkg = root.join("src/vendor_repo/arm_pkg_folder");
+        std::fs::create_dir_all(pkg.join("meshes")).unwrap();
+        std::fs::create_dir_all(root.join("src/other/thing")).unwrap();
+        std::fs::write(
+            root.join("src/other/thing/package.xml"),
+            "<package format=\"3\"><name>thing</name></package>",
+        )
+        .unwrap();
+        std::fs::write(
+            pkg.join("package.xml"),
+            "<?xml version=\"1.0\"?>\n<package format=\"2\">\n  <name> arm_support </name>\n</package>",
+        )
+        .unwrap();
+        let dir = Path::new("/robots/arm");
+        let search = PackagePaths {
+            search: vec![root.clone()],
+            ..Default::default()
+        };
+        assert_eq!(
+            resolve("package://arm_support/meshes/a.stl", dir, &search).unwrap(),
+            pkg.join("meshes/a.stl")
+        );
+        let mut given = PackagePaths::default();
+        given
+            .packages
+            .insert("arm_support".into(), root.join("src"));
+        assert_eq!(
+            resolve("package://arm_support/meshes/a.stl", dir, &given).unwrap(),
+            pkg.join("meshes/a.stl")
+        );
+        let e = resolve("package://missing/a.stl", dir, &search).unwrap_err();
+        assert!(e.contains("package `missing` not found"), "{e}");
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]
