@@ -672,6 +672,10 @@ fn obstacles_and_plan_check_settings_are_validated_by_field() {
             "robot.obstacles[0].name",
         ),
         (
+            "\n[[robot.obstacles]]\nname = \"camera\"\nsize_m = [0.1, 0.1, 0.1]\nposition_m = [0, 0, 0]\n",
+            "robot.obstacles[0].name",
+        ),
+        (
             "\n[[robot.obstacles]]\nname = \"t\"\nsize_m = [0.1, 0.1, 0.1]\nposition_m = [0, nan, 0]\n",
             "robot.obstacles[0].position_m",
         ),

@@ -42,10 +42,15 @@ pub fn obstacles(
                 format!("`{}` names another obstacle too", o.name),
             ));
             ok = false;
-        } else if link_names.contains(&o.name.as_str()) || o.name == "target" {
+        } else if link_names.contains(&o.name.as_str())
+            || ["target", "camera"].contains(&o.name.as_str())
+        {
             errs.push(fe(
                 &at("name"),
-                format!("`{}` names a body of the arm or the target", o.name),
+                format!(
+                    "`{}` names a body of the arm, the camera or the target",
+                    o.name
+                ),
             ));
             ok = false;
         }
