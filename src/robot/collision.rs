@@ -526,7 +526,7 @@ mod tests {
 
         /// A box in front of the camera body, on its optical axis: their distance is the
         /// gap between the box's back face and the camera's front face (z = 0), and a
-        /// shallow overlap is a penetration of that depth.
+        /// shallow overlap is a penetration of at most that depth.
         #[test]
         fn the_camera_box_distance_is_the_gap_along_the_axis(
             q in proptest::collection::vec(-2.5f64..2.5, 6),
@@ -565,7 +565,19 @@ mod tests {
             let p = c.closest(&kin.poses(&q), f64::INFINITY).expect("one pair");
             prop_assert_eq!(p.a.as_str(), "camera");
             prop_assert_eq!(p.b.as_str(), "obstacle `box`");
-            prop_assert!((p.distance_m - gap).abs() < 2e-4, "{} vs {}", p.distance_m, gap);
+            if gap >= 0.0 {
+                prop_assert!((p.distance_m - gap).abs() < 2e-4, "{} vs {}", p.distance_m, gap);
+            } else {
+                // A penetration is the least translation that separates the bodies: at
+                // most the overlap along the axis (parry's contact may find a shorter
+                // way out past the turned box's edge).
+                prop_assert!(
+                    p.distance_m < 0.0 && p.distance_m >= gap - 2e-4,
+                    "{} vs {}",
+                    p.distance_m,
+                    gap
+                );
+            }
             // Farther than `below`: nothing reported.
             if gap > 0.01 {
                 prop_assert!(c.closest(&kin.poses(&q), gap - 0.005).is_none());

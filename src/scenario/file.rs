@@ -456,16 +456,61 @@ impl BoxSpec {
     }
 }
 
-/// One camera pose w.r.t. the target frame.
+/// One pose (a camera w.r.t. the target frame, or a frame in W): a position and Euler
+/// angles, or (camera poses of a free camera) a look-at.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
     /// Origin of the camera frame in the target frame (m).
-    pub position_m: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_m: Option<[f64; 3]>,
     /// The convention of `angles_deg`: `zyz` or `rpy`.
-    pub euler: EulerConvention,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler: Option<EulerConvention>,
     /// `(φ, θ, ψ)` in degrees.
-    pub angles_deg: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub angles_deg: Option<[f64; 3]>,
+    /// Instead of the three above: the camera at `eye_m` looking at `at_m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub look_at: Option<LookAtSpec>,
+}
+
+impl PoseSpec {
+    /// A pose by position and Euler angles.
+    pub fn euler_form(position_m: [f64; 3], euler: EulerConvention, angles_deg: [f64; 3]) -> Self {
+        Self {
+            position_m: Some(position_m),
+            euler: Some(euler),
+            angles_deg: Some(angles_deg),
+            look_at: None,
+        }
+    }
+
+    /// The Euler convention the pose is written in (`zyz` for a look-at).
+    pub fn convention(&self) -> EulerConvention {
+        self.euler.unwrap_or(EulerConvention::Zyz)
+    }
+}
+
+/// A camera pose by look-at, in the camera frame conventions of ARCHITECTURE.md (x right,
+/// y down, z forward): the optical axis from `eye_m` through `at_m`, and the image's up
+/// (−y) the projection of `up` on the image plane.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LookAtSpec {
+    /// The camera's optical centre (m).
+    pub eye_m: [f64; 3],
+    /// A point on the optical axis in front of the camera (m).
+    pub at_m: [f64; 3],
+    /// The direction that looks up in the image (default `[0, 0, 1]`).
+    #[serde(default = "LookAtSpec::default_up")]
+    pub up: [f64; 3],
+}
+
+impl LookAtSpec {
+    fn default_up() -> [f64; 3] {
+        [0.0, 0.0, 1.0]
+    }
 }
 
 /// `[poses]`: camera w.r.t. the target (thesis §6.1.1 convention).

@@ -374,7 +374,7 @@ impl Scenario {
             source: path.to_owned(),
             warnings,
             own_warnings,
-            goal_euler: file.poses.goal.euler,
+            goal_euler: file.poses.goal.convention(),
             camera: camera.expect("checked"),
             points: points.expect("checked"),
             target_from_initial: initial.expect("checked"),
@@ -467,13 +467,54 @@ pub fn square_corners(side: f64) -> Vec<Point3<f64>> {
 }
 
 pub fn pose_of(p: &PoseSpec) -> Isometry3<f64> {
-    let a = p.angles_deg.map(f64::to_radians);
-    let r = p.euler.to_matrix(a);
+    if let Some(l) = &p.look_at {
+        return look_at_pose(l).unwrap_or_else(|_| Isometry3::identity());
+    }
+    let a = p.angles_deg.unwrap_or_default().map(f64::to_radians);
+    let r = p.convention().to_matrix(a);
     let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-    Isometry3::from_parts(
-        Translation3::new(p.position_m[0], p.position_m[1], p.position_m[2]),
-        q,
-    )
+    let t = p.position_m.unwrap_or_default();
+    Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), q)
+}
+
+/// The camera pose of a look-at: `z` along `at − eye`, `y` (down in the image) opposite
+/// to the part of `up` across the optical axis, `x = y × z`; or why there is none.
+pub fn look_at_pose(l: &file::LookAtSpec) -> Result<Isometry3<f64>, String> {
+    let (eye, at, up) = (
+        Vector3::from(l.eye_m),
+        Vector3::from(l.at_m),
+        Vector3::from(l.up),
+    );
+    if !(eye
+        .iter()
+        .chain(at.iter())
+        .chain(up.iter())
+        .all(|v| v.is_finite()))
+    {
+        return Err("eye_m, at_m and up must be finite".into());
+    }
+    let d = at - eye;
+    if d.norm() < 1e-9 {
+        return Err(format!(
+            "at_m {:?} is the eye itself: the optical axis is undefined",
+            l.at_m
+        ));
+    }
+    let z = d.normalize();
+    let across = up - z * up.dot(&z);
+    if up.norm() == 0.0 || across.norm() < 1e-6 * up.norm() {
+        return Err(format!(
+            "up {:?} is along the optical axis (from eye_m to at_m): it sets no roll; give a direction across it",
+            l.up
+        ));
+    }
+    let y = -across.normalize();
+    let x = y.cross(&z);
+    let r = Rotation3::from_basis_unchecked(&[x, y, z]);
+    Ok(Isometry3::from_parts(
+        Translation3::from(eye),
+        UnitQuaternion::from_rotation_matrix(&r),
+    ))
 }
 
 pub(crate) fn fe(field: &str, reason: String) -> FieldError {
@@ -706,12 +747,84 @@ fn check_target(t: &TargetSpec, errs: &mut Vec<FieldError>) -> Option<Vec<Point3
     Some(points)
 }
 
+/// [`check_pose`] for a pose that must be written by position and Euler angles (a frame
+/// in W, an end-effector pose): a `look_at` is refused.
+pub(crate) fn check_frame_pose(
+    p: &PoseSpec,
+    field: &str,
+    errs: &mut Vec<FieldError>,
+) -> Option<Isometry3<f64>> {
+    if p.look_at.is_some() {
+        errs.push(fe(
+            &format!("{field}.look_at"),
+            "a look-at places a free camera; this pose (a frame in W or an end-effector pose E) takes `position_m`, `euler` and `angles_deg`".into(),
+        ));
+        return None;
+    }
+    let mut scratch = Vec::new();
+    let pose = check_pose(p, field, &mut scratch);
+    let new: Vec<FieldError> = scratch
+        .into_iter()
+        .filter(|e| {
+            !errs
+                .iter()
+                .any(|o| o.field == e.field && o.reason == e.reason)
+        })
+        .collect();
+    errs.extend(new);
+    pose
+}
+
 fn check_pose(p: &PoseSpec, field: &str, errs: &mut Vec<FieldError>) -> Option<Isometry3<f64>> {
-    if !p.position_m.iter().all(|v| v.is_finite()) {
+    let euler_given = p.position_m.is_some() || p.euler.is_some() || p.angles_deg.is_some();
+    if let Some(l) = &p.look_at {
+        if euler_given {
+            errs.push(fe(
+                field,
+                "give either `look_at` or `position_m`, `euler` and `angles_deg`, not both".into(),
+            ));
+            return None;
+        }
+        return match look_at_pose(l) {
+            Ok(pose) => Some(pose),
+            Err(reason) => {
+                errs.push(fe(&format!("{field}.look_at"), reason));
+                None
+            }
+        };
+    }
+    let mut ok = true;
+    for (name, given) in [
+        ("position_m", p.position_m.is_some()),
+        ("euler", p.euler.is_some()),
+        ("angles_deg", p.angles_deg.is_some()),
+    ] {
+        if !given {
+            errs.push(fe(
+                &format!("{field}.{name}"),
+                "missing (a pose is `position_m`, `euler` and `angles_deg`, or a `look_at`)".into(),
+            ));
+            ok = false;
+        }
+    }
+    if !ok {
+        return None;
+    }
+    if !p
+        .position_m
+        .unwrap_or_default()
+        .iter()
+        .all(|v| v.is_finite())
+    {
         errs.push(fe(&format!("{field}.position_m"), "must be finite".into()));
         return None;
     }
-    if !p.angles_deg.iter().all(|v| v.is_finite()) {
+    if !p
+        .angles_deg
+        .unwrap_or_default()
+        .iter()
+        .all(|v| v.is_finite())
+    {
         errs.push(fe(&format!("{field}.angles_deg"), "must be finite".into()));
         return None;
     }

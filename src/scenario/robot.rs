@@ -7,7 +7,7 @@ use std::path::Path;
 use nalgebra::Isometry3;
 
 use super::file::ScenarioFile;
-use super::{fe, pose_of, FieldError};
+use super::{check_frame_pose, fe, pose_of, FieldError};
 use crate::coaxial::CoaxialTarget;
 use crate::robot::{
     solve_ik, CameraBody, CollisionModel, DlsSettings, JointVector, Kinematics, LoadOptions,
@@ -62,6 +62,23 @@ pub fn check_robot(
         ));
         return None;
     };
+    // Frames in W and end-effector poses are written by position and Euler angles.
+    let mut frames_ok = check_frame_pose(target_pose, "target.pose_in_world", errs).is_some();
+    if let Some(m) = &spec.camera_mount {
+        frames_ok &= check_frame_pose(m, "robot.camera_mount", errs).is_some();
+    }
+    for (field, p) in [
+        ("poses.initial", Some(&f.poses.initial)),
+        ("poses.goal", Some(&f.poses.goal)),
+        ("poses.auxiliary", f.poses.auxiliary.as_ref()),
+    ] {
+        if let Some(p) = p {
+            frames_ok &= check_frame_pose(p, field, errs).is_some();
+        }
+    }
+    if !frames_ok {
+        return None;
+    }
     let positive = |errs: &mut Vec<FieldError>, field: &str, v: f64| {
         let ok = v.is_finite() && v > 0.0;
         if !ok {

@@ -71,11 +71,11 @@ pub fn obstacles(
             }
         }
         if ok {
-            let pose = pose_of(&PoseSpec {
-                position_m: o.position_m,
-                euler: EulerConvention::Rpy,
-                angles_deg: o.rpy_deg,
-            });
+            let pose = pose_of(&PoseSpec::euler_form(
+                o.position_m,
+                EulerConvention::Rpy,
+                o.rpy_deg,
+            ));
             out.push(CollisionBody::fixed_box(
                 &o.name,
                 BodyKind::Obstacle,
