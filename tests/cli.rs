@@ -223,13 +223,24 @@ fn bad_inputs_name_file_field_and_reason() {
             "behind",
             "position_m = [-0.6, 0.7, -1.0]",
             "position_m = [-0.6, 0.7, 1.0]",
-            &["poses.initial", "behind the camera"][..],
+            &[
+                "poses.initial",
+                "behind the camera",
+                "at depth -",
+                "turn the camera",
+            ][..],
         ),
         (
             "out_of_view",
             "position_m = [-0.6, 0.7, -1.0]",
             "position_m = [-3.6, 0.7, -1.0]",
-            &["poses.initial", "outside the image"][..],
+            &[
+                "poses.initial",
+                "outside the image",
+                "px past the",
+                "edge",
+                "move it back",
+            ][..],
         ),
         (
             "euler",
@@ -374,7 +385,7 @@ fn bad_nonplanar_targets_name_file_field_and_reason() {
                 "position_m = [0.6700, 0.4020, 0.4467]\neuler = \"zyz\"\nangles_deg = [-149.0362, 119.7550, 70.0]",
                 "position_m = [0.7, 0.5, 0.06]\neuler = \"zyz\"\nangles_deg = [-144.4623, 93.9898, 70.0]",
             ),
-            &["poses.initial", "target point 8", "hidden by the target's own solid"][..],
+            &["poses.initial", "target points 8, 9, 10, 11", "hidden by the target's own solid", "move the camera"][..],
         ),
         (
             variant_of_nonplanar("np_box_off", "max_m = [0.1, 0.1, 0.1]", "max_m = [0.1, 0.1, 0.12]"),

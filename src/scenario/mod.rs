@@ -5,6 +5,7 @@ pub(crate) mod file;
 mod nonplanar;
 mod robot;
 pub(crate) mod scene;
+mod visibility;
 mod workcell;
 
 pub use robot::RobotScenario;
@@ -20,7 +21,7 @@ use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vecto
 use crate::control::DepthSettings;
 use crate::geometry::{Camera, EulerConvention, Intrinsics};
 use crate::platform::PlatformKind;
-use crate::sensing::{ProjectedSensor, SensingKind};
+use crate::sensing::SensingKind;
 
 pub use file::{
     BoxSpec, CameraSpec, ControlSpec, ExpectSpec, IntrinsicsSpec, PlannerSpec, PoseSpec,
@@ -311,24 +312,11 @@ impl Scenario {
             ];
             for (field, pose) in views {
                 if let Some(pose) = pose {
-                    let s = ProjectedSensor::new(camera.clone(), points.clone(), 0.0, 0)
-                        .with_solid(nonplanar::solid_of(&file.target));
-                    if let Err(lost) = s.project_exact(&pose) {
-                        errs.push(fe(
-                            field,
-                            format!(
-                                "target point {} is {} in this view",
-                                lost.feature,
-                                match lost.reason {
-                                    crate::sensing::LossReason::OutOfView => "outside the image",
-                                    crate::sensing::LossReason::BehindCamera => "behind the camera",
-                                    crate::sensing::LossReason::Occluded =>
-                                        "hidden by the target's own solid (target.boxes)",
-                                    // Projection never merges.
-                                    r => r.describe(),
-                                }
-                            ),
-                        ));
+                    let solid = nonplanar::solid_of(&file.target);
+                    if let Some(m) =
+                        visibility::view_problems(camera, points, solid.as_ref(), &pose)
+                    {
+                        errs.push(fe(field, m));
                     }
                 }
             }
