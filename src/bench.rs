@@ -93,12 +93,17 @@ impl RunBench {
     }
 }
 
-/// Run `scenario` `repeats` times (no recorders) and keep the fastest.
+/// Run `scenario` `repeats` times (no recorders) and keep the fastest. When
+/// `options.interrupt` asks to stop, the run in progress ends `interrupted` at its next
+/// step and no repetition follows: the result is that run's.
 pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> RunBench {
     let offline_views = crate::servo::front_end(scenario, options).views().len();
     let mut best: Option<RunBench> = None;
     for _ in 0..repeats.max(1) {
         let out = run(scenario, options);
+        if out.summary.status == Status::Interrupted {
+            best = None;
+        }
         let b = RunBench {
             scenario: scenario.name.clone(),
             platform: scenario.file.platform.name().to_owned(),
@@ -115,6 +120,12 @@ pub fn bench_run(scenario: &Scenario, options: &RunOptions, repeats: u32) -> Run
             .is_none_or(|x| b.timing.wall_s < x.timing.wall_s)
         {
             best = Some(b);
+        }
+        if best
+            .as_ref()
+            .is_some_and(|b| b.status == Status::Interrupted)
+        {
+            break;
         }
     }
     best.expect("at least one repetition")

@@ -17,7 +17,8 @@
 //!   (homographies and their decomposition), [`planning`] (helices, time law, image
 //!   trajectories, field of view), [`control`] (IBVS law, depth estimation), [`coaxial`]
 //!   (solids of revolution, self-calibration), [`robot`] (URDF, kinematics, the rapier
-//!   arm), [`platform`], [`sensing`], [`feature`] (the loop's front-ends).
+//!   arm), [`platform`], [`sensing`], [`feature`] (the loop's front-ends);
+//! - stop on SIGINT/SIGTERM: [`interrupt`]; files whole or absent: [`output_file`].
 
 pub mod bench;
 pub mod coaxial;
@@ -25,8 +26,10 @@ pub mod control;
 pub mod feature;
 pub mod foxglove;
 pub mod geometry;
+pub mod interrupt;
 pub mod observe;
 pub mod outcome;
+pub mod output_file;
 pub mod planning;
 pub mod platform;
 pub mod progress;

@@ -6,13 +6,14 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
+use servocell::interrupt::{Interrupt, Signal};
 use servocell::outcome::Status;
 use servocell::record::McapOptions;
 use servocell::render::{bench::bench_render, BackendChoice};
 use servocell::scenario::{render_view, Scenario, ViewKind};
 use servocell::sensing::SensingKind;
 use servocell::servo::RunOptions;
-use servocell::session::{record_run, OutputOptions};
+use servocell::session::{record_run, OutputOptions, SessionError};
 use servocell::vision::detection::{detect_files, image_list, TargetKind};
 
 #[derive(Parser)]
@@ -201,6 +202,10 @@ enum Command {
         /// Override the number of trials per noise level.
         #[arg(long)]
         trials: Option<usize>,
+        /// Run every trial again (by default the trials already in the output's trials
+        /// file, those of an interrupted run, are kept and not run again).
+        #[arg(long)]
+        restart: bool,
     },
     /// Detect the dots (centroids, rim ellipses, marker, labelling order) of PNG images:
     /// files, or folders of *.png (by name). Several images: one line each (with
@@ -260,6 +265,17 @@ fn init_logs(verbose: u8) {
         .try_init();
 }
 
+/// Exit codes (README, "Exit codes"): the run met its `[expect]` (or converged) / other
+/// commands succeeded.
+const EXIT_OK: u8 = 0;
+/// The run ended but did not meet its `[expect]` (or did not converge).
+const EXIT_NOT_MET: u8 = 1;
+/// The command failed: refused input, a file that could not be read, no renderer.
+const EXIT_REFUSED: u8 = 2;
+/// An output could not be written (no space, no permission, a path that is a file).
+const EXIT_OUTPUT_FAILED: u8 = 3;
+// SIGINT / SIGTERM: 130 / 143 (`Signal::exit_code`).
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     init_logs(cli.verbose);
@@ -267,9 +283,41 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            ExitCode::from(EXIT_REFUSED)
         }
     }
+}
+
+/// The process' interrupt: from here on SIGINT/SIGTERM stop the command at its next
+/// step (a second signal ends it at once).
+fn interrupt() -> Result<&'static Interrupt> {
+    Interrupt::process().context("cannot handle SIGINT and SIGTERM")
+}
+
+/// The exit code when a signal asked to stop, with a line on stderr.
+fn interrupted(what: &str) -> Option<ExitCode> {
+    let signal: Signal = Interrupt::process().ok()?.requested()?;
+    eprintln!("{what}: interrupted by {}", signal.name());
+    Some(ExitCode::from(signal.exit_code()))
+}
+
+/// Tell which outputs could not be written and which were written whole.
+fn report_output_failure(e: &SessionError) -> ExitCode {
+    for f in &e.failures {
+        eprintln!("error: {f}");
+    }
+    if e.files.complete.is_empty() {
+        eprintln!("written completely: nothing");
+    } else {
+        let names: Vec<String> = e
+            .files
+            .complete
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        eprintln!("written completely: {}", names.join(", "));
+    }
+    ExitCode::from(EXIT_OUTPUT_FAILED)
 }
 
 fn load(path: &Path, sensing: Option<SensingArg>) -> Result<Scenario> {
@@ -337,6 +385,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                 no_plan,
                 backend: backend.map(Into::into),
                 keep_trace: true,
+                interrupt: Some(interrupt()?),
             };
             run(&s, &options, &outputs)
         }
@@ -355,9 +404,10 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             out,
             shard,
             trials,
+            restart,
         } => match sweep.as_os_str() == "merge" {
             true => sweep_merge(dir),
-            false => run_sweep(&sweep, out, shard, trials, quiet),
+            false => run_sweep(&sweep, out, shard, trials, restart, quiet),
         },
         Command::Plan { scenario, out } => plan(&scenario, &out),
     }
@@ -424,8 +474,20 @@ fn validate(scenario: &Path) -> Result<ExitCode> {
 }
 
 /// `servocell run`: exit 0 when the run met its `[expect]` (or converged, without one).
+///
+/// An output that could not be written: exit 3, after every other output was written.
+/// A signal: the run stopped at its next step as `interrupted`, its outputs finalized,
+/// exit 130 (SIGINT) or 143 (SIGTERM).
 fn run(s: &Scenario, options: &RunOptions, outputs: &OutputOptions) -> Result<ExitCode> {
-    let (output, files) = record_run(s, options, outputs)?;
+    let (output, files) = match record_run(s, options, outputs) {
+        Ok(written) => written,
+        Err(e) => {
+            if let Some(output) = &e.output {
+                say!("{}", output.summary.one_line());
+            }
+            return Ok(report_output_failure(&e));
+        }
+    };
     say!("{}", output.summary.one_line());
     say!(
         "wrote {}{}{}{}",
@@ -448,9 +510,16 @@ fn run(s: &Scenario, options: &RunOptions, outputs: &OutputOptions) -> Result<Ex
     );
     if let Some((n, info)) = &files.frames {
         say!(
-            "wrote {n} frames to {} ({info})",
+            "wrote {n}{} frames to {} ({info})",
+            match output.trace.len() {
+                steps if steps > *n => format!(" of {steps}"),
+                _ => String::new(),
+            },
             outputs.dir.join("frames").display()
         );
+    }
+    if let Some(code) = interrupted(&output.summary.scenario) {
+        return Ok(code);
     }
     let expectations = s.file.expect.as_ref().map(|e| e.check(&output.summary));
     match &expectations {
@@ -466,11 +535,7 @@ fn run(s: &Scenario, options: &RunOptions, outputs: &OutputOptions) -> Result<Ex
         Some(result) => result.is_ok(),
         None => output.summary.status == Status::Converged,
     };
-    Ok(if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(ExitCode::from(if ok { EXIT_OK } else { EXIT_NOT_MET }))
 }
 
 /// `servocell render`.
@@ -567,9 +632,14 @@ fn bench(what: BenchCommand) -> Result<ExitCode> {
             let s = load(&scenario, sensing)?;
             let options = RunOptions {
                 backend: backend.map(Into::into),
+                interrupt: Some(interrupt()?),
                 ..RunOptions::default()
             };
             let b = servocell::bench::bench_run(&s, &options, repeat);
+            if b.status == Status::Interrupted {
+                return Ok(interrupted(&format!("bench run {}", s.name))
+                    .unwrap_or(ExitCode::from(EXIT_NOT_MET)));
+            }
             if json {
                 say!("{}", serde_json::to_string_pretty(&b)?);
             } else {
@@ -583,7 +653,14 @@ fn bench(what: BenchCommand) -> Result<ExitCode> {
 /// `servocell sweep merge DIR`.
 fn sweep_merge(dir: Option<PathBuf>) -> Result<ExitCode> {
     let dir = dir.context("`servocell sweep merge DIR`: give the folder of the shard files")?;
-    let agg = servocell::sweep::merge(&dir, None)?;
+    let agg = match servocell::sweep::merge(&dir, None) {
+        Ok(agg) => agg,
+        Err(e @ servocell::sweep::SweepError::Output { .. }) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(EXIT_OUTPUT_FAILED));
+        }
+        Err(e) => return Err(e.into()),
+    };
     for a in &agg {
         say!("{}", level_line(a));
     }
@@ -597,9 +674,10 @@ fn run_sweep(
     out: Option<PathBuf>,
     shard: Option<servocell::sweep::Shard>,
     trials: Option<usize>,
+    restart: bool,
     quiet: bool,
 ) -> Result<ExitCode> {
-    use servocell::sweep::{Sweep, SweepWritten};
+    use servocell::sweep::{Sweep, SweepError, SweepOptions, SweepWritten};
     let mut sw = Sweep::load(path)?;
     if let Some(n) = trials {
         anyhow::ensure!(n > 0, "--trials must be at least 1");
@@ -611,9 +689,34 @@ fn run_sweep(
         .unwrap_or_else(|| "sweep".into());
     let dir = out.unwrap_or_else(|| Path::new("out").join("sweeps").join(stem));
     let bar = servocell::progress::sweep_progress(sw.trial_count(shard) as u64, quiet);
-    let written = sw.run_into(shard, &dir, &|| bar.inc(1));
+    let options = SweepOptions {
+        interrupt: Some(interrupt()?),
+        restart,
+    };
+    let written = sw.run_into(shard, &dir, &|| bar.inc(1), options);
     bar.finish_and_clear();
-    match written? {
+    let written = match written {
+        Ok(w) => w,
+        Err(e @ SweepError::Output { .. }) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(EXIT_OUTPUT_FAILED));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    match written {
+        SweepWritten::Interrupted {
+            path,
+            written,
+            total,
+            signal,
+        } => {
+            say!(
+                "interrupted by {}: {written} of {total} trials written to {} — run the same command again to resume",
+                signal.name(),
+                path.display()
+            );
+            return Ok(ExitCode::from(signal.exit_code()));
+        }
         SweepWritten::Shard { path, trials } => {
             let s = shard.expect("a shard's file");
             say!(

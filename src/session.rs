@@ -1,5 +1,6 @@
 //! Everything `servocell run` writes, in one call: the run with its observers (progress
-//! bar, MCAP, GIF), then `summary.json`, `trace.csv` and the figures.
+//! bar, `trace.csv`, MCAP, GIF: written as the run goes, flushed every simulated
+//! second), then `summary.json` (whole or absent, `crate::output_file`) and the figures.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -9,8 +10,8 @@ use crate::outcome::StepRecord;
 use crate::progress::RunProgress;
 use crate::record::write_frames;
 use crate::record::{
-    write_run_plots, write_trace_csv, GifRecorder, JointLog, McapOptions, McapRecorder, McapStats,
-    RecordError, RunPlotInput,
+    write_run_plots, GifRecorder, JointLog, McapOptions, McapRecorder, McapStats, RecordError,
+    RunPlotInput, TraceRecorder,
 };
 use crate::render::{BackendChoice, RenderInfo, Renderer};
 use crate::scenario::{scenario_scene, scenario_settings, Scenario};
@@ -70,14 +71,49 @@ impl OutputOptions {
 pub struct RunFiles {
     pub summary: PathBuf,
     pub trace: PathBuf,
+    /// The trace's rows.
+    pub trace_rows: u64,
     pub mcap: Option<(PathBuf, McapStats)>,
     /// The GIF and its frame count.
     pub gif: Option<(PathBuf, u64)>,
     pub plots: Vec<PathBuf>,
-    /// The camera frames written and the adapter that rendered them.
+    /// The camera frames written (fewer than the trace's steps when an interrupt
+    /// stopped them) and the adapter that rendered them.
     pub frames: Option<(usize, RenderInfo)>,
+    /// Every file written whole, in the order written (a folder: all of its files).
+    pub complete: Vec<PathBuf>,
     /// Wall-clock time spent writing outputs after the run (s): summary, trace, plots.
     pub write_time_s: f64,
+}
+
+/// Outputs of a run that could not be written.
+#[derive(Debug)]
+pub struct SessionError {
+    /// Each file that could not be written, and why.
+    pub failures: Vec<RecordError>,
+    /// The run, when it ran (`None`: its outputs could not be created).
+    pub output: Option<Box<RunOutput>>,
+    /// What was written (`complete`: the files written whole).
+    pub files: Box<RunFiles>,
+}
+
+impl std::fmt::Display for SessionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let failures: Vec<String> = self.failures.iter().map(|e| e.to_string()).collect();
+        write!(f, "{}", failures.join("; "))
+    }
+}
+
+impl std::error::Error for SessionError {}
+
+impl SessionError {
+    fn before_the_run(failure: RecordError) -> Self {
+        Self {
+            failures: vec![failure],
+            output: None,
+            files: Box::default(),
+        }
+    }
 }
 
 fn io_error(path: &Path, e: std::io::Error) -> RecordError {
@@ -87,28 +123,39 @@ fn io_error(path: &Path, e: std::io::Error) -> RecordError {
     }
 }
 
-/// Run `scenario` and write its outputs. The run itself never fails; an error here
-/// names the file that could not be written (files written before it stay readable).
+/// Run `scenario` and write its outputs. The run itself never fails (an interrupt ends
+/// it as `interrupted`, with every output finalized); every output is attempted, and an
+/// error names each file that could not be written and why, with the files that were
+/// written whole ([`SessionError`]). `summary.json` is written whole or not at all.
 pub fn record_run(
     scenario: &Scenario,
     options: &RunOptions,
     out: &OutputOptions,
-) -> Result<(RunOutput, RunFiles), RecordError> {
-    std::fs::create_dir_all(&out.dir).map_err(|e| io_error(&out.dir, e))?;
+) -> Result<(RunOutput, RunFiles), SessionError> {
+    let setup = |e| SessionError::before_the_run(e);
+    std::fs::create_dir_all(&out.dir).map_err(|e| setup(io_error(&out.dir, e)))?;
+    let mut files = RunFiles {
+        summary: out.dir.join("summary.json"),
+        trace: out.dir.join("trace.csv"),
+        ..RunFiles::default()
+    };
+    let mut trace = TraceRecorder::create(&files.trace).map_err(setup)?;
     let mut mcap = out
         .mcap
         .as_deref()
         .map(|p| McapRecorder::create_with(p, out.mcap_options))
-        .transpose()?;
+        .transpose()
+        .map_err(setup)?;
     let mut gif = out
         .gif
         .as_deref()
         .map(|p| GifRecorder::create(p, out.gif_fps))
-        .transpose()?;
+        .transpose()
+        .map_err(setup)?;
     let mut progress = RunProgress::new(out.quiet);
     let mut joints = JointLog::default();
     let output = {
-        let mut observers: Vec<&mut dyn RunObserver> = vec![&mut progress, &mut joints];
+        let mut observers: Vec<&mut dyn RunObserver> = vec![&mut progress, &mut joints, &mut trace];
         if let Some(m) = mcap.as_mut() {
             observers.push(m);
         }
@@ -119,37 +166,64 @@ pub fn record_run(
     };
     let started = Instant::now();
     let mut output = output;
-    // The frames first: their adapter goes into the summary. A failure is reported
-    // after every other file is written.
-    let frames = out.frames.then(|| {
+    let mut failures = Vec::new();
+    // The frames first: their adapter goes into the summary.
+    if out.frames {
         let dir = out.dir.join("frames");
-        render_frames(scenario, out.frames_backend, &dir, &output.trace).map_err(|e| RecordError {
-            path: dir,
-            reason: e.to_string(),
-        })
-    });
-    if let Some(Ok((_, info))) = &frames {
-        output.summary.render = Some(info.clone());
+        match render_frames(scenario, out.frames_backend, &dir, &output.trace, options) {
+            Ok((n, info)) => {
+                output.summary.render = Some(info.clone());
+                // Fewer frames than steps: an interrupt stopped them (each one written is
+                // whole).
+                if n == output.trace.len() {
+                    files.complete.push(dir);
+                }
+                files.frames = Some((n, info));
+            }
+            Err(e) => failures.push(RecordError {
+                path: dir,
+                reason: e.to_string(),
+            }),
+        }
     }
-    let mut files = RunFiles {
-        summary: out.dir.join("summary.json"),
-        trace: out.dir.join("trace.csv"),
-        ..RunFiles::default()
-    };
-    output
-        .summary
-        .write_as(&files.summary, out.reproducible)
-        .map_err(|e| io_error(&files.summary, e))?;
-    write_trace_csv(&files.trace, &output.trace).map_err(|e| io_error(&files.trace, e))?;
+    match output.summary.write_as(&files.summary, out.reproducible) {
+        Ok(()) => files.complete.push(files.summary.clone()),
+        Err(e) => failures.push(io_error(&files.summary, e)),
+    }
+    match trace.finish() {
+        Ok(rows) => {
+            files.trace_rows = rows;
+            files.complete.push(files.trace.clone());
+        }
+        Err(e) => failures.push(e),
+    }
     if let Some(mut m) = mcap {
-        let stats = m.finish()?;
-        tracing::info!(path = %m.path().display(), messages = stats.messages, bytes = stats.bytes, "MCAP written");
-        files.mcap = Some((m.path().to_owned(), stats));
+        match m.finish() {
+            Ok(stats) => {
+                tracing::info!(path = %m.path().display(), messages = stats.messages, bytes = stats.bytes, "MCAP written");
+                files.complete.push(m.path().to_owned());
+                files.mcap = Some((m.path().to_owned(), stats));
+            }
+            Err(mut e) => {
+                e.reason += &match m.flushed_to_s() {
+                    Some(t) => format!(
+                        " (its chunks up to t = {t:.3} s are whole: docs/scenarios.md, \"Recovering an unfinished recording\")"
+                    ),
+                    None => " (no chunk was written whole)".to_owned(),
+                };
+                failures.push(e);
+            }
+        }
     }
     if let (Some(mut g), Some(path)) = (gif, out.gif.clone()) {
-        let frames = g.finish()?;
-        tracing::info!(path = %path.display(), frames, "GIF written");
-        files.gif = Some((path, frames));
+        match g.finish() {
+            Ok(frames) => {
+                tracing::info!(path = %path.display(), frames, "GIF written");
+                files.complete.push(path.clone());
+                files.gif = Some((path, frames));
+            }
+            Err(e) => failures.push(e),
+        }
     }
     if out.plots {
         let dir = out.dir.join("plots");
@@ -172,20 +246,35 @@ pub fn record_run(
             joints: &joints.0,
             compare: compared.as_deref(),
         };
-        files.plots = write_run_plots(&dir, &input).map_err(|e| io_error(&dir, e))?;
-        tracing::info!(dir = %dir.display(), files = files.plots.len(), "plots written");
+        match write_run_plots(&dir, &input) {
+            Ok(plots) => {
+                tracing::info!(dir = %dir.display(), files = plots.len(), "plots written");
+                files.complete.extend(plots.iter().cloned());
+                files.plots = plots;
+            }
+            Err(e) => failures.push(io_error(&dir, e)),
+        }
     }
-    files.frames = frames.transpose()?;
     files.write_time_s = started.elapsed().as_secs_f64();
-    Ok((output, files))
+    if failures.is_empty() {
+        Ok((output, files))
+    } else {
+        Err(SessionError {
+            failures,
+            output: Some(Box::new(output)),
+            files: Box::new(files),
+        })
+    }
 }
 
 /// `run --frames`: the camera at every step of `trace`, `dir/000000.png …`.
+/// Stops early (fewer frames) when `options.interrupt` asks to.
 fn render_frames(
     s: &Scenario,
     backend: Option<BackendChoice>,
     dir: &Path,
     trace: &[StepRecord],
+    options: &RunOptions,
 ) -> Result<(usize, RenderInfo), Box<dyn std::error::Error>> {
     let settings = scenario_settings(s, backend)?;
     let mut renderer = Renderer::new(&s.camera, &settings)?;
@@ -196,6 +285,7 @@ fn render_frames(
         &mut scene,
         trace.iter().map(|r| (&r.target_from_camera, r.time_s)),
         s.file.occluder.as_ref(),
+        options.interrupt,
     )?;
     Ok((n, renderer.info().clone()))
 }

@@ -17,7 +17,9 @@
 //! one row per trial; `aggregate.csv` and `aggregate.json`, the mean and standard
 //! deviation of the translational and rotational positioning errors in % of the camera
 //! displacement per σ; `monte_carlo.svg` and `monte_carlo.png`, the plot of Fig. 6.18.
-//! `docs/sweeps.md` explains sharding on a cluster.
+//! Every trial's row is appended to the trials file the moment the trial ends; an
+//! interrupted sweep run again resumes from the rows there ([`Sweep::run_into`]).
+//! `docs/sweeps.md` explains sharding on a cluster and resuming.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -76,6 +78,24 @@ pub enum SweepWritten {
     Shard { path: PathBuf, trials: usize },
     /// The whole sweep: `trials.csv`, `aggregate.csv`/`.json`, the figure; its levels.
     Whole { levels: Vec<LevelAggregate> },
+    /// An interrupt stopped the sweep: `written` of `total` trials are in `path` (in
+    /// the order they ended); running the same command again resumes it.
+    Interrupted {
+        path: PathBuf,
+        written: usize,
+        total: usize,
+        signal: crate::interrupt::Signal,
+    },
+}
+
+/// How [`Sweep::run_into`] runs.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SweepOptions {
+    /// When it asks to stop, trials in flight end at their next step and are
+    /// abandoned, no trial starts, and the trials done stay in the trials file.
+    pub interrupt: Option<&'static crate::interrupt::Interrupt>,
+    /// Run every trial again, ignoring the rows already in the trials file.
+    pub restart: bool,
 }
 
 /// A `K/N` shard: this process runs the trials whose index `i` has `i mod N = K`
@@ -156,6 +176,13 @@ pub enum SweepError {
     Scenario(#[from] crate::scenario::ScenarioError),
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// An output could not be written; `written` says what was written completely.
+    #[error("{}: {reason} ({written})", file.display())]
+    Output {
+        file: PathBuf,
+        reason: String,
+        written: String,
+    },
 }
 
 impl Sweep {
@@ -249,12 +276,17 @@ impl Sweep {
 
     /// Run trial `index`.
     pub fn run_trial(&self, index: usize) -> TrialResult {
-        let (sigma, trial, sc) = self.trial_scenario(index);
         let options = RunOptions {
             keep_trace: false,
             ..RunOptions::default()
         };
-        let r = run(&sc, &options).summary;
+        self.run_trial_with(index, &options)
+    }
+
+    /// Run trial `index` with `options` (an interrupt ends it as `interrupted`).
+    pub fn run_trial_with(&self, index: usize, options: &RunOptions) -> TrialResult {
+        let (sigma, trial, sc) = self.trial_scenario(index);
+        let r = run(&sc, options).summary;
         let (tp, rp, ke) = match &r.coaxial {
             Some(c) => (
                 c.translation_error_percent,
@@ -292,35 +324,165 @@ impl Sweep {
 
     /// `servocell sweep`: run the trials of `shard` (all when `None`) into `dir`: a
     /// shard's `trials-K-of-N.csv`, or the whole sweep's `trials.csv` and aggregate.
+    ///
+    /// Each trial's row is appended to the trials file and flushed the moment the trial
+    /// ends, so an interrupted or killed sweep keeps every trial done. The rows already
+    /// in the file (of this sweep: same indices, seeds and σ) are kept and their trials
+    /// not run again (`options.restart` runs them all); the finished file is rewritten
+    /// in index order, whole, so a resumed sweep's files are byte-identical to an
+    /// uninterrupted one's. `progress` is called once per trial kept or finished.
     pub fn run_into(
         &self,
         shard: Option<Shard>,
         dir: &Path,
         progress: &(dyn Fn() + Sync),
+        options: SweepOptions,
     ) -> Result<SweepWritten, SweepError> {
-        let cannot = |path: &Path, e: std::io::Error| SweepError::File {
-            file: path.to_owned(),
-            message: format!("cannot write: {e}"),
+        let output = |file: &Path, e: std::io::Error, written: String| SweepError::Output {
+            file: file.to_owned(),
+            reason: e.to_string(),
+            written,
         };
-        std::fs::create_dir_all(dir).map_err(|e| cannot(dir, e))?;
-        let rows = self.run(shard, progress);
-        match shard {
-            Some(s) => {
-                let path = dir.join(format!("trials-{}-of-{}.csv", s.index, s.count));
-                write_trials(&path, &rows).map_err(|e| cannot(&path, e))?;
-                Ok(SweepWritten::Shard {
+        std::fs::create_dir_all(dir).map_err(|e| output(dir, e, "nothing written".into()))?;
+        let path = match shard {
+            Some(s) => dir.join(format!("trials-{}-of-{}.csv", s.index, s.count)),
+            None => dir.join("trials.csv"),
+        };
+        let mine: Vec<usize> = {
+            let s = shard.unwrap_or(Shard { index: 0, count: 1 });
+            (0..self.len()).filter(|i| i % s.count == s.index).collect()
+        };
+        let mut kept = match options.restart {
+            true => Vec::new(),
+            false => self.trials_done(&path, shard)?,
+        };
+        kept.sort_by_key(|r| r.index);
+        for _ in &kept {
+            progress();
+        }
+        // The file as the rows kept (a partial last line of a killed run dropped),
+        // then each trial appended as it ends.
+        write_trials(&path, &kept).map_err(|e| output(&path, e, "nothing written".into()))?;
+        let file = crate::output_file::OutputFile::append(&path)
+            .map_err(|e| output(&path, e, format!("{} trials written", kept.len())))?;
+        let done: std::collections::BTreeSet<usize> = kept.iter().map(|r| r.index).collect();
+        let todo: Vec<usize> = mine.iter().copied().filter(|i| !done.contains(i)).collect();
+        let appended = Appender {
+            file: std::sync::Mutex::new(file),
+            written: std::sync::atomic::AtomicUsize::new(kept.len()),
+            error: std::sync::Mutex::new(None),
+        };
+        let run_options = RunOptions {
+            keep_trace: false,
+            interrupt: options.interrupt,
+            ..RunOptions::default()
+        };
+        let stop = || crate::interrupt::requested(options.interrupt).is_some() || appended.failed();
+        let mut rows: Vec<TrialResult> = todo
+            .par_iter()
+            .filter_map(|&i| {
+                if stop() {
+                    return None;
+                }
+                let r = self.run_trial_with(i, &run_options);
+                // A trial the interrupt stopped is abandoned.
+                if r.status == crate::outcome::Status::Interrupted.name() {
+                    return None;
+                }
+                appended.append(&r);
+                progress();
+                Some(r)
+            })
+            .collect();
+        if let Some(e) = appended.error.lock().map(|mut e| e.take()).unwrap_or(None) {
+            let written = appended.written.load(std::sync::atomic::Ordering::SeqCst);
+            return Err(output(
+                &path,
+                e,
+                format!("its first {written} rows are whole trials; running the same command again resumes"),
+            ));
+        }
+        if let Some(signal) = crate::interrupt::requested(options.interrupt) {
+            if kept.len() + rows.len() < mine.len() {
+                return Ok(SweepWritten::Interrupted {
                     path,
-                    trials: rows.len(),
-                })
+                    written: kept.len() + rows.len(),
+                    total: mine.len(),
+                    signal,
+                });
             }
+        }
+        rows.extend(kept);
+        rows.sort_by_key(|r| r.index);
+        let total = rows.len();
+        let all_trials =
+            |reason: &str| format!("{reason}; the trials file holds all {total} trials");
+        write_trials(&path, &rows).map_err(|e| {
+            output(
+                &path,
+                e,
+                format!("{total} trials appended whole, in the order they ended"),
+            )
+        })?;
+        match shard {
+            Some(_) => Ok(SweepWritten::Shard {
+                path,
+                trials: total,
+            }),
             None => {
-                let path = dir.join("trials.csv");
-                write_trials(&path, &rows).map_err(|e| cannot(&path, e))?;
                 let levels = aggregate(&rows);
-                write_aggregate(dir, &levels, None).map_err(|e| cannot(dir, e))?;
+                write_aggregate(dir, &levels, None).map_err(|e| {
+                    output(dir, e, all_trials("the aggregate is not written whole"))
+                })?;
                 Ok(SweepWritten::Whole { levels })
             }
         }
+    }
+
+    /// The rows of `path` (absent: none) that are trials of this sweep's `shard`, in
+    /// the file's order; a last line without its line break (a killed run's) is
+    /// dropped. A row of another sweep is refused, by line.
+    pub fn trials_done(
+        &self,
+        path: &Path,
+        shard: Option<Shard>,
+    ) -> Result<Vec<TrialResult>, SweepError> {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+            Err(e) => {
+                return Err(SweepError::File {
+                    file: path.to_owned(),
+                    message: format!("cannot read: {e}"),
+                })
+            }
+        };
+        let whole = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+        if whole.is_empty() {
+            return Ok(Vec::new());
+        }
+        let rows = parse_trials(path, whole)?;
+        let shard = shard.unwrap_or(Shard { index: 0, count: 1 });
+        let mut seen = std::collections::BTreeSet::new();
+        for (n, r) in rows.iter().enumerate() {
+            let ours = r.index < self.len()
+                && r.index % shard.count == shard.index
+                && r.seed == stream_seed(self.file.seed, r.index as u64)
+                && r.trial == r.index % self.file.trials
+                && r.sigma_px == self.file.sigmas_px[r.index / self.file.trials];
+            if !ours || !seen.insert(r.index) {
+                return Err(SweepError::File {
+                    file: path.to_owned(),
+                    message: format!(
+                        "line {}: trial {} is not one of this sweep's{} (another sweep file, seed, trial count or shard wrote it): use another --out, or --restart to run every trial again",
+                        n + 2,
+                        r.index,
+                        if ours { " once (it appears twice)" } else { "" }
+                    ),
+                });
+            }
+        }
+        Ok(rows)
     }
 
     /// Run the trials of `shard` (all when `None`) on every core; `progress` is called
@@ -364,41 +526,90 @@ fn unquoted(field: &str) -> Option<String> {
     (text.matches('"').count() * 2 == inner.matches('"').count()).then_some(text)
 }
 
-/// Write per-trial rows.
+/// One row of `trials.csv`.
+fn write_trial_row(f: &mut dyn Write, r: &TrialResult) -> std::io::Result<()> {
+    writeln!(
+        f,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        r.index,
+        r.sigma_px,
+        r.trial,
+        r.seed,
+        r.status,
+        r.translation_error_mm,
+        r.rotation_error_deg,
+        r.translation_error_percent,
+        r.rotation_error_percent,
+        r.fx_rel_error,
+        r.fy_rel_error,
+        r.skew_rel_error,
+        r.cx_rel_error,
+        r.cy_rel_error,
+        quoted(&r.detail)
+    )
+}
+
+/// Write per-trial rows, whole or not at all ([`crate::output_file::write_atomically`]).
 pub fn write_trials(path: &Path, rows: &[TrialResult]) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "{HEADER}")?;
-    for r in rows {
-        writeln!(
-            f,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            r.index,
-            r.sigma_px,
-            r.trial,
-            r.seed,
-            r.status,
-            r.translation_error_mm,
-            r.rotation_error_deg,
-            r.translation_error_percent,
-            r.rotation_error_percent,
-            r.fx_rel_error,
-            r.fy_rel_error,
-            r.skew_rel_error,
-            r.cx_rel_error,
-            r.cy_rel_error,
-            quoted(&r.detail)
-        )?;
+    crate::output_file::write_atomically(path, |f| {
+        writeln!(f, "{HEADER}")?;
+        for r in rows {
+            write_trial_row(f, r)?;
+        }
+        Ok(())
+    })
+}
+
+/// The trials file of a running sweep: each finished trial's row appended and flushed.
+struct Appender {
+    file: std::sync::Mutex<crate::output_file::OutputFile>,
+    /// Rows in the file.
+    written: std::sync::atomic::AtomicUsize,
+    /// The first write error (no row is appended after it).
+    error: std::sync::Mutex<Option<std::io::Error>>,
+}
+
+impl Appender {
+    fn failed(&self) -> bool {
+        self.error.lock().map(|e| e.is_some()).unwrap_or(true)
     }
-    f.flush()
+
+    /// Append `r` as one write of its whole line, and flush it.
+    fn append(&self, r: &TrialResult) {
+        let mut line = Vec::with_capacity(256);
+        write_trial_row(&mut line, r).expect("a row formats into memory");
+        let Ok(mut file) = self.file.lock() else {
+            return;
+        };
+        if self.failed() {
+            return;
+        }
+        match file.write_all(&line).and_then(|()| file.flush()) {
+            Ok(()) => {
+                self.written
+                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            }
+            Err(e) => {
+                if let Ok(mut slot) = self.error.lock() {
+                    slot.get_or_insert(e);
+                }
+            }
+        }
+    }
 }
 
 /// Read rows written by [`write_trials`].
 pub fn read_trials(path: &Path) -> Result<Vec<TrialResult>, SweepError> {
+    let text = std::fs::read_to_string(path)?;
+    parse_trials(path, &text)
+}
+
+/// The rows of `text`, the content of the trials file `path`.
+fn parse_trials(path: &Path, text: &str) -> Result<Vec<TrialResult>, SweepError> {
     let bad = |line: usize, message: String| SweepError::File {
         file: path.to_owned(),
         message: format!("line {line}: {message}"),
     };
-    let text = std::fs::read_to_string(path)?;
     let mut lines = text.lines();
     if lines.next() != Some(HEADER) {
         return Err(bad(1, "not a trials file (unexpected header)".into()));
@@ -542,8 +753,24 @@ pub fn monte_carlo_plot(agg: &[LevelAggregate], dir: &Path) -> std::io::Result<(
 
 /// Write `aggregate.csv` and `aggregate.json` into `dir`, then the plot (`plot`, or
 /// [`monte_carlo_plot`] when `None`) next to them.
+/// The two files are each written whole or not at all.
 pub fn write_aggregate(dir: &Path, agg: &[LevelAggregate], plot: PlotHook) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(dir.join("aggregate.csv"))?);
+    crate::output_file::write_atomically(&dir.join("aggregate.csv"), |f| {
+        write_aggregate_csv(f, agg)
+    })?;
+    let json = serde_json::to_string_pretty(agg).map_err(std::io::Error::other)?;
+    crate::output_file::write_atomically(&dir.join("aggregate.json"), |f| {
+        f.write_all(json.as_bytes())?;
+        f.write_all(b"\n")
+    })?;
+    match plot {
+        Some(plot) => plot(agg, dir),
+        None => monte_carlo_plot(agg, dir),
+    }
+}
+
+/// `aggregate.csv`.
+fn write_aggregate_csv(f: &mut dyn Write, agg: &[LevelAggregate]) -> std::io::Result<()> {
     writeln!(f, "sigma_px,trials,converged,failed,translation_percent_mean,translation_percent_std,rotation_percent_mean,rotation_percent_std,translation_mm_mean,rotation_deg_mean,fx_rel_error_std,fy_rel_error_std")?;
     for a in agg {
         writeln!(
@@ -563,13 +790,7 @@ pub fn write_aggregate(dir: &Path, agg: &[LevelAggregate], plot: PlotHook) -> st
             a.fy_rel_error_std
         )?;
     }
-    f.flush()?;
-    let json = serde_json::to_string_pretty(agg).map_err(std::io::Error::other)?;
-    std::fs::write(dir.join("aggregate.json"), json + "\n")?;
-    match plot {
-        Some(plot) => plot(agg, dir),
-        None => monte_carlo_plot(agg, dir),
-    }
+    Ok(())
 }
 
 /// `servocell sweep merge`: read every `trials-*-of-N.csv` in `dir`, check that the
@@ -609,9 +830,17 @@ pub fn merge(dir: &Path, plot: PlotHook) -> Result<Vec<LevelAggregate>, SweepErr
             )));
         }
     }
-    write_trials(&dir.join("trials.csv"), &rows)?;
+    let trials = dir.join("trials.csv");
+    let output = |file: &Path, e: std::io::Error, written: &str| SweepError::Output {
+        file: file.to_owned(),
+        reason: e.to_string(),
+        written: written.to_owned(),
+    };
+    write_trials(&trials, &rows)
+        .map_err(|e| output(&trials, e, "the shard files are untouched"))?;
     let agg = aggregate(&rows);
-    write_aggregate(dir, &agg, plot)?;
+    write_aggregate(dir, &agg, plot)
+        .map_err(|e| output(dir, e, "trials.csv is written whole; the aggregate is not"))?;
     Ok(agg)
 }
 

@@ -42,10 +42,13 @@ pub enum Status {
     /// The commanded twist exceeded `control.max_linear_speed` or `max_angular_speed`
     /// with `control.on_limit = "stop"`.
     SpeedLimit,
+    /// SIGINT or SIGTERM asked the run to stop (`crate::interrupt`): it stopped at the
+    /// next control step; `sim_time_s` is the simulated time reached.
+    Interrupted,
 }
 
 /// Every status with its name, in declaration order: the one source of the names.
-const TABLE: [(Status, &str); 14] = [
+const TABLE: [(Status, &str); 15] = [
     (Status::Converged, "converged"),
     (Status::Timeout, "timeout"),
     (Status::FeaturesLost, "features_lost"),
@@ -60,6 +63,7 @@ const TABLE: [(Status, &str); 14] = [
     (Status::RobotSetupFailed, "robot_setup_failed"),
     (Status::SensingFailed, "sensing_failed"),
     (Status::SpeedLimit, "speed_limit"),
+    (Status::Interrupted, "interrupted"),
 ];
 
 impl Status {

@@ -223,7 +223,8 @@ impl Summary {
         self.write_as(path, false)
     }
 
-    /// Write as pretty JSON; `reproducible` writes `wall_time_s` as `null`, the one
+    /// Write as pretty JSON, whole or not at all
+    /// ([`crate::output_file::write_atomically`]); `reproducible` writes `wall_time_s` as `null`, the one
     /// field that depends on the machine, so that the same scenario and seed give a
     /// byte-identical file (`servocell run --reproducible`).
     pub fn write_as(&self, path: &Path, reproducible: bool) -> std::io::Result<()> {
@@ -232,7 +233,11 @@ impl Summary {
             value["wall_time_s"] = serde_json::Value::Null;
         }
         let text = serde_json::to_string_pretty(&value).map_err(std::io::Error::other)?;
-        std::fs::write(path, text + "\n")
+        // Whole or absent: a temporary file renamed over `path`.
+        crate::output_file::write_atomically(path, |w| {
+            w.write_all(text.as_bytes())?;
+            w.write_all(b"\n")
+        })
     }
 
     /// The one line `servocell run` prints.

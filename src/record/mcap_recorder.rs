@@ -26,10 +26,14 @@
 //! | `/robot/joints` | `servocell.JointStates` | one per step that has joint data |
 //!
 //! The file is finalized by [`McapRecorder::finish`], by `on_end`, and by `Drop`, so a
-//! run that ends early (or unwinds) still leaves a readable file.
+//! run that ends early (or unwinds) still leaves a readable file. While the run goes,
+//! the open chunk is closed and written to the file every
+//! [`crate::record::trace::FLUSH_EVERY_S`] of simulated time: a process killed without
+//! warning (SIGKILL, out of memory) leaves a file whose chunks up to the last flush are
+//! whole, with their CRCs, readable without its summary and footer
+//! (`docs/scenarios.md`, "Recovering an unfinished recording").
 
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
@@ -44,6 +48,7 @@ use crate::observe::{
     CameraImage, RunContext, RunObserver, StepExtras, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
 };
 use crate::outcome::{StepRecord, Summary};
+use crate::output_file::OutputFile;
 use crate::scenario::scenario_scene;
 
 /// A time-series channel: topic, schema name and the schema's properties.
@@ -126,7 +131,7 @@ pub struct McapStats {
     pub bytes: u64,
 }
 
-type McapWriter = mcap::Writer<BufWriter<File>>;
+type McapWriter = mcap::Writer<BufWriter<OutputFile>>;
 
 /// The camera path so far, decimated by 2 whenever it reaches
 /// [`ACTUAL_PATH_POSES`] poses (every `stride`-th step kept).
@@ -183,6 +188,10 @@ struct Prepared {
     last_actual_publish: Option<f64>,
     last_image: Option<f64>,
     last_time: Option<u64>,
+    /// When the open chunk was last closed and written out (simulated s).
+    last_flush: Option<f64>,
+    /// The simulated time of the last step whose messages reached the file.
+    flushed_to_s: Option<f64>,
 }
 
 /// Writes `run.mcap`. Create it before the run ([`McapRecorder::create`] fails at once
@@ -262,7 +271,7 @@ struct JointsMsg<'a> {
 }
 
 /// Whether `period` has passed since `last` at time `t` (always the first time).
-fn due(last: Option<f64>, period: f64, t: f64) -> bool {
+pub(crate) fn due(last: Option<f64>, period: f64, t: f64) -> bool {
     last.is_none_or(|l| t - l >= period - 1e-9)
 }
 
@@ -282,7 +291,7 @@ impl McapRecorder {
             std::fs::create_dir_all(dir)
                 .map_err(|e| err(format!("cannot create the folder: {e}")))?;
         }
-        let file = File::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
+        let file = OutputFile::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(3)
@@ -807,6 +816,25 @@ impl McapRecorder {
             self.prepared.last_actual_publish = Some(t);
             self.publish_actual_path(ns);
         }
+
+        // Close the chunk and hand it to the OS at a bounded interval of simulated time.
+        if due(
+            self.prepared.last_flush,
+            crate::record::trace::FLUSH_EVERY_S,
+            t,
+        ) {
+            self.prepared.last_flush = Some(t);
+            if let Some(Err(e)) = self.writer.as_mut().map(|w| w.flush()) {
+                return self.fail(format!("cannot write: {e}"));
+            }
+            self.prepared.flushed_to_s = Some(t);
+        }
+    }
+
+    /// The simulated time (s) up to which the file holds whole chunks (`None`: no step
+    /// written out yet).
+    pub fn flushed_to_s(&self) -> Option<f64> {
+        self.prepared.flushed_to_s
     }
 }
 

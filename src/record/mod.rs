@@ -10,10 +10,10 @@ pub(crate) mod frames;
 pub mod gif;
 pub mod mcap_recorder;
 pub(crate) mod plots;
-pub(crate) mod trace;
+pub mod trace;
 
 pub use frames::{frame_path, write_frames, FrameError};
 pub use gif::GifRecorder;
 pub use mcap_recorder::{McapOptions, McapRecorder, McapStats, RecordError};
 pub use plots::{write_monte_carlo_plot, write_run_plots, JointLog, MonteCarloPoint, RunPlotInput};
-pub use trace::write_trace_csv;
+pub use trace::{write_trace_csv, TraceRecorder};

@@ -31,6 +31,9 @@ pub struct RunOptions {
     pub backend: Option<crate::render::BackendChoice>,
     /// Keep every step's record in [`RunOutput::trace`] (a sweep's trials keep none).
     pub keep_trace: bool,
+    /// When it asks to stop, the run ends at its next control step as
+    /// [`crate::outcome::Status::Interrupted`] (`None`: nothing stops it).
+    pub interrupt: Option<&'static crate::interrupt::Interrupt>,
 }
 
 impl Default for RunOptions {
@@ -39,6 +42,7 @@ impl Default for RunOptions {
             no_plan: false,
             backend: None,
             keep_trace: true,
+            interrupt: None,
         }
     }
 }
@@ -73,7 +77,7 @@ pub fn run_observed(
 ) -> RunOutput {
     let wall = Instant::now();
     let planning = scenario.planner().enabled && !options.no_plan;
-    let mut run = Runner::new(scenario, planning, options.keep_trace);
+    let mut run = Runner::new(scenario, planning, options.keep_trace, options.interrupt);
     let mut front = front_end(scenario, options);
     let setup = Instant::now();
     let set_up = front.set_up();
@@ -195,7 +199,7 @@ pub fn plan(
     if !scenario.planner().enabled {
         return Err(PlanError::Disabled);
     }
-    let mut run = Runner::new(scenario, true, false);
+    let mut run = Runner::new(scenario, true, false, None);
     let mut front = front_end(scenario, options);
     front.set_up().map_err(PlanError::Offline)?;
     let prepared =

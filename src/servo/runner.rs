@@ -22,6 +22,7 @@ pub(super) struct Runner<'a> {
     scenario: &'a Scenario,
     planning: bool,
     keep_trace: bool,
+    interrupt: Option<&'static crate::interrupt::Interrupt>,
     pub(super) platform: Box<dyn Platform>,
     trace: Vec<StepRecord>,
     status: Status,
@@ -46,11 +47,17 @@ pub(super) struct Runner<'a> {
 }
 
 impl<'a> Runner<'a> {
-    pub(super) fn new(scenario: &'a Scenario, planning: bool, keep_trace: bool) -> Self {
+    pub(super) fn new(
+        scenario: &'a Scenario,
+        planning: bool,
+        keep_trace: bool,
+        interrupt: Option<&'static crate::interrupt::Interrupt>,
+    ) -> Self {
         Self {
             scenario,
             planning,
             keep_trace,
+            interrupt,
             platform: free_camera(scenario),
             trace: Vec::new(),
             status: Status::Timeout,
@@ -195,6 +202,15 @@ impl<'a> Runner<'a> {
             let t = k as f64 * dt;
             self.time_s = t;
             self.steps = k;
+            if let Some(signal) = crate::interrupt::requested(self.interrupt) {
+                return self.end(Ending::new(
+                    Status::Interrupted,
+                    format!(
+                        "{} received: stopped at the control step of t = {t:.3} s",
+                        signal.name()
+                    ),
+                ));
+            }
             let pose = self.platform.target_from_camera();
             let frame = match front.measure(&pose, t, k) {
                 Ok(f) => f,
