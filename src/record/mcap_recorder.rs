@@ -270,6 +270,21 @@ struct JointsMsg<'a> {
     torque: &'a [f64],
 }
 
+/// An error with the errors that caused it (the mcap crate's I/O error says "I/O
+/// error" and keeps the OS' reason as its source).
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let reason = s.to_string();
+        if !text.contains(&reason) {
+            text += &format!(": {reason}");
+        }
+        source = s.source();
+    }
+    text
+}
+
 /// Whether `period` has passed since `last` at time `t` (always the first time).
 pub(crate) fn due(last: Option<f64>, period: f64, t: f64) -> bool {
     last.is_none_or(|l| t - l >= period - 1e-9)
@@ -297,7 +312,7 @@ impl McapRecorder {
             .compression_level(3)
             .library(concat!("servocell ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, file))
-            .map_err(|e| err(format!("cannot start the MCAP file: {e}")))?;
+            .map_err(|e| err(format!("cannot start the MCAP file: {}", with_causes(&e))))?;
         Ok(Self {
             path: path.to_owned(),
             options,
@@ -323,7 +338,8 @@ impl McapRecorder {
             self.finished = true;
             if let Some(mut w) = self.writer.take() {
                 if let Err(e) = w.finish() {
-                    self.error.get_or_insert(format!("cannot finalize: {e}"));
+                    self.error
+                        .get_or_insert(format!("cannot finalize: {}", with_causes(&e)));
                 }
             }
             self.stats.bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
@@ -359,7 +375,7 @@ impl McapRecorder {
             Ok(id) => {
                 self.channels.insert(topic, id);
             }
-            Err(e) => self.fail(format!("cannot add channel {topic}: {e}")),
+            Err(e) => self.fail(format!("cannot add channel {topic}: {}", with_causes(&e))),
         }
     }
 
@@ -400,7 +416,7 @@ impl McapRecorder {
                     }
                 }
             }
-            Err(e) => self.fail(format!("{topic}: cannot write: {e}")),
+            Err(e) => self.fail(format!("{topic}: cannot write: {}", with_causes(&e))),
         }
     }
 
@@ -825,7 +841,7 @@ impl McapRecorder {
         ) {
             self.prepared.last_flush = Some(t);
             if let Some(Err(e)) = self.writer.as_mut().map(|w| w.flush()) {
-                return self.fail(format!("cannot write: {e}"));
+                return self.fail(format!("cannot write: {}", with_causes(&e)));
             }
             self.prepared.flushed_to_s = Some(t);
         }
