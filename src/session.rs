@@ -1,6 +1,6 @@
 //! Everything `servocell run` writes, in one call: the run with its observers (progress
-//! bar, `trace.csv`, MCAP, GIF: written as the run goes, flushed every simulated
-//! second), then `summary.json` (whole or absent, `crate::output_file`) and the figures.
+//! bar, `trace.csv`, MCAP, GIF: written as the run goes, handed to the OS about every
+//! second, `crate::record::flush`), then `summary.json` (whole or absent, `crate::output_file`) and the figures.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;

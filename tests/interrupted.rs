@@ -260,8 +260,11 @@ fn after_kill_9_the_recording_is_read_up_to_its_last_whole_chunk() {
         ],
         &[],
     );
-    // 6 simulated seconds in the trace.
+    // 6 simulated seconds in the trace; then time for the recording's flush that goes
+    // with the trace's (each recorder flushes at least a wall second apart).
     wait_for_lines(&mut child, &out.join("trace.csv"), 361);
+    let seen = whole_lines(&out.join("trace.csv")).len();
+    std::thread::sleep(Duration::from_millis(2500));
     child.signal("-KILL");
     let o = child.wait();
     assert_eq!(o.status.code(), None, "killed by a signal");
@@ -283,28 +286,28 @@ fn after_kill_9_the_recording_is_read_up_to_its_last_whole_chunk() {
             twist.push((m.log_time, v["t_s"].as_f64().unwrap()));
         }
     }
-    // Every step from t = 0 on, in order, up to the second before the trace's last
-    // flush at least (the two files are flushed at the same steps).
+    // Every step from t = 0 on, in order, up to the trace's rows seen before the wait
+    // at least.
     let rows = whole_lines(&out.join("trace.csv"));
     let header_columns = rows[0].split(',').count();
     assert!(rows.iter().all(|r| r.split(',').count() == header_columns));
-    let last_row_t: f64 = rows
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
-    assert!(last_row_t >= 6.0 - 1e-9, "{last_row_t}");
+    let seen_t: f64 = rows[seen - 1].split(',').next().unwrap().parse().unwrap();
+    assert!(seen_t >= 359.0 * DT - 1e-9, "{seen_t}");
     for (k, (ns, t)) in twist.iter().enumerate() {
         assert!((t - k as f64 * DT).abs() < 1e-9, "step {k}: {t}");
         assert_eq!(*ns, (t * 1e9).round() as u64);
     }
     let recovered = twist.last().map_or(-1.0, |(_, t)| *t);
     assert!(
-        recovered >= last_row_t.floor() - 1.0 - 1e-9,
-        "recovered up to t = {recovered} s, the trace to {last_row_t} s"
+        recovered >= seen_t - 1e-9,
+        "recovered up to t = {recovered} s, the trace was at {seen_t} s ({} rows at the kill)",
+        rows.len() - 1
+    );
+    eprintln!(
+        "killed with {} trace rows; recovered {} steps of /servo/twist (to t = {recovered:.3} s) and {} topics",
+        rows.len() - 1,
+        twist.len(),
+        topics.len()
     );
     for topic in ["/servo/image_error", "/tf", "/camera/image", "/scene"] {
         assert!(topics.contains(topic), "{topic}");

@@ -27,10 +27,10 @@
 //!
 //! The file is finalized by [`McapRecorder::finish`], by `on_end`, and by `Drop`, so a
 //! run that ends early (or unwinds) still leaves a readable file. While the run goes,
-//! the open chunk is closed and written to the file every
-//! [`crate::record::trace::FLUSH_EVERY_S`] of simulated time: a process killed without
-//! warning (SIGKILL, out of memory) leaves a file whose chunks up to the last flush are
-//! whole, with their CRCs, readable without its summary and footer
+//! the open chunk is closed and handed to the OS on the
+//! [`crate::record::flush::FlushSchedule`] (about every second): a process killed
+//! without warning (SIGKILL, out of memory) leaves a file whose chunks up to the last
+//! flush are whole, with their CRCs, readable without its summary and footer
 //! (`docs/scenarios.md`, "Recovering an unfinished recording").
 
 use std::collections::BTreeMap;
@@ -188,8 +188,8 @@ struct Prepared {
     last_actual_publish: Option<f64>,
     last_image: Option<f64>,
     last_time: Option<u64>,
-    /// When the open chunk was last closed and written out (simulated s).
-    last_flush: Option<f64>,
+    /// When the open chunk is closed and written out.
+    flushes: super::flush::FlushSchedule,
     /// The simulated time of the last step whose messages reached the file.
     flushed_to_s: Option<f64>,
 }
@@ -286,7 +286,7 @@ fn with_causes(e: &dyn std::error::Error) -> String {
 }
 
 /// Whether `period` has passed since `last` at time `t` (always the first time).
-pub(crate) fn due(last: Option<f64>, period: f64, t: f64) -> bool {
+fn due(last: Option<f64>, period: f64, t: f64) -> bool {
     last.is_none_or(|l| t - l >= period - 1e-9)
 }
 
@@ -833,13 +833,8 @@ impl McapRecorder {
             self.publish_actual_path(ns);
         }
 
-        // Close the chunk and hand it to the OS at a bounded interval of simulated time.
-        if due(
-            self.prepared.last_flush,
-            crate::record::trace::FLUSH_EVERY_S,
-            t,
-        ) {
-            self.prepared.last_flush = Some(t);
+        // Close the chunk and hand it to the OS, about every second.
+        if self.prepared.flushes.due(t) {
             if let Some(Err(e)) = self.writer.as_mut().map(|w| w.flush()) {
                 return self.fail(format!("cannot write: {}", with_causes(&e)));
             }

@@ -6,6 +6,7 @@
 pub(crate) mod camera_view;
 pub(crate) mod canvas;
 pub(crate) mod figure;
+pub mod flush;
 pub(crate) mod frames;
 pub mod gif;
 pub mod mcap_recorder;

@@ -1,6 +1,6 @@
 //! `trace.csv`, one row per control step, written as the run goes ([`TraceRecorder`]):
-//! the rows reach the file at least every [`FLUSH_EVERY_S`] of simulated time, so a run
-//! killed without warning leaves every row up to its last flush (and at most one
+//! the rows are handed to the OS on the [`FlushSchedule`] (about every second), so a
+//! run killed without warning leaves every row up to its last flush (and at most one
 //! partial line after them).
 
 use std::io::{BufWriter, Write};
@@ -10,10 +10,8 @@ use crate::observe::{RunContext, RunObserver, StepExtras};
 use crate::outcome::{StepRecord, Summary};
 use crate::output_file::OutputFile;
 
+use super::flush::FlushSchedule;
 use super::RecordError;
-
-/// Simulated time (s) between two flushes of the trace (and of the MCAP's chunks).
-pub const FLUSH_EVERY_S: f64 = 1.0;
 
 /// The columns: `t, s, u_j, v_j, ud_j, vd_j, vx..wz, zhat_j, z_j, x, y, z, qw, qx, qy,
 /// qz`, and on a robot `q, qref, qd, qdref, tau, qerr` of each of `dof` joints and
@@ -109,7 +107,7 @@ pub struct TraceRecorder {
     columns: Option<(usize, Option<usize>)>,
     waiting: Vec<StepRecord>,
     rows: u64,
-    last_flush: Option<f64>,
+    flushes: FlushSchedule,
     error: Option<String>,
 }
 
@@ -137,7 +135,7 @@ impl TraceRecorder {
             columns: None,
             waiting: Vec::new(),
             rows: 0,
-            last_flush: None,
+            flushes: FlushSchedule::default(),
             error: None,
         })
     }
@@ -196,8 +194,7 @@ impl TraceRecorder {
             }
         }
         self.put(r);
-        if crate::record::mcap_recorder::due(self.last_flush, FLUSH_EVERY_S, r.time_s) {
-            self.last_flush = Some(r.time_s);
+        if self.flushes.due(r.time_s) {
             self.flush();
         }
     }
