@@ -668,6 +668,16 @@ fn sweep_merge(dir: Option<PathBuf>) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The trials a sweep resumed from its trials file.
+fn say_kept(kept: usize, path: &Path) {
+    if kept > 0 {
+        say!(
+            "resumed: {kept} trials kept from {} (--restart runs them again)",
+            path.display()
+        );
+    }
+}
+
 /// `servocell sweep SWEEP.toml`.
 fn run_sweep(
     path: &Path,
@@ -717,7 +727,8 @@ fn run_sweep(
             );
             return Ok(ExitCode::from(signal.exit_code()));
         }
-        SweepWritten::Shard { path, trials } => {
+        SweepWritten::Shard { path, trials, kept } => {
+            say_kept(kept, &path);
             let s = shard.expect("a shard's file");
             say!(
                 "shard {}/{}: {trials} trials — wrote {} (combine with `servocell sweep merge {}`)",
@@ -727,7 +738,8 @@ fn run_sweep(
                 dir.display()
             );
         }
-        SweepWritten::Whole { levels } => {
+        SweepWritten::Whole { levels, kept } => {
+            say_kept(kept, &dir.join("trials.csv"));
             for a in &levels {
                 say!("{}", level_line(a));
             }

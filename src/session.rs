@@ -207,9 +207,9 @@ pub fn record_run(
             Err(mut e) => {
                 e.reason += &match m.flushed_to_s() {
                     Some(t) => format!(
-                        " (its chunks up to t = {t:.3} s are whole: docs/scenarios.md, \"Recovering an unfinished recording\")"
+                        " (its chunks up to t = {t:.3} s at least are whole and readable: docs/scenarios.md, \"Recovering an unfinished recording\")"
                     ),
-                    None => " (no chunk was written whole)".to_owned(),
+                    None => " (the chunks it holds whole, if any, are readable: docs/scenarios.md, \"Recovering an unfinished recording\")".to_owned(),
                 };
                 failures.push(e);
             }

@@ -74,10 +74,18 @@ pub struct Sweep {
 /// What [`Sweep::run_into`] wrote.
 #[derive(Debug, Clone)]
 pub enum SweepWritten {
-    /// One shard's trials file and its trial count.
-    Shard { path: PathBuf, trials: usize },
+    /// One shard's trials file and its trial count; `kept`: trials already in the file
+    /// (of an interrupted run), not run again.
+    Shard {
+        path: PathBuf,
+        trials: usize,
+        kept: usize,
+    },
     /// The whole sweep: `trials.csv`, `aggregate.csv`/`.json`, the figure; its levels.
-    Whole { levels: Vec<LevelAggregate> },
+    Whole {
+        levels: Vec<LevelAggregate>,
+        kept: usize,
+    },
     /// An interrupt stopped the sweep: `written` of `total` trials are in `path` (in
     /// the order they ended); running the same command again resumes it.
     Interrupted {
@@ -412,6 +420,7 @@ impl Sweep {
                 });
             }
         }
+        let kept_count = kept.len();
         rows.extend(kept);
         rows.sort_by_key(|r| r.index);
         let total = rows.len();
@@ -428,13 +437,17 @@ impl Sweep {
             Some(_) => Ok(SweepWritten::Shard {
                 path,
                 trials: total,
+                kept: kept_count,
             }),
             None => {
                 let levels = aggregate(&rows);
                 write_aggregate(dir, &levels, None).map_err(|e| {
                     output(dir, e, all_trials("the aggregate is not written whole"))
                 })?;
-                Ok(SweepWritten::Whole { levels })
+                Ok(SweepWritten::Whole {
+                    levels,
+                    kept: kept_count,
+                })
             }
         }
     }

@@ -23,19 +23,29 @@ use servocell::sweep::{Sweep, SweepOptions, SweepWritten};
 const DT: f64 = 1.0 / 60.0;
 
 /// A shipped scenario that does not stop by itself: `stop.max_time_s` an hour, the
-/// image error bound out of reach, no `[expect]`; relative paths made absolute.
+/// image error bound out of reach and its settle window longer than the run can reach
+/// (the scatter of a robot's error would allow any bound), no `[expect]`; relative
+/// paths made absolute.
 fn endless(name: &str, dir: &Path) -> PathBuf {
     let (text, path) = scenario_text(name);
     let scenarios = path.parent().unwrap();
     let mut out = String::new();
+    let mut section = String::new();
     for line in text.lines() {
-        if line.trim_start().starts_with("[expect]") {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            section = trimmed.to_owned();
+        }
+        if section.starts_with("[expect]") {
             break;
         }
         let key = line.split('=').next().unwrap_or("").trim();
+        let in_stop = section.starts_with("[stop]");
         let line = match key {
-            "max_time_s" => "max_time_s = 3600.0".to_owned(),
-            "image_rms_px" => "image_rms_px = 1e-300".to_owned(),
+            "[stop]" => "[stop]\nsettle_s = 3000.0".to_owned(),
+            "settle_s" if in_stop => continue,
+            "max_time_s" if in_stop => "max_time_s = 3600.0".to_owned(),
+            "image_rms_px" if in_stop => "image_rms_px = 1e-300".to_owned(),
             _ => line.replace(
                 "\"../",
                 &format!("\"{}/", scenarios.parent().unwrap().display()),
@@ -619,6 +629,11 @@ fn sigint_mid_sweep_keeps_the_trials_done_and_the_same_command_resumes() {
     assert!(rows.len() >= 20 && rows.len() < 301, "{}", rows.len());
     let o = run_cli(&args, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains(&format!("resumed: {} trials kept", rows.len() - 1)),
+        "{stdout}"
+    );
     let whole = dir.join("whole");
     let o = run_cli(
         &[
