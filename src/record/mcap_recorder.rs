@@ -26,10 +26,14 @@
 //! | `/robot/joints` | `servocell.JointStates` | one per step that has joint data |
 //!
 //! The file is finalized by [`McapRecorder::finish`], by `on_end`, and by `Drop`, so a
-//! run that ends early (or unwinds) still leaves a readable file.
+//! run that ends early (or unwinds) still leaves a readable file. While the run goes,
+//! the open chunk is closed and handed to the OS on the
+//! [`crate::record::flush::FlushSchedule`] (about every second): a process killed
+//! without warning (SIGKILL, out of memory) leaves a file whose chunks up to the last
+//! flush are whole, with their CRCs, readable without its summary and footer
+//! (`docs/scenarios.md`, "Recovering an unfinished recording").
 
 use std::collections::BTreeMap;
-use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
@@ -44,6 +48,7 @@ use crate::observe::{
     CameraImage, RunContext, RunObserver, StepExtras, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
 };
 use crate::outcome::{StepRecord, Summary};
+use crate::output_file::OutputFile;
 use crate::scenario::scenario_scene;
 
 /// A time-series channel: topic, schema name and the schema's properties.
@@ -126,7 +131,7 @@ pub struct McapStats {
     pub bytes: u64,
 }
 
-type McapWriter = mcap::Writer<BufWriter<File>>;
+type McapWriter = mcap::Writer<BufWriter<OutputFile>>;
 
 /// The camera path so far, decimated by 2 whenever it reaches
 /// [`ACTUAL_PATH_POSES`] poses (every `stride`-th step kept).
@@ -183,6 +188,10 @@ struct Prepared {
     last_actual_publish: Option<f64>,
     last_image: Option<f64>,
     last_time: Option<u64>,
+    /// When the open chunk is closed and written out.
+    flushes: super::flush::FlushSchedule,
+    /// The simulated time of the last step whose messages reached the file.
+    flushed_to_s: Option<f64>,
 }
 
 /// Writes `run.mcap`. Create it before the run ([`McapRecorder::create`] fails at once
@@ -261,6 +270,21 @@ struct JointsMsg<'a> {
     torque: &'a [f64],
 }
 
+/// An error with the errors that caused it (the mcap crate's I/O error says "I/O
+/// error" and keeps the OS' reason as its source).
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let reason = s.to_string();
+        if !text.contains(&reason) {
+            text += &format!(": {reason}");
+        }
+        source = s.source();
+    }
+    text
+}
+
 /// Whether `period` has passed since `last` at time `t` (always the first time).
 fn due(last: Option<f64>, period: f64, t: f64) -> bool {
     last.is_none_or(|l| t - l >= period - 1e-9)
@@ -282,13 +306,13 @@ impl McapRecorder {
             std::fs::create_dir_all(dir)
                 .map_err(|e| err(format!("cannot create the folder: {e}")))?;
         }
-        let file = File::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
+        let file = OutputFile::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(3)
             .library(concat!("servocell ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, file))
-            .map_err(|e| err(format!("cannot start the MCAP file: {e}")))?;
+            .map_err(|e| err(format!("cannot start the MCAP file: {}", with_causes(&e))))?;
         Ok(Self {
             path: path.to_owned(),
             options,
@@ -314,7 +338,8 @@ impl McapRecorder {
             self.finished = true;
             if let Some(mut w) = self.writer.take() {
                 if let Err(e) = w.finish() {
-                    self.error.get_or_insert(format!("cannot finalize: {e}"));
+                    self.error
+                        .get_or_insert(format!("cannot finalize: {}", with_causes(&e)));
                 }
             }
             self.stats.bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
@@ -350,7 +375,7 @@ impl McapRecorder {
             Ok(id) => {
                 self.channels.insert(topic, id);
             }
-            Err(e) => self.fail(format!("cannot add channel {topic}: {e}")),
+            Err(e) => self.fail(format!("cannot add channel {topic}: {}", with_causes(&e))),
         }
     }
 
@@ -391,7 +416,7 @@ impl McapRecorder {
                     }
                 }
             }
-            Err(e) => self.fail(format!("{topic}: cannot write: {e}")),
+            Err(e) => self.fail(format!("{topic}: cannot write: {}", with_causes(&e))),
         }
     }
 
@@ -807,6 +832,20 @@ impl McapRecorder {
             self.prepared.last_actual_publish = Some(t);
             self.publish_actual_path(ns);
         }
+
+        // Close the chunk and hand it to the OS, about every second.
+        if self.prepared.flushes.due(t) {
+            if let Some(Err(e)) = self.writer.as_mut().map(|w| w.flush()) {
+                return self.fail(format!("cannot write: {}", with_causes(&e)));
+            }
+            self.prepared.flushed_to_s = Some(t);
+        }
+    }
+
+    /// The simulated time (s) up to which the file holds whole chunks (`None`: no step
+    /// written out yet).
+    pub fn flushed_to_s(&self) -> Option<f64> {
+        self.prepared.flushed_to_s
     }
 }
 
