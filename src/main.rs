@@ -186,7 +186,13 @@ enum Command {
         out: PathBuf,
     },
     /// Check a scenario and say what is wrong, by field.
-    Validate { scenario: PathBuf },
+    Validate {
+        scenario: PathBuf,
+        /// Also print every camera pose both ways: position with `zyz` and `rpy` angles,
+        /// and as a look-at.
+        #[arg(long)]
+        explain: bool,
+    },
     /// Monte Carlo noise sweep of a coaxial scenario (thesis Fig. 6.18), or `sweep merge DIR`.
     Sweep {
         /// The sweep file, or `merge` followed by the folder of shard files.
@@ -338,7 +344,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             target,
             json,
         } => detect(&images, target, json),
-        Command::Validate { scenario } => validate(&scenario),
+        Command::Validate { scenario, explain } => validate(&scenario, explain),
         Command::Run {
             scenario,
             out,
@@ -456,8 +462,13 @@ fn detect(args: &[PathBuf], target: TargetArg, json: bool) -> Result<ExitCode> {
 }
 
 /// `servocell validate`.
-fn validate(scenario: &Path) -> Result<ExitCode> {
+fn validate(scenario: &Path, explain: bool) -> Result<ExitCode> {
     let s = load(scenario, None)?;
+    if explain {
+        for line in servocell::scenario::explain_poses(&s) {
+            say!("{line}");
+        }
+    }
     say!(
         "{}: ok ({} points, platform {}, sensing {}, target in view in all {} views)",
         scenario.display(),

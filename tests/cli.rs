@@ -891,3 +891,38 @@ fn ros_package_path_resolves_package_meshes_and_warnings_are_shown() {
         "{warnings:?}"
     );
 }
+
+/// `validate --explain` writes every camera pose both ways; the look-at it prints, put
+/// back into the scenario, is the same camera.
+#[test]
+fn validate_explain_prints_each_pose_both_ways() {
+    let path = scenario("sim_nonplanar.toml");
+    let o = servocell(&["validate", "--explain", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned() + &stderr(&o);
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("poses.initial:"))
+        .unwrap_or_else(|| panic!("no initial pose in {out}"));
+    assert!(
+        line.contains("zyz angles_deg = [-149.036200, 119.755000, 70.000000]"),
+        "{line}"
+    );
+    assert!(line.contains("rpy angles_deg"), "{line}");
+    let look_at = &line[line.find("look_at = ").unwrap()..];
+    let text = std::fs::read_to_string(&path).unwrap();
+    let initial = "[poses.initial]\nposition_m = [0.6700, 0.4020, 0.4467]\neuler = \"zyz\"\nangles_deg = [-149.0362, 119.7550, 70.0]";
+    assert!(text.contains(initial));
+    let dir = tmpdir("explain");
+    let looked = dir.join("looked.toml");
+    std::fs::write(
+        &looked,
+        text.replace(initial, &format!("[poses.initial]\n{look_at}")),
+    )
+    .unwrap();
+    let a = servocell::scenario::Scenario::load(&path).unwrap();
+    let b = servocell::scenario::Scenario::load(&looked).unwrap_or_else(|e| panic!("{e}"));
+    let d = (a.target_from_initial.inverse() * b.target_from_initial).to_homogeneous()
+        - nalgebra::Matrix4::identity();
+    assert!(d.norm() < 1e-5, "{d}");
+}

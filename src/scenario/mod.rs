@@ -1,6 +1,7 @@
 //! Scenario files: parsing (serde, unknown fields rejected) and validation into a
 //! [`Scenario`] the run can use. Every error names the file, the field and the reason.
 
+mod explain;
 pub(crate) mod file;
 mod nonplanar;
 mod robot;
@@ -8,6 +9,7 @@ pub(crate) mod scene;
 mod visibility;
 mod workcell;
 
+pub use explain::{explain_poses, look_at_of};
 pub use robot::RobotScenario;
 pub use scene::{
     coaxial_lathe, render_view, rendered_sensor, scenario_scene, scenario_settings, ViewKind,
