@@ -204,7 +204,7 @@ impl Scenario {
             );
         }
         if file.target.kind == TargetKind::Points && file.sensing.kind == SensingKind::Rendered {
-            nonplanar::check_rendered_target(&file, points.as_deref(), &mut errs);
+            nonplanar::check_rendered_target(&file, &mut errs);
         }
         if file.poses.auxiliary.is_none() && file.target.kind == TargetKind::Planar {
             errs.push(fe(
@@ -248,7 +248,7 @@ impl Scenario {
                         "`rendered` sensing draws the reference point on the lid, the upper circle: list the upper circle first (it carries P_r)".into(),
                     ));
                 }
-            } else if let (Some(points), TargetKind::Planar) = (&points, file.target.kind) {
+            } else if let Some(points) = &points {
                 let m = file.render.marker_point;
                 if m >= points.len() {
                     errs.push(fe(
@@ -258,11 +258,13 @@ impl Scenario {
                             points.len()
                         ),
                     ));
-                } else if let Err(e) = crate::vision::PlanarLayout::new(points, m) {
-                    errs.push(fe(
-                        "render.marker_point",
-                        format!("the vision cannot label this target's dots: {e}"),
-                    ));
+                } else if file.target.kind == TargetKind::Planar {
+                    if let Err(e) = crate::vision::PlanarLayout::new(points, m) {
+                        errs.push(fe(
+                            "render.marker_point",
+                            format!("the vision cannot label this target's dots: {e}"),
+                        ));
+                    }
                 }
             }
         }

@@ -126,29 +126,13 @@ pub(super) fn check_general_views(
 }
 
 /// `rendered` sensing of a `points` target: its dots are drawn on the faces of its solid,
-/// so the solid must be given, and the marker must be one of its points.
-pub(super) fn check_rendered_target(
-    f: &ScenarioFile,
-    points: Option<&[Point3<f64>]>,
-    errs: &mut Vec<FieldError>,
-) {
+/// so the solid must be given.
+pub(super) fn check_rendered_target(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
     if f.target.boxes.is_none() {
         errs.push(fe(
             "target.boxes",
             "missing: `rendered` sensing draws a `points` target's dots on the faces of its solid; give the solid as `[[target.boxes]]` (or sense it `projected`)".into(),
         ));
-    }
-    let m = f.render.marker_point;
-    if let Some(points) = points {
-        if m >= points.len() {
-            errs.push(fe(
-                "render.marker_point",
-                format!(
-                    "must index one of the {} target points, got {m}",
-                    points.len()
-                ),
-            ));
-        }
     }
 }
 
