@@ -113,7 +113,8 @@ enum Command {
     /// and DIR/plots/.
     Run {
         scenario: PathBuf,
-        /// Output folder (default: out/<scenario name>).
+        /// Output folder (default: out/<scenario file stem>). The outputs of an earlier run
+        /// there (summary, trace, MCAP, plots, frames) are removed first.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Write the MCAP recording here instead of DIR/run.mcap.
@@ -162,7 +163,7 @@ enum Command {
         scenario: PathBuf,
         #[arg(long, value_enum, default_value = "initial")]
         pose: PoseArg,
-        /// Output PNG (default: out/<scenario name>/render_<pose>_<view>.png).
+        /// Output PNG (default: out/<scenario file stem>/render_<pose>_<view>.png).
         #[arg(long)]
         out: Option<PathBuf>,
         #[arg(long, value_enum, default_value = "camera")]
@@ -363,7 +364,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             backend,
         } => {
             let s = load(&scenario, sensing)?;
-            let dir = out.unwrap_or_else(|| Path::new("out").join(&s.name));
+            let dir = out.unwrap_or_else(|| servocell::session::default_dir(&scenario));
             let mut outputs = OutputOptions::in_dir(&dir);
             if no_mcap {
                 outputs.mcap = None;
@@ -578,8 +579,7 @@ fn render(
     };
     let (image, info) = render_view(&s, &target_from_camera, kind, backend.map(Into::into), rgb)?;
     let path = out.unwrap_or_else(|| {
-        Path::new("out")
-            .join(&s.name)
+        servocell::session::default_dir(scenario)
             .join(format!("render_{pose_name}_{view_name}.png"))
     });
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {

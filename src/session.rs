@@ -47,6 +47,54 @@ pub struct OutputOptions {
     pub frames_backend: Option<BackendChoice>,
 }
 
+/// The default output folder of a scenario file: `out/<file stem>` (two files with one
+/// `name` do not share it).
+pub fn default_dir(scenario_file: &Path) -> PathBuf {
+    let stem = scenario_file
+        .file_stem()
+        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+    Path::new("out").join(stem)
+}
+
+/// Remove from `out.dir` what an earlier run wrote there (`summary.json`, `trace.csv`,
+/// `run.mcap`, the figures in `plots/`, the frames in `frames/`), so that the folder never
+/// mixes two runs: a file this run does not write again would otherwise stay beside its
+/// outputs. Only those names are touched; anything else in the folder is left alone.
+fn clear_earlier_outputs(out: &OutputOptions) -> Result<(), RecordError> {
+    let remove = |path: &Path| match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(io_error(path, e)),
+    };
+    for name in ["summary.json", "trace.csv", "run.mcap"] {
+        remove(&out.dir.join(name))?;
+    }
+    let ours = |dir: &str, p: &Path| match dir {
+        "plots" => p.extension().is_some_and(|x| x == "png" || x == "svg"),
+        _ => {
+            p.extension().is_some_and(|x| x == "png")
+                && p.file_stem().is_some_and(|s| {
+                    s.len() == 6 && s.to_string_lossy().bytes().all(|b| b.is_ascii_digit())
+                })
+        }
+    };
+    for dir in ["plots", "frames"] {
+        let folder = out.dir.join(dir);
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_file() && ours(dir, &p) {
+                remove(&p)?;
+            }
+        }
+        // Left in place when it holds anything else.
+        let _ = std::fs::remove_dir(&folder);
+    }
+    Ok(())
+}
+
 impl OutputOptions {
     /// The defaults of `servocell run`: `dir/run.mcap`, plots, no GIF.
     pub fn in_dir(dir: &Path) -> Self {
@@ -134,6 +182,7 @@ pub fn record_run(
 ) -> Result<(RunOutput, RunFiles), SessionError> {
     let setup = |e| SessionError::before_the_run(e);
     std::fs::create_dir_all(&out.dir).map_err(|e| setup(io_error(&out.dir, e)))?;
+    clear_earlier_outputs(out).map_err(setup)?;
     let mut files = RunFiles {
         summary: out.dir.join("summary.json"),
         trace: out.dir.join("trace.csv"),

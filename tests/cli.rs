@@ -926,3 +926,55 @@ fn validate_explain_prints_each_pose_both_ways() {
         - nalgebra::Matrix4::identity();
     assert!(d.norm() < 1e-5, "{d}");
 }
+
+/// A run's folder never mixes two runs: a rerun without plots or MCAP removes the
+/// earlier run's, leaves files of one's own alone, and the default folder is named after
+/// the file, not its `name` field.
+#[test]
+fn a_rerun_leaves_no_outputs_of_the_earlier_run() {
+    let dir = tmpdir("rerun");
+    let scenario_copy = dir.join("my_copy.toml");
+    std::fs::copy(scenario("pure_translation.toml"), &scenario_copy).unwrap();
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            scenario_copy.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let o = servocell(&args);
+        assert!(o.status.code().is_some(), "{}", stderr(&o));
+    };
+    run(&[]);
+    assert!(out.join("run.mcap").exists() && out.join("plots").is_dir());
+    std::fs::write(out.join("my_notes.txt"), "mine").unwrap();
+    run(&["--no-plots", "--no-mcap"]);
+    assert!(out.join("summary.json").exists() && out.join("trace.csv").exists());
+    assert!(
+        !out.join("run.mcap").exists(),
+        "the earlier run's MCAP was left"
+    );
+    assert!(
+        !out.join("plots").exists(),
+        "the earlier run's plots were left"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("my_notes.txt")).unwrap(),
+        "mine"
+    );
+    // The default folder is out/<file stem> (under the working directory).
+    let o = Command::new(env!("CARGO_BIN_EXE_servocell"))
+        .current_dir(&dir)
+        .args(["run", "my_copy.toml", "-q", "--no-mcap", "--no-plots"])
+        .output()
+        .unwrap();
+    assert!(o.status.code().is_some());
+    assert!(
+        dir.join("out/my_copy/summary.json").exists(),
+        "{}",
+        stderr(&o)
+    );
+}
