@@ -19,8 +19,14 @@
 //! Grunert's quartic `N² − 2 cos γ N D + (1 − (c²/b²)(1 + v² − 2v cos β)) D² = 0`. It is
 //! formed here by polynomial products (so its coefficients are those of the
 //! elimination, not transcribed), solved through its companion matrix and polished by
-//! Newton's method; each positive solution gives the three points in the camera frame,
+//! Newton's method, then each solution by Newton's method on the three laws of cosines;
+//! each positive solution gives the three points in the camera frame,
 //! and the pose is their absolute orientation ([`super::alignment`]).
+//!
+//! The elimination degenerates where `D(v)` vanishes at the solution (`cos γ = v cos α`):
+//! `u` is then undefined and the quartic has a near-multiple root, so such a triple may
+//! give no pose or an inaccurate one. Callers that try many triples (the labelling of
+//! [`crate::vision::solid_layout`]) are not affected.
 
 use nalgebra::{DMatrix, Isometry3, Point3, Unit, Vector3};
 
@@ -93,7 +99,10 @@ fn real_roots(q: &[f64]) -> Vec<f64> {
             }
             m.complex_eigenvalues()
                 .iter()
-                .filter(|z| z.im.abs() <= 1e-6 * (1.0 + z.re.abs()))
+                // Near a double root the real roots come out as a pair with a small imaginary
+                // part: their real part is taken, and the polish and the check on the
+                // system decide.
+                .filter(|z| z.im.abs() <= 1e-3 * (1.0 + z.re.abs()))
                 .map(|z| z.re)
                 .collect()
         }
@@ -116,6 +125,46 @@ fn real_roots(q: &[f64]) -> Vec<f64> {
             x
         })
         .collect()
+}
+
+/// The residuals of the three laws of cosines at the distances `s`.
+fn cosine_residuals(s: &[f64; 3], sides2: &[f64; 3], cos: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(
+        s[1] * s[1] + s[2] * s[2] - 2.0 * s[1] * s[2] * cos[0] - sides2[0],
+        s[0] * s[0] + s[2] * s[2] - 2.0 * s[0] * s[2] * cos[1] - sides2[1],
+        s[0] * s[0] + s[1] * s[1] - 2.0 * s[0] * s[1] * cos[2] - sides2[2],
+    )
+}
+
+/// A few Newton steps on the three laws of cosines (`a², b², c²` and `cos α, cos β,
+/// cos γ`): the quartic's roots lose digits where two of them are close, the system
+/// itself does not. A step is kept only when it lowers the residual.
+fn polish(mut s: [f64; 3], sides2: [f64; 3], cos: [f64; 3]) -> [f64; 3] {
+    let mut r = cosine_residuals(&s, &sides2, &cos);
+    for _ in 0..5 {
+        let j = nalgebra::Matrix3::new(
+            0.0,
+            2.0 * (s[1] - s[2] * cos[0]),
+            2.0 * (s[2] - s[1] * cos[0]),
+            2.0 * (s[0] - s[2] * cos[1]),
+            0.0,
+            2.0 * (s[2] - s[0] * cos[1]),
+            2.0 * (s[0] - s[1] * cos[2]),
+            2.0 * (s[1] - s[0] * cos[2]),
+            0.0,
+        );
+        let Some(step) = j.try_inverse().map(|ji| ji * r) else {
+            break;
+        };
+        let next = [s[0] - step[0], s[1] - step[1], s[2] - step[2]];
+        let rn = cosine_residuals(&next, &sides2, &cos);
+        if !(rn.norm() < r.norm()) {
+            break;
+        }
+        s = next;
+        r = rn;
+    }
+    s
 }
 
 /// The poses `camera_from_target` of a camera that sees the target points `model`
@@ -153,7 +202,7 @@ pub fn p3p(model: &[Point3<f64>; 3], bearings: &[Unit<Vector3<f64>>; 3]) -> Vec<
             continue;
         }
         let s1 = (b2 / denom).sqrt();
-        let s = [s1, u * s1, v * s1];
+        let s = polish([s1, u * s1, v * s1], [a2, b2, c2], [cos_a, cos_b, cos_g]);
         let camera: Vec<Point3<f64>> = (0..3)
             .map(|i| Point3::from(bearings[i].into_inner() * s[i]))
             .collect();
@@ -224,6 +273,9 @@ mod tests {
             prop_assume!(bearings[0].dot(&bearings[1]) < 0.9999
                 && bearings[0].dot(&bearings[2]) < 0.9999
                 && bearings[1].dot(&bearings[2]) < 0.9999);
+            // Away from the elimination's own degeneracy, `D(v) = 0` at the solution.
+            let v = cam[2].coords.norm() / cam[0].coords.norm();
+            prop_assume!((bearings[0].dot(&bearings[1]) - v * bearings[1].dot(&bearings[2])).abs() > 1e-2);
             let poses = p3p(&model, &bearings);
             prop_assert!(!poses.is_empty());
             let best = poses
