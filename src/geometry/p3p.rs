@@ -158,7 +158,7 @@ fn polish(mut s: [f64; 3], sides2: [f64; 3], cos: [f64; 3]) -> [f64; 3] {
         };
         let next = [s[0] - step[0], s[1] - step[1], s[2] - step[2]];
         let rn = cosine_residuals(&next, &sides2, &cos);
-        if !(rn.norm() < r.norm()) {
+        if rn.norm().partial_cmp(&r.norm()) != Some(std::cmp::Ordering::Less) {
             break;
         }
         s = next;
