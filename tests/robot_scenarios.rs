@@ -246,6 +246,16 @@ fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
         "{}",
         sm.status_detail
     );
+    // The fault's time is the loop's, as the summary's: not the arm's own clock, which
+    // also counts the moves to the off-line views.
+    let t: f64 = sm.status_detail.rsplit("at t = ").next().unwrap()[..5]
+        .parse()
+        .unwrap_or_else(|e| panic!("{e}: {}", sm.status_detail));
+    assert!(
+        (t - sm.sim_time_s).abs() < 0.05,
+        "fault at {t} s, run ended at {} s",
+        sm.sim_time_s
+    );
 }
 
 /// Experiment V with `[robot] min_singular_value = 0.21`: the arm's smallest singular

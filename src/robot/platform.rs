@@ -61,6 +61,9 @@ pub struct RobotPlatform {
     qd_ref: JointVector,
     steps_per_pd: u64,
     time_s: f64,
+    /// `time_s` at the end of the last acquisition move ([`Self::move_to`]): the servo
+    /// loop's clock starts there, and the faults say their time on it.
+    loop_start_s: f64,
     saturated_s: Vec<f64>,
     sigma_min: f64,
     samples: Vec<JointSample>,
@@ -109,6 +112,7 @@ impl RobotPlatform {
             qd_ref: JointVector::zeros(n),
             steps_per_pd,
             time_s: 0.0,
+            loop_start_s: 0.0,
             saturated_s: vec![0.0; n],
             sigma_min: f64::NAN,
             samples: Vec::new(),
@@ -171,7 +175,14 @@ impl RobotPlatform {
         self.qd_ref = JointVector::zeros(q.len());
         self.pd_sample();
         let n = (self.cfg.settle_s * self.cfg.physics_rate_hz).round() as u64;
-        self.run_physics(n)
+        self.run_physics(n)?;
+        self.loop_start_s = self.time_s;
+        Ok(())
+    }
+
+    /// The time (s) on the servo loop's clock: since the end of the last acquisition move.
+    fn loop_time_s(&self) -> f64 {
+        self.time_s - self.loop_start_s
     }
 
     /// Drive the joint loop directly: the reference starts at `q_ref` and moves at the
@@ -226,7 +237,7 @@ impl RobotPlatform {
                                 self.cfg.model.joints[i].name,
                                 self.gains.effort[i],
                                 self.cfg.torque_saturation_s,
-                                self.time_s
+                                self.loop_time_s()
                             )));
                         }
                     } else {
@@ -301,7 +312,9 @@ impl Platform for RobotPlatform {
             self.record();
             return Err(PlatformFault::Singularity(format!(
                 "smallest singular value of the Jacobian {:.2e} < {:.1e} at t = {:.3} s",
-                sol.sigma_min, self.cfg.min_singular_value, self.time_s
+                sol.sigma_min,
+                self.cfg.min_singular_value,
+                self.loop_time_s()
             )));
         }
         let next = &self.q_ref + &sol.qd * dt;
@@ -320,7 +333,7 @@ impl Platform for RobotPlatform {
                     next[i] * k,
                     self.lower[i] * k,
                     self.upper[i] * k,
-                    self.time_s
+                    self.loop_time_s()
                 )));
             }
         }
