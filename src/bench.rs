@@ -138,9 +138,11 @@ pub struct VisionBench {
     pub frames: usize,
     pub width: u32,
     pub height: u32,
+    /// The target's points (dots tracked).
+    pub points: usize,
     /// Whole-image detection, colour marker and labelling (a new view).
     pub detect_label_ms: f64,
-    /// Tracking the 4 dots in their windows with the planned-motion prior, and the
+    /// Tracking the dots in their windows with the planned-motion prior, and the
     /// perspective correction.
     pub track_ms: f64,
     /// Rim points along the normals + the direct (Halíř–Flusser) fit, 2 ellipses.
@@ -154,7 +156,7 @@ impl VisionBench {
         format!(
             "vision on {} rendered {}×{} frames (rendered by {}), one thread:\n  \
              detection + colour marker + labelling : {:.3} ms/frame\n  \
-             tracking 4 dots + perspective correction: {:.3} ms/frame\n  \
+             tracking {} dots + perspective correction: {:.3} ms/frame\n  \
              2 ellipses, rim points + direct fit   : {:.3} ms/frame\n  \
              2 ellipses, rim points + RANSAC(50)   : {:.3} ms/frame",
             self.frames,
@@ -162,6 +164,7 @@ impl VisionBench {
             self.height,
             self.render,
             self.detect_label_ms,
+            self.points,
             self.track_ms,
             self.ellipses_direct_ms,
             self.ellipses_robust_ms
@@ -177,6 +180,15 @@ pub fn bench_vision(
     backend: Option<BackendChoice>,
     frames: usize,
 ) -> Result<VisionBench, RenderError> {
+    if scenario.file.target.kind != crate::scenario::TargetKind::Planar {
+        return Err(RenderError::Config(format!(
+            "target.kind: `bench vision` times the vision of a planar target's board; this target is `{}` (`bench run` times its vision with the rest of its loop)",
+            match scenario.file.target.kind {
+                crate::scenario::TargetKind::Points => "points",
+                _ => "coaxial",
+            }
+        )));
+    }
     let settings = scenario_settings(scenario, backend)?;
     let mut renderer = Renderer::new(&scenario.camera, &settings)?;
     let scene = renderer.upload(&scenario_scene(scenario))?;
@@ -293,6 +305,7 @@ pub fn bench_vision(
         frames: n,
         width: scenario.camera.width,
         height: scenario.camera.height,
+        points: scenario.points.len(),
         detect_label_ms: 1e3 * detect_label,
         track_ms: 1e3 * track,
         ellipses_direct_ms: 1e3 * direct / n as f64,
