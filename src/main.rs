@@ -123,9 +123,10 @@ enum Command {
         /// Write no MCAP recording.
         #[arg(long)]
         no_mcap: bool,
-        /// Camera images (with their annotations) in the MCAP per simulated second.
-        #[arg(long, default_value_t = servocell::record::mcap_recorder::DEFAULT_IMAGE_RATE_HZ, conflicts_with = "image_every_step")]
-        image_rate: f64,
+        /// Camera images (with their annotations) in the MCAP per simulated second
+        /// (default: the scenario's `[record] image_rate_hz`, else 10).
+        #[arg(long, conflicts_with = "image_every_step")]
+        image_rate: Option<f64>,
         /// A camera image in the MCAP at every control step.
         #[arg(long)]
         image_every_step: bool,
@@ -371,10 +372,15 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             } else if let Some(m) = mcap {
                 outputs.mcap = Some(m);
             }
-            anyhow::ensure!(
-                image_rate.is_finite() && image_rate > 0.0,
-                "--image-rate: {image_rate} is not a positive number of images per second"
-            );
+            if let Some(rate) = image_rate {
+                anyhow::ensure!(
+                    rate.is_finite() && rate > 0.0,
+                    "--image-rate: {rate} is not a positive number of images per second"
+                );
+            }
+            let image_rate = image_rate
+                .or(s.file.record.image_rate_hz)
+                .unwrap_or(servocell::record::mcap_recorder::DEFAULT_IMAGE_RATE_HZ);
             outputs.mcap_options = if image_every_step {
                 McapOptions::at_image_rate(0.0)
             } else {

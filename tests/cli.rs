@@ -978,3 +978,48 @@ fn a_rerun_leaves_no_outputs_of_the_earlier_run() {
         stderr(&o)
     );
 }
+
+/// `[record] image_rate_hz` sets the MCAP's camera images per simulated second, and
+/// `--image-rate` overrides it; a rate that is not positive is refused by field.
+#[test]
+fn the_image_rate_is_a_scenario_field_the_command_line_overrides() {
+    let dir = tmpdir("image_rate");
+    let text = std::fs::read_to_string(scenario("pure_translation.toml")).unwrap();
+    let file = dir.join("rate.toml");
+    std::fs::write(&file, format!("{text}\n[record]\nimage_rate_hz = 2.0\n")).unwrap();
+    let images = |extra: &[&str]| -> (f64, f64) {
+        let out = dir.join("out");
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+            "--no-plots",
+        ];
+        args.extend_from_slice(extra);
+        let o = servocell(&args);
+        assert!(o.status.code().is_some(), "{}", stderr(&o));
+        let bytes = std::fs::read(out.join("run.mcap")).unwrap();
+        let n = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .filter(|m| m.as_ref().is_ok_and(|m| m.channel.topic == "/camera/image"))
+            .count() as f64;
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        (n, summary["sim_time_s"].as_f64().unwrap())
+    };
+    let (n, t) = images(&[]);
+    assert!((n - 2.0 * t).abs() <= 2.0, "{n} images in {t} s at 2 Hz");
+    let (n, t) = images(&["--image-rate", "5"]);
+    assert!((n - 5.0 * t).abs() <= 2.0, "{n} images in {t} s at 5 Hz");
+    std::fs::write(&file, format!("{text}\n[record]\nimage_rate_hz = 0.0\n")).unwrap();
+    let o = servocell(&["validate", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("record.image_rate_hz"),
+        "{}",
+        stderr(&o)
+    );
+}

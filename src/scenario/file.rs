@@ -43,6 +43,9 @@ pub struct ScenarioFile {
     /// How camera frames are rendered (`servocell render`, `run --frames`).
     #[serde(default)]
     pub render: RenderSpec,
+    /// `[record]`: what a run's recordings hold.
+    #[serde(default)]
+    pub record: RecordSpec,
     /// `[robot]`: the arm carrying the camera (`platform = "robot"`).
     pub robot: Option<RobotSpec>,
     /// `[occluder]`: a sphere crossing the view during the run (a fault).
@@ -377,6 +380,16 @@ pub struct CameraSpec {
     /// The intrinsics the planner and the controller use when they differ from the true
     /// ones above (thesis §6.2.4, coarse calibration); the sensor always uses the truth.
     pub controller_intrinsics: Option<IntrinsicsSpec>,
+}
+
+/// `[record]`: what a run's recordings hold (the command line overrides it).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordSpec {
+    /// Camera images (with their annotations) in the MCAP per simulated second
+    /// (`None`: 10; `servocell run --image-rate` or `--image-every-step` overrides it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image_rate_hz: Option<f64>,
 }
 
 /// What kind of target.

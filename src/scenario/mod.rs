@@ -840,6 +840,9 @@ fn check_numbers(f: &ScenarioFile, errs: &mut Vec<FieldError>) {
     if let Some(d) = f.planner.duration_s.seconds() {
         positive(errs, "planner.duration_s", d);
     }
+    if let Some(r) = f.record.image_rate_hz {
+        positive(errs, "record.image_rate_hz", r);
+    }
     non_negative(errs, "planner.fov_margin_px", f.planner.fov_margin_px);
     if let Some((sub, why)) = f.control.gain.problem() {
         errs.push(fe(&format!("control.gain{sub}"), why));
