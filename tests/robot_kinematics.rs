@@ -71,6 +71,25 @@ fn forward_kinematics_matches_rapier_link_poses() {
     );
 }
 
+/// Column `i` of the Jacobian of `tip`'s pose by a central difference of step `h` of
+/// the poses rapier places the links at.
+fn rapier_jacobian_column(
+    world: &mut RobotWorld,
+    tip: &str,
+    q: &JointVector,
+    i: usize,
+    h: f64,
+) -> Vector6<f64> {
+    let (mut qp, mut qm) = (q.clone(), q.clone());
+    qp[i] += h;
+    qm[i] -= h;
+    world.set_configuration(&qp);
+    let tp = world.link_pose(tip).unwrap();
+    world.set_configuration(&qm);
+    let tm = world.link_pose(tip).unwrap();
+    pose_error(&tp, &tm) / (2.0 * h)
+}
+
 #[test]
 fn geometric_jacobian_matches_finite_differences_of_rapier_poses() {
     let model = kr16();
@@ -82,19 +101,12 @@ fn geometric_jacobian_matches_finite_differences_of_rapier_poses() {
         let j = kin.jacobian(&q);
         for i in 0..6 {
             let h = 1e-3;
-            let mut qp = q.clone();
-            qp[i] += h;
-            let mut qm = q.clone();
-            qm[i] -= h;
-            world.set_configuration(&qp);
-            let tp = world.link_pose("tool0").unwrap();
-            world.set_configuration(&qm);
-            let tm = world.link_pose("tool0").unwrap();
-            let col: Vector6<f64> = pose_error(&tp, &tm) / (2.0 * h);
+            let col = rapier_jacobian_column(&mut world, "tool0", &q, i, h);
             // f64 central difference of our FK, exact to O(h²).
-            let fp = kin.forward(&qp);
-            let fm = kin.forward(&qm);
-            let ours: Vector6<f64> = pose_error(&fp, &fm) / (2.0 * h);
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[i] += h;
+            qm[i] -= h;
+            let ours: Vector6<f64> = pose_error(&kin.forward(&qp), &kin.forward(&qm)) / (2.0 * h);
             assert!(
                 (j.column(i) - ours).amax() < 1e-5,
                 "J column {i}: {} vs {}",
@@ -501,16 +513,7 @@ fn longer_chains_and_prismatic_joints_match_rapier() {
             let j = kin.jacobian(&q);
             assert_eq!(j.ncols(), n);
             for i in 0..n {
-                let h = 1e-3;
-                let mut qp = q.clone();
-                qp[i] += h;
-                let mut qm = q.clone();
-                qm[i] -= h;
-                world.set_configuration(&qp);
-                let tp = world.link_pose(tip).unwrap();
-                world.set_configuration(&qm);
-                let tm = world.link_pose(tip).unwrap();
-                let col: Vector6<f64> = pose_error(&tp, &tm) / (2.0 * h);
+                let col = rapier_jacobian_column(&mut world, tip, &q, i, 1e-3);
                 assert!(
                     (j.column(i) - col).amax() < 2e-3,
                     "{}: J column {i} vs rapier: {} vs {}",

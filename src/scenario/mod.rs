@@ -753,18 +753,7 @@ pub(crate) fn check_frame_pose(
         ));
         return None;
     }
-    let mut scratch = Vec::new();
-    let pose = check_pose(p, field, &mut scratch);
-    let new: Vec<FieldError> = scratch
-        .into_iter()
-        .filter(|e| {
-            !errs
-                .iter()
-                .any(|o| o.field == e.field && o.reason == e.reason)
-        })
-        .collect();
-    errs.extend(new);
-    pose
+    check_pose(p, field, errs)
 }
 
 fn check_pose(p: &PoseSpec, field: &str, errs: &mut Vec<FieldError>) -> Option<Isometry3<f64>> {

@@ -86,11 +86,18 @@ fn labelling_error(e: LabellingError, cut: usize) -> SensingError {
         LabellingError::OutOfView { points } if !points.is_empty() => {
             lost(points, LossReason::OutOfView)
         }
-        _ if cut > 0 => {
-            SensingError::Unidentified(format!("{e} ({cut} more dots cut by the image border)"))
-        }
-        _ => SensingError::Unidentified(e.to_string()),
+        _ => unidentified(&e, cut),
     }
+}
+
+/// Dots that could not be labelled, with the number of blobs cut by the image border
+/// (left out of the labelling) when there are any.
+fn unidentified(e: &dyn std::fmt::Display, cut: usize) -> SensingError {
+    SensingError::Unidentified(if cut > 0 {
+        format!("{e} ({cut} more cut by the image border)")
+    } else {
+        e.to_string()
+    })
 }
 
 /// Settings of the vision chain of a rendered sensor.
@@ -279,13 +286,9 @@ impl RenderedSensor {
         let cut = self.dots.iter().filter(|d| d.at_image_border).count();
         self.dots.retain(|d| !d.at_image_border);
         let order = match &self.layout {
-            TargetLayout::Planar(layout) => layout.order(&self.dots).map_err(|e| {
-                SensingError::Unidentified(if cut > 0 {
-                    format!("{e} ({cut} more cut by the image border)")
-                } else {
-                    e.to_string()
-                })
-            })?,
+            TargetLayout::Planar(layout) => layout
+                .order(&self.dots)
+                .map_err(|e| unidentified(&e, cut))?,
             TargetLayout::Solid(layout) => layout
                 .order(&self.dots)
                 .map_err(|e| labelling_error(e, cut))?,
