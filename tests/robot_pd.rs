@@ -25,6 +25,7 @@ fn config() -> RobotConfig {
         limit_tolerance_m: 1e-3,
         torque_saturation_s: 0.05,
         settle_s: 0.3,
+        stop_at_speed_limit: false,
         model,
     }
 }

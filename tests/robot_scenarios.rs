@@ -724,3 +724,123 @@ fn obstacles_and_plan_check_settings_are_validated_by_field() {
         assert!(e.contains(field), "{line}: {e}");
     }
 }
+
+/// The KR 16 stand-in with every joint's velocity limit scaled by `factor`, in a temporary
+/// file named for `tag`, and `scenario`'s text pointing at it.
+fn with_slow_joints(scenario_text: &str, factor: f64, tag: &str) -> (String, PathBuf) {
+    let urdf = std::fs::read_to_string(common::root().join("assets/robots/kr16.urdf")).unwrap();
+    let mut slow = String::new();
+    let mut rest = urdf.as_str();
+    while let Some(at) = rest.find("velocity=\"") {
+        let start = at + "velocity=\"".len();
+        let end = start + rest[start..].find('"').unwrap();
+        let v: f64 = rest[start..end].parse().unwrap();
+        slow.push_str(&rest[..start]);
+        slow.push_str(&format!("{}", v * factor));
+        rest = &rest[end..];
+    }
+    slow.push_str(rest);
+    assert!(
+        slow.matches("velocity=\"").count() >= 6,
+        "the stand-in's limits"
+    );
+    let path =
+        std::env::temp_dir().join(format!("servocell-slow-{tag}-{}.urdf", std::process::id()));
+    std::fs::write(&path, slow).unwrap();
+    let text = scenario_text.replace(
+        "\"../assets/robots/kr16.urdf\"",
+        &format!("{:?}", path.to_str().unwrap()),
+    );
+    (text, path)
+}
+
+/// `duration_s = "auto"` on the arm: experiment II's path, twist-limited, takes the
+/// minimum of 1 s and asks joint A2 for 64 % of its velocity limit. With
+/// `plan_check = { speed_factor = 0.1 }` the duration is lengthened until the path asks
+/// at most 10 % of any joint's limit (6.4 s), the reason says so, and the run converges;
+/// with the full limits the path stays within them at its 1 s.
+#[test]
+fn an_automatic_duration_on_the_arm_keeps_the_joint_speeds_within_their_limits() {
+    let path = scenario("robot_exp02");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor) && text.contains("duration_s = 10\n"));
+    let auto = text.replace("duration_s = 10\n", "duration_s = \"auto\"\n");
+    let slow = auto.replace(
+        anchor,
+        &format!("{anchor}plan_check = {{ speed_factor = 0.1 }}\n"),
+    );
+    let mut durations = Vec::new();
+    for (text, allowed) in [(auto, 1.0), (slow, 0.1)] {
+        let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+        let sm = run(&s, &RunOptions::default()).summary;
+        assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
+        assert!(sm.final_error.translation_norm_mm < 1.0);
+        let check = sm.plan.joint_check.last().expect("a joint check");
+        assert!(check.feasible, "{check:?}");
+        assert!(
+            check.max_speed_ratio <= allowed,
+            "{allowed}: {} of the limits",
+            check.max_speed_ratio
+        );
+        durations.push((
+            sm.plan.duration_s.unwrap(),
+            check.max_speed_ratio,
+            sm.plan.reason,
+        ));
+    }
+    let (fast, slow) = (&durations[0], &durations[1]);
+    assert!(fast.0 < 10.0, "an easy task takes {} s", fast.0);
+    assert!(!fast.2.contains("lengthened"), "{}", fast.2);
+    assert!(slow.0 > fast.0 * 2.0, "{} s against {} s", slow.0, fast.0);
+    // Shortest: the joint that binds is at the allowed fraction.
+    assert!(slow.1 > 0.095, "{} of the limits", slow.1);
+    assert!(
+        slow.2.contains("lengthened from") && slow.2.contains("velocity limit"),
+        "{}",
+        slow.2
+    );
+}
+
+/// Plain IBVS on the stand-in with its joints' velocity limits at 2 %: the damped least
+/// squares scale the joint speeds into the limits on 21 steps (`saturate`, the default)
+/// and the run converges; with `on_limit = "stop"` the first such step ends it as
+/// `speed_limit`, naming the joint and the speed it needed.
+#[test]
+fn a_joint_speed_beyond_its_limit_is_scaled_or_ends_speed_limit() {
+    let path = scenario("robot_exp00_no_planning");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        !text.contains("[control]"),
+        "robot_exp00_no_planning layout changed"
+    );
+    let (saturate, urdf) = with_slow_joints(&text, 0.02, "exp00");
+    let stop = format!("{saturate}\n[control]\non_limit = \"stop\"\n");
+    let s = Scenario::from_toml(&saturate, &path).unwrap_or_else(|e| panic!("{e}"));
+    let sat = run(&s, &RunOptions::default()).summary;
+    let s = Scenario::from_toml(&stop, &path).unwrap_or_else(|e| panic!("{e}"));
+    let stopped = run(&s, &RunOptions::default()).summary;
+    std::fs::remove_file(&urdf).ok();
+    assert_eq!(sat.status, Status::Converged, "{}", sat.status_detail);
+    assert!(sat.final_error.translation_norm_mm < 1.0);
+    let robot = sat.robot.as_ref().unwrap();
+    assert!(robot.speed_limited_steps > 0, "{robot:?}");
+    assert!(robot.smallest_joint_speed_scale < 1.0, "{robot:?}");
+    assert_eq!(
+        sat.control.saturated_steps, 0,
+        "the twist itself is within its limits"
+    );
+    assert_eq!(
+        stopped.status,
+        Status::SpeedLimit,
+        "{}",
+        stopped.status_detail
+    );
+    assert!(
+        stopped.status_detail.contains("joint `joint_a")
+            && stopped.status_detail.contains("of its velocity limit")
+            && stopped.status_detail.contains("on_limit = \"stop\""),
+        "{}",
+        stopped.status_detail
+    );
+}

@@ -13,25 +13,39 @@ use nalgebra::Isometry3;
 use super::points::OfflineTask;
 use super::Ending;
 use crate::outcome::Status;
-use crate::planning::{ImagePlan, ReferencePath, VariantChoice};
-use crate::robot::{check_camera_path, JointCheck, Kinematics};
+use crate::planning::{
+    HomographyPath, ImagePlan, PlanningError, QuinticTimeLaw, ReferencePath, VariantChoice,
+};
+use crate::robot::{check_camera_path, JointCheck, Kinematics, PlanCheckSettings};
 use crate::scenario::{RobotScenario, Scenario};
 
 /// Check `task`'s plan on the scenario's arm (nothing without an arm or a plan): fills
 /// `task.joint_check`, replaces the plan by the first variant that passes, or ends the
-/// run as `plan_infeasible`.
+/// run as `plan_infeasible`. With `planner.duration_s = "auto"` each variant's duration
+/// is first lengthened for the arm's joint speeds ([`ArmPath::within_joint_speeds`]),
+/// with the check off too.
 pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> Result<(), Ending> {
     let (Some(robot), Some(choice)) = (&scenario.robot, task.plan.as_mut()) else {
         return Ok(());
     };
-    if robot.plan_check.is_none() {
-        return Ok(());
-    }
     let path = &choice.plan.path;
     let r_f_i = path.rotation(1.0);
     let ts = path.goal_translation();
     let n_i = path.normal();
     let arm = ArmPath::new(robot, ts.norm());
+    let auto = scenario.planner().duration_s.seconds().is_none();
+    if robot.plan_check.is_none() {
+        if auto {
+            let mut plan = choice.plan.clone();
+            if let Some(bound) = arm
+                .within_joint_speeds(scenario, &mut plan)
+                .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?
+            {
+                lengthen(choice, plan, &bound);
+            }
+        }
+        return Ok(());
+    }
     // The variants to try: the chosen one, then (when the planner chose) the others the
     // field of view allows, by their margin.
     let chosen = choice.plan.path.variant();
@@ -45,16 +59,29 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
         others.sort_by(|a, b| b.min_margin_px.total_cmp(&a.min_margin_px));
         order.extend(others.into_iter().map(|r| r.variant));
     }
-    let m_i = task.initial_normalized.clone();
     for variant in order {
-        let plan: ImagePlan = if variant == chosen {
+        let mut plan: ImagePlan = if variant == chosen {
             choice.plan.clone()
         } else {
-            ImagePlan::new(
-                ReferencePath::new(&r_f_i, &ts, &n_i, variant),
-                choice.plan.time_law,
-                &m_i,
-            )
+            // Another variant keeps the chosen plan's points (and their depths, for a
+            // target in 3D) and takes its own duration (`auto` finds one per variant).
+            let duration = choice
+                .reports
+                .iter()
+                .find(|r| r.variant == variant)
+                .map_or(choice.plan.duration(), |r| r.duration_s);
+            ImagePlan {
+                path: ReferencePath::new(&r_f_i, &ts, &n_i, variant),
+                time_law: QuinticTimeLaw::new(duration)
+                    .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?,
+                ..choice.plan.clone()
+            }
+        };
+        let lengthened = if auto {
+            arm.within_joint_speeds(scenario, &mut plan)
+                .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?
+        } else {
+            None
         };
         let check = arm.check(
             scenario,
@@ -73,12 +100,35 @@ pub(crate) fn check_on_the_arm(scenario: &Scenario, task: &mut OfflineTask) -> R
                     why(&task.joint_check[0]),
                     variant.name()
                 );
-                choice.plan = plan;
+            }
+            match lengthened {
+                Some(bound) => lengthen(choice, plan, &bound),
+                None => choice.plan = plan,
             }
             return Ok(());
         }
     }
     Err(infeasible(&task.joint_check))
+}
+
+/// Execute `plan`, `choice`'s plan (or a variant of it) lengthened by `bound`: the
+/// reason, the automatic duration's report and the variant's prediction say so.
+fn lengthen(choice: &mut crate::planning::PlanChoice, plan: ImagePlan, bound: &JointSpeedBound) {
+    choice.reason.push_str(&format!(" {}", bound.sentence()));
+    if let Some(a) = choice.auto_duration.as_mut() {
+        let slower = bound.from_s / bound.duration_s;
+        a.duration_s = bound.duration_s;
+        a.limited_by = "joint_speed";
+        a.peak_linear_m_s *= slower;
+        a.peak_angular_rad_s *= slower;
+    }
+    let variant = plan.path.variant();
+    if let Some(r) = choice.reports.iter_mut().find(|r| r.variant == variant) {
+        // The same path in space, slower: its worst point comes later in proportion.
+        r.worst_time_s *= bound.duration_s / r.duration_s;
+        r.duration_s = bound.duration_s;
+    }
+    choice.plan = plan;
 }
 
 /// A planned camera path as the arm would follow it: the initial camera's pose in W (at
@@ -128,6 +178,25 @@ impl<'a> ArmPath<'a> {
             .plan_check
             .as_ref()
             .expect("the plan check is on");
+        self.check_with(
+            scenario,
+            initial_from_planned,
+            duration,
+            variant,
+            settings,
+            self.robot.collision.as_ref(),
+        )
+    }
+
+    fn check_with(
+        &self,
+        scenario: &Scenario,
+        initial_from_planned: &dyn Fn(f64) -> Isometry3<f64>,
+        duration: f64,
+        variant: &str,
+        settings: &PlanCheckSettings,
+        collision: Option<&crate::robot::CollisionModel>,
+    ) -> JointCheck {
         let world_from_camera = |t: f64| -> Isometry3<f64> {
             let mut pose = initial_from_planned(t);
             pose.translation.vector *= self.d_i;
@@ -135,13 +204,103 @@ impl<'a> ArmPath<'a> {
         };
         check_camera_path(
             &self.robot.config,
-            self.robot.collision.as_ref(),
+            collision,
             &self.robot.q_initial,
             &world_from_camera,
             duration,
             scenario.control().rate_hz,
             settings,
             variant,
+        )
+    }
+
+    /// `planner.duration_s = "auto"` on an arm: lengthen `plan` until the joint speeds of
+    /// the resolved-rate solution along it stay within `speed_factor` of the joints'
+    /// velocity limits (`[robot.plan_check]`; the whole limit when the check is off). The
+    /// twist-limited duration (`planning::duration`) is the start. The solution follows
+    /// the same camera path whatever `t_f`, so its joint speeds fall as `1 / t_f`: a peak
+    /// ratio `r` to the limits at `t_f` asks for `t_f r / f`. The resolved rate's
+    /// correction term is not exactly proportional, so the step is repeated (at most
+    /// [`JOINT_SPEED_ROUNDS`] times) with 0.1 % to spare. `None`: the joint speeds were
+    /// already within the limits.
+    pub(crate) fn within_joint_speeds<P: HomographyPath>(
+        &self,
+        scenario: &Scenario,
+        plan: &mut ImagePlan<P>,
+    ) -> Result<Option<JointSpeedBound>, PlanningError> {
+        let cfg = &self.robot.config;
+        let allowed = self
+            .robot
+            .plan_check
+            .as_ref()
+            .map_or(1.0, |s| s.speed_factor);
+        // Every other test off: only the speeds the path asks for are wanted, over all of it.
+        let speeds_only = PlanCheckSettings {
+            limit_margin: f64::NEG_INFINITY,
+            limit_margin_m: f64::NEG_INFINITY,
+            min_singular_value: 0.0,
+            speed_factor: f64::INFINITY,
+            torque_factor: f64::INFINITY,
+            max_position_error_m: f64::INFINITY,
+            max_rotation_error_rad: f64::INFINITY,
+            ..PlanCheckSettings::for_config(cfg)
+        };
+        let from_s = plan.duration();
+        let mut bound = None;
+        for _ in 0..JOINT_SPEED_ROUNDS {
+            let speeds = self.check_with(
+                scenario,
+                &|t| plan.path.scaled_pose(plan.time_law.s(t)),
+                plan.duration(),
+                "",
+                &speeds_only,
+                None,
+            );
+            let ratio = speeds.max_speed_ratio;
+            if !ratio.is_finite() || ratio <= allowed {
+                break;
+            }
+            let duration_s = plan.duration() * ratio / allowed * 1.001;
+            plan.time_law = QuinticTimeLaw::new(duration_s)?;
+            bound = Some(JointSpeedBound {
+                from_s,
+                duration_s,
+                joint: speeds.max_speed_joint.unwrap_or_default(),
+                ratio_at_start: bound.map_or(ratio, |b: JointSpeedBound| b.ratio_at_start),
+                allowed,
+            });
+        }
+        Ok(bound)
+    }
+}
+
+/// Rounds of [`ArmPath::within_joint_speeds`].
+const JOINT_SPEED_ROUNDS: usize = 4;
+
+/// An automatic duration lengthened for the arm's joint speeds.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct JointSpeedBound {
+    /// The twist-limited duration (s) and the one taken.
+    pub from_s: f64,
+    pub duration_s: f64,
+    /// The joint that asked most of its velocity limit.
+    pub joint: String,
+    /// Its ratio to the limit at `from_s`, and the ratio allowed.
+    pub ratio_at_start: f64,
+    pub allowed: f64,
+}
+
+impl JointSpeedBound {
+    /// For the plan's reason.
+    pub(crate) fn sentence(&self) -> String {
+        format!(
+            "On the arm: lengthened from {:.2} s to {:.2} s by joint `{}`'s velocity limit (at {:.2} s the path would ask {:.0} % of a joint's limit; allowed: {:.0} %).",
+            self.from_s,
+            self.duration_s,
+            self.joint,
+            self.from_s,
+            self.ratio_at_start * 100.0,
+            self.allowed * 100.0
         )
     }
 }

@@ -40,7 +40,7 @@ pub enum Status {
     /// rendered, or its dots could not be labelled with the target's points.
     SensingFailed,
     /// The commanded twist exceeded `control.max_linear_speed` or `max_angular_speed`
-    /// with `control.on_limit = "stop"`.
+    /// with `control.on_limit = "stop"`, or on an arm a joint speed its velocity limit.
     SpeedLimit,
     /// SIGINT or SIGTERM asked the run to stop (`crate::interrupt`): it stopped at the
     /// next control step; `sim_time_s` is the simulated time reached.
@@ -102,6 +102,7 @@ impl From<&PlatformFault> for Status {
             PlatformFault::JointLimit(_) => Status::JointLimit,
             PlatformFault::Singularity(_) => Status::KinematicSingularity,
             PlatformFault::TorqueLimit(_) => Status::TorqueLimit,
+            PlatformFault::SpeedLimit(_) => Status::SpeedLimit,
         }
     }
 }

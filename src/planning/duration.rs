@@ -158,7 +158,8 @@ pub fn peak_speeds<P: HomographyPath>(path: &P, scale_m: f64) -> PeakSpeeds {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AutoDuration {
     pub duration_s: f64,
-    /// `linear`, `angular` or `minimum` ([`MIN_AUTO_DURATION_S`]).
+    /// `linear`, `angular` or `minimum` ([`MIN_AUTO_DURATION_S`]); on an arm also
+    /// `joint_speed` (`feature::arm_plan`).
     pub limited_by: &'static str,
     /// The peak planned speeds at that duration (m/s, rad/s).
     pub peak_linear_m_s: f64,

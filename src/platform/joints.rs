@@ -64,4 +64,8 @@ pub struct TrackingSummary {
     pub min_singular_value: f64,
     pub pd_samples: u64,
     pub physics_steps: u64,
+    /// Control steps whose joint speeds were scaled into the velocity limits, and the
+    /// smallest factor (1: never).
+    pub speed_limited_steps: u64,
+    pub smallest_joint_speed_scale: f64,
 }

@@ -87,4 +87,7 @@ pub enum PlatformFault {
     Singularity(String),
     #[error("torque limit: {0}")]
     TorqueLimit(String),
+    /// A joint speed beyond its limit with `control.on_limit = "stop"`.
+    #[error("speed limit: {0}")]
+    SpeedLimit(String),
 }

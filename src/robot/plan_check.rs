@@ -106,6 +106,8 @@ pub struct JointCheck {
     pub min_limit_distance_deg: f64,
     pub max_speed_ratio: f64,
     pub max_torque_ratio: f64,
+    /// The joint whose speed ratio is `max_speed_ratio` (none before the path moves one).
+    pub max_speed_joint: Option<String>,
     /// The closest pair of bodies over the checked part of the path (none without a
     /// collision model or a checked pair).
     pub closest_pair: Option<ClosestPair>,
@@ -156,6 +158,7 @@ pub fn check_camera_path(
         min_limit_distance_deg: f64::INFINITY,
         max_speed_ratio: 0.0,
         max_torque_ratio: 0.0,
+        max_speed_joint: None,
         closest_pair: None,
     };
     let mut q = q0.clone();
@@ -209,7 +212,10 @@ pub fn check_camera_path(
                 break;
             }
             let ratio = sol.qd[i].abs() / velocity[i];
-            out.max_speed_ratio = out.max_speed_ratio.max(ratio);
+            if ratio > out.max_speed_ratio {
+                out.max_speed_ratio = ratio;
+                out.max_speed_joint = Some(name(i));
+            }
             if ratio > settings.speed_factor {
                 let (unit, f) = model.joints[i].kind.file_unit();
                 violation = stop(

@@ -45,6 +45,10 @@ pub struct RobotConfig {
     pub torque_saturation_s: f64,
     /// Time given to the PD loop to settle after each acquisition move (s).
     pub settle_s: f64,
+    /// A control step whose joint speeds the damped least squares must scale into the
+    /// velocity limits ends the run as `speed_limit` (`control.on_limit = "stop"`);
+    /// otherwise it is scaled, and counted in the tracking summary.
+    pub stop_at_speed_limit: bool,
 }
 
 /// The arm carrying the camera.
@@ -121,6 +125,7 @@ impl RobotPlatform {
                 rms_error_deg: vec![0.0; n],
                 max_torque_nm: vec![0.0; n],
                 min_singular_value: f64::INFINITY,
+                smallest_joint_speed_scale: 1.0,
                 ..Default::default()
             },
             sq_sum: vec![0.0; n],
@@ -178,6 +183,24 @@ impl RobotPlatform {
         self.run_physics(n)?;
         self.loop_start_s = self.time_s;
         Ok(())
+    }
+
+    /// Which joint a step's joint speeds were scaled for, and by how much, in words.
+    fn speed_limit_reason(&self, sol: &super::DlsOutput) -> String {
+        // Unscaled, the joint at its limit after the scaling asked the most of it.
+        let (i, ratio) = (0..sol.qd.len())
+            .map(|i| (i, sol.qd[i].abs() / sol.velocity_scale / self.vel_limit[i]))
+            .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+        let joint = &self.cfg.model.joints[i];
+        let (unit, k) = joint.kind.file_unit();
+        format!(
+            "joint `{}` would need {:.3}{unit}/s, {:.0} % of its velocity limit {:.3}{unit}/s, at t = {:.3} s (control.on_limit = \"stop\")",
+            joint.name,
+            sol.qd[i].abs() / sol.velocity_scale * k,
+            ratio * 100.0,
+            self.vel_limit[i] * k,
+            self.loop_time_s()
+        )
     }
 
     /// The time (s) on the servo loop's clock: since the end of the last acquisition move.
@@ -316,6 +339,17 @@ impl Platform for RobotPlatform {
                 self.cfg.min_singular_value,
                 self.loop_time_s()
             )));
+        }
+        if sol.velocity_scale < 1.0 {
+            if self.cfg.stop_at_speed_limit {
+                self.record();
+                return Err(PlatformFault::SpeedLimit(self.speed_limit_reason(&sol)));
+            }
+            self.stats.speed_limited_steps += 1;
+            self.stats.smallest_joint_speed_scale = self
+                .stats
+                .smallest_joint_speed_scale
+                .min(sol.velocity_scale);
         }
         let next = &self.q_ref + &sol.qd * dt;
         for i in 0..next.len() {

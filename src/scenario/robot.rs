@@ -368,6 +368,7 @@ pub fn check_robot(
         limit_tolerance_m: spec.limit_tolerance_mm / 1000.0,
         torque_saturation_s: spec.torque_saturation_s,
         settle_s: spec.settle_s,
+        stop_at_speed_limit: f.control.on_limit == crate::control::OnLimit::Stop,
         model,
     };
     let plan_check = pc.enabled.then(|| PlanCheckSettings {
