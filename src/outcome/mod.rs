@@ -14,8 +14,8 @@ pub use pose_error::{final_error, FinalError};
 pub use status::Status;
 pub use step::StepRecord;
 pub use summary::{
-    CoaxialSummary, ControlSummary, DepthSummary, ImageErrorSummary, LostFeature, PlanSummary,
-    ReconstructionSummary, Summary, VirtualPlanesSummary,
+    AuxiliaryView, CoaxialSummary, ControlSummary, DepthSummary, ImageErrorSummary, LostFeature,
+    PlanSummary, ReconstructionSummary, Summary, VirtualPlanesSummary,
 };
 pub use timing::RunTiming;
 

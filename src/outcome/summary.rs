@@ -43,9 +43,29 @@ pub struct Summary {
     /// displacement.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub coaxial: Option<CoaxialSummary>,
+    /// The auxiliary view chosen automatically (planar targets without
+    /// `poses.auxiliary`); `null` when the file gives one or the target needs none.
+    pub auxiliary_view: Option<AuxiliaryView>,
     /// Non-fatal problems of the scenario's validation (the robot model's).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+}
+
+/// An automatic auxiliary view (`scenario::auxiliary`): the goal camera turned by
+/// `turn_deg` about `axis_goal` (unit, goal camera frame) through `pivot_m` (the target's
+/// centroid in T), to the camera position `position_m` (T).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AuxiliaryView {
+    pub turn_deg: f64,
+    pub axis_goal: [f64; 3],
+    pub pivot_m: [f64; 3],
+    pub position_m: [f64; 3],
+    /// The separation of the two decompositions it gives on exact projections (deg);
+    /// `null`: a single candidate.
+    pub margin_deg: Option<f64>,
+    /// A pure rotation whose plane normal no turn resolved (the run takes the more
+    /// fronto-parallel candidate).
+    pub normal_ambiguous: bool,
 }
 
 /// The coaxial part of the summary.

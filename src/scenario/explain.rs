@@ -44,8 +44,12 @@ pub fn explain_poses(s: &Scenario) -> Vec<String> {
             let r = pose.rotation.to_rotation_matrix().into_inner();
             let deg = |e: EulerConvention| e.from_matrix(&r).map(f64::to_degrees);
             let l = look_at_of(&pose, &centre);
+            let chosen = match (name, &s.auxiliary_choice) {
+                ("auxiliary", Some(c)) => format!(" ({})", c.describe()),
+                _ => String::new(),
+            };
             format!(
-                "poses.{name}: camera in T at position_m = {}, zyz angles_deg = {}, rpy angles_deg = {}; look_at = {{ eye_m = {}, at_m = {}, up = {} }}",
+                "poses.{name}{chosen}: camera in T at position_m = {}, zyz angles_deg = {}, rpy angles_deg = {}; look_at = {{ eye_m = {}, at_m = {}, up = {} }}",
                 triple(pose.translation.vector.into()),
                 triple(deg(EulerConvention::Zyz)),
                 triple(deg(EulerConvention::Rpy)),

@@ -1,6 +1,7 @@
 //! Scenario files: parsing (serde, unknown fields rejected) and validation into a
 //! [`Scenario`] the run can use. Every error names the file, the field and the reason.
 
+pub mod auxiliary;
 mod explain;
 pub(crate) mod file;
 mod nonplanar;
@@ -88,6 +89,9 @@ pub struct Scenario {
     pub target_from_initial: Isometry3<f64>,
     pub target_from_goal: Isometry3<f64>,
     pub target_from_auxiliary: Option<Isometry3<f64>>,
+    /// The auxiliary view chosen automatically (`poses.auxiliary` absent, planar
+    /// targets: [`auxiliary::choose`]); `None` when the file gives one.
+    pub auxiliary_choice: Option<auxiliary::AuxiliaryChoice>,
     /// Convention in which the final attitude error is reported (the goal pose's).
     pub goal_euler: EulerConvention,
     /// The solid-of-revolution target (`target.kind = "coaxial"`); `points` then holds
@@ -205,12 +209,6 @@ impl Scenario {
         }
         if file.target.kind == TargetKind::Points && file.sensing.kind == SensingKind::Rendered {
             nonplanar::check_rendered_target(&file, &mut errs);
-        }
-        if file.poses.auxiliary.is_none() && file.target.kind == TargetKind::Planar {
-            errs.push(fe(
-                "poses.auxiliary",
-                "missing: a planar target needs a third view to choose between the two decompositions of the homography (thesis §3.3.3)".into(),
-            ));
         }
         check_numbers(&file, &mut errs);
         if let Some(o) = &file.occluder {
@@ -351,6 +349,35 @@ impl Scenario {
                 );
             }
         }
+        let mut auxiliary_choice = None;
+        if let (Some(camera), Some(points), Some(initial), Some(goal), TargetKind::Planar, true) = (
+            &camera,
+            &points,
+            initial,
+            goal,
+            file.target.kind,
+            errs.is_empty(),
+        ) {
+            match auxiliary.flatten() {
+                Some(given) => auxiliary::check_given(
+                    camera,
+                    points,
+                    (&initial, &goal, &given),
+                    robot.as_ref(),
+                    &mut errs,
+                    &mut warnings,
+                ),
+                None => {
+                    match auxiliary::choose_for(camera, points, &initial, &goal, robot.as_mut()) {
+                        Ok(choice) => {
+                            auxiliary = Some(Some(choice.target_from_camera));
+                            auxiliary_choice = Some(choice);
+                        }
+                        Err(reason) => errs.push(fe("poses.auxiliary", reason)),
+                    }
+                }
+            }
+        }
         if !errs.is_empty() {
             return Err(ScenarioError::Invalid {
                 file: path.to_owned(),
@@ -372,6 +399,7 @@ impl Scenario {
             target_from_initial: initial.expect("checked"),
             target_from_goal: goal.expect("checked"),
             target_from_auxiliary: auxiliary.flatten(),
+            auxiliary_choice,
             coaxial,
             controller_camera: controller_camera.expect("checked"),
             robot,

@@ -411,6 +411,7 @@ impl<'a> Runner<'a> {
             wall_time_s,
             render: self.render.clone(),
             coaxial: front.coaxial_summary(&reached),
+            auxiliary_view: sc.auxiliary_choice.as_ref().map(|c| c.summary()),
             warnings: sc.warnings.clone(),
         }
     }
