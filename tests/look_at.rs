@@ -75,20 +75,51 @@ fn bad_look_ats_are_refused_by_field() {
     }
 }
 
-/// On the arm the poses are end-effector poses E in W: a look-at is refused there.
+/// On the arm a view's look-at places the camera in W; the hand-eye transform gives the
+/// end-effector pose. Experiment II's goal written as the look-at `validate --explain`
+/// prints for it gives the same end-effector pose and joints. A frame in W takes no
+/// look-at.
 #[test]
-fn robot_poses_take_no_look_at() {
+fn a_look_at_on_the_arm_places_the_camera_in_w() {
     let (text, path) = scenario_text("robot_exp02.toml");
+    let euler = Scenario::from_toml(&text, &path).unwrap();
+    let line = servocell::scenario::explain_poses(&euler)
+        .into_iter()
+        .find(|l| l.starts_with("poses.goal:"))
+        .unwrap();
+    let look_at = line
+        .split("as the arm's camera in W: ")
+        .nth(1)
+        .expect("the look-at in W");
     let start = text.find("[poses.goal]").unwrap();
     let end = start + text[start..].find("\n\n").unwrap();
+    let looked = format!("{}[poses.goal]\n{look_at}{}", &text[..start], &text[end..]);
+    let s = Scenario::from_toml(&looked, &path).unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (euler.robot.as_ref().unwrap(), s.robot.as_ref().unwrap());
+    let d = (a.world_from_goal_tip.inverse() * b.world_from_goal_tip).to_homogeneous()
+        - nalgebra::Matrix4::identity();
+    assert!(d.norm() < 1e-5, "{d}");
+    assert!(
+        (&a.q_goal - &b.q_goal).norm() < 1e-4,
+        "{} {}",
+        a.q_goal,
+        b.q_goal
+    );
+    let d = (euler.target_from_goal.inverse() * s.target_from_goal).to_homogeneous()
+        - nalgebra::Matrix4::identity();
+    assert!(d.norm() < 1e-5, "{d}");
+    // The target's pose in W is a frame: no look-at.
+    let anchor = "[target.pose_in_world]\n";
+    let at = text.find(anchor).expect("a target pose in W");
+    let end = at + text[at..].find("\n\n").unwrap();
     let bad = format!(
-        "{}[poses.goal]\nlook_at = {{ eye_m = [-0.8, -0.3, 1.2], at_m = [-1.2, -0.4, 1.25] }}{}",
-        &text[..start],
+        "{}{anchor}look_at = {{ eye_m = [-0.8, -0.3, 1.2], at_m = [-1.2, -0.4, 1.25] }}{}",
+        &text[..at],
         &text[end..]
     );
     let e = Scenario::from_toml(&bad, &path).unwrap_err().to_string();
     assert!(
-        e.contains("poses.goal.look_at") && e.contains("end-effector pose"),
+        e.contains("target.pose_in_world.look_at") && e.contains("a frame in W"),
         "{e}"
     );
 }

@@ -29,7 +29,8 @@ fn triple(v: [f64; 3]) -> String {
 }
 
 /// One line per view: the camera in T by position, `zyz` and `rpy` angles, and look-at
-/// (a robot scenario's cameras are those its end-effector poses give).
+/// (a robot scenario's cameras are those its end-effector poses give; for it the line
+/// adds the camera's look-at in W, which its `[poses]` take).
 pub fn explain_poses(s: &Scenario) -> Vec<String> {
     let n = s.points.len().max(1) as f64;
     let centre = Point3::from(s.points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / n);
@@ -48,8 +49,19 @@ pub fn explain_poses(s: &Scenario) -> Vec<String> {
                 ("auxiliary", Some(c)) => format!(" ({})", c.describe()),
                 _ => String::new(),
             };
+            // On an arm a view's look-at is the camera's in W.
+            let in_world = s.robot.as_ref().map_or(String::new(), |r| {
+                let w = r.config.world_from_target;
+                let l = look_at_of(&(w * pose), &(w * centre));
+                format!(
+                    "; as the arm's camera in W: look_at = {{ eye_m = {}, at_m = {}, up = {} }}",
+                    triple(l.eye_m),
+                    triple(l.at_m),
+                    triple(l.up)
+                )
+            });
             format!(
-                "poses.{name}{chosen}: camera in T at position_m = {}, zyz angles_deg = {}, rpy angles_deg = {}; look_at = {{ eye_m = {}, at_m = {}, up = {} }}",
+                "poses.{name}{chosen}: camera in T at position_m = {}, zyz angles_deg = {}, rpy angles_deg = {}; look_at = {{ eye_m = {}, at_m = {}, up = {} }}{in_world}",
                 triple(pose.translation.vector.into()),
                 triple(deg(EulerConvention::Zyz)),
                 triple(deg(EulerConvention::Rpy)),

@@ -777,14 +777,18 @@ pub(crate) fn check_frame_pose(
     if p.look_at.is_some() {
         errs.push(fe(
             &format!("{field}.look_at"),
-            "a look-at places a free camera; this pose (a frame in W or an end-effector pose E) takes `position_m`, `euler` and `angles_deg`".into(),
+            "a look-at places a camera; this pose (a frame in W) takes `position_m`, `euler` and `angles_deg`".into(),
         ));
         return None;
     }
     check_pose(p, field, errs)
 }
 
-fn check_pose(p: &PoseSpec, field: &str, errs: &mut Vec<FieldError>) -> Option<Isometry3<f64>> {
+pub(crate) fn check_pose(
+    p: &PoseSpec,
+    field: &str,
+    errs: &mut Vec<FieldError>,
+) -> Option<Isometry3<f64>> {
     let euler_given = p.position_m.is_some() || p.euler.is_some() || p.angles_deg.is_some();
     if let Some(l) = &p.look_at {
         if euler_given {

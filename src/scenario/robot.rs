@@ -6,7 +6,7 @@ use std::path::Path;
 
 use nalgebra::Isometry3;
 
-use super::file::ScenarioFile;
+use super::file::{PoseSpec, ScenarioFile};
 use super::{check_frame_pose, fe, pose_of, FieldError};
 use crate::coaxial::CoaxialTarget;
 use crate::robot::{
@@ -62,7 +62,8 @@ pub fn check_robot(
         ));
         return None;
     };
-    // Frames in W and end-effector poses are written by position and Euler angles.
+    // Frames in W are written by position and Euler angles; a view, as an end-effector
+    // pose E in W, or as a look-at of the camera in W.
     let mut frames_ok = check_frame_pose(target_pose, "target.pose_in_world", errs).is_some();
     if let Some(m) = &spec.camera_mount {
         frames_ok &= check_frame_pose(m, "robot.camera_mount", errs).is_some();
@@ -73,7 +74,7 @@ pub fn check_robot(
         ("poses.auxiliary", f.poses.auxiliary.as_ref()),
     ] {
         if let Some(p) = p {
-            frames_ok &= check_frame_pose(p, field, errs).is_some();
+            frames_ok &= super::check_pose(p, field, errs).is_some();
         }
     }
     if !frames_ok {
@@ -337,9 +338,16 @@ pub fn check_robot(
                 }
             }
         };
-    let wi = pose_of(&f.poses.initial);
-    let wg = pose_of(&f.poses.goal);
-    let wa = f.poses.auxiliary.as_ref().map(pose_of);
+    // A look-at places the camera in W; the hand-eye transform gives E.
+    let tip_of = |p: &PoseSpec| -> Isometry3<f64> {
+        match &p.look_at {
+            Some(_) => pose_of(p) * tip_from_camera.inverse(),
+            None => pose_of(p),
+        }
+    };
+    let wi = tip_of(&f.poses.initial);
+    let wg = tip_of(&f.poses.goal);
+    let wa = f.poses.auxiliary.as_ref().map(tip_of);
     let qi = solve("poses.initial", &wi, &guess);
     let seed = qi.clone().unwrap_or(guess);
     let qg = solve("poses.goal", &wg, &seed);
