@@ -565,7 +565,9 @@ fn render(
     backend: Option<BackendArg>,
     rgb: bool,
 ) -> Result<ExitCode> {
-    let s = load(scenario, None)?;
+    // An invalid scenario is still rendered, marked with what is wrong, if its camera,
+    // target and poses could be built.
+    let (s, problems) = Scenario::load_for_viewing(scenario)?;
     let (target_from_camera, pose_name) = match pose {
         PoseArg::Initial => (s.target_from_initial, "initial"),
         PoseArg::Goal => (s.target_from_goal, "goal"),
@@ -584,6 +586,15 @@ fn render(
         ViewArg::World => (ViewKind::World, "world"),
     };
     let (image, info) = render_view(&s, &target_from_camera, kind, backend.map(Into::into), rgb)?;
+    let image = if problems.is_empty() {
+        image
+    } else {
+        let lines: Vec<String> = problems
+            .iter()
+            .map(|e| format!("field `{}`: {}", e.field, e.reason))
+            .collect();
+        servocell::record::problems::mark_problems(&image, &lines).into()
+    };
     let path = out.unwrap_or_else(|| {
         servocell::session::default_dir(scenario)
             .join(format!("render_{pose_name}_{view_name}.png"))
@@ -600,7 +611,16 @@ fn render(
         s.name,
         path.display(),
     );
-    Ok(ExitCode::SUCCESS)
+    if problems.is_empty() {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let invalid = servocell::scenario::ScenarioError::Invalid {
+        file: scenario.to_owned(),
+        errors: problems,
+    };
+    eprintln!("error: {invalid}");
+    eprintln!("(rendered all the same, marked with these errors)");
+    Ok(ExitCode::from(EXIT_REFUSED))
 }
 
 /// `servocell bench …`.

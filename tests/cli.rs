@@ -1023,3 +1023,67 @@ fn the_image_rate_is_a_scenario_field_the_command_line_overrides() {
         stderr(&o)
     );
 }
+
+/// `servocell render` of a scenario whose goal view loses a point past the top edge:
+/// the view is rendered all the same, framed in red with the validation's message over
+/// it; the command names the field on stderr and exits 2. A file whose target cannot be
+/// built is refused without an image.
+#[test]
+fn render_of_an_invalid_scenario_draws_the_view_marked_with_what_is_wrong() {
+    let path = variant_of_sim1(
+        "render-invalid",
+        "position_m = [1.5, 2.8, -3.0]",
+        "position_m = [1.9, 2.8, -3.0]",
+    );
+    let png = path.with_file_name("goal.png");
+    let r = servocell(&[
+        "render",
+        path.to_str().unwrap(),
+        "--pose",
+        "goal",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    if !png.exists() && common::may_skip_without_gpu() {
+        eprintln!("SKIPPED: {}", stderr(&r));
+        return;
+    }
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    let err = stderr(&r);
+    assert!(
+        err.contains("field `poses.goal`") && err.contains("past the top edge"),
+        "{err}"
+    );
+    assert!(err.contains("rendered all the same"), "{err}");
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(img.get_pixel(1, 240).0, [230, 30, 30], "the red frame");
+    assert_eq!(img.get_pixel(320, 478).0, [230, 30, 30]);
+    let text = (4..40)
+        .flat_map(|y| (4..636).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let p = img.get_pixel(x, y).0;
+            p[0] > 150 && p[1] < 140
+        })
+        .count();
+    assert!(text > 100, "{text} pixels of the message");
+    // Nothing to draw: refused, no image.
+    let bad = variant_of_sim1(
+        "render-unbuildable",
+        "square_side_m",
+        "square_side_m = -1.0\n#",
+    );
+    let png = bad.with_file_name("goal.png");
+    let r = servocell(&[
+        "render",
+        bad.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(
+        stderr(&r).contains("target.square_side_m"),
+        "{}",
+        stderr(&r)
+    );
+    assert!(!png.exists());
+}

@@ -15,7 +15,7 @@ use plotters::style::FontStyle;
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     REGISTER.call_once(|| {
         // The embedded file is a valid TrueType font; failure would be a build defect.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);

@@ -11,6 +11,7 @@ pub(crate) mod frames;
 pub mod gif;
 pub mod mcap_recorder;
 pub(crate) mod plots;
+pub mod problems;
 pub mod trace;
 
 pub use frames::{frame_path, write_frames, FrameError};

@@ -145,6 +145,32 @@ impl Scenario {
 
     /// Validate a parsed file.
     pub fn from_file(file: ScenarioFile, path: &Path) -> Result<Self, ScenarioError> {
+        Self::checked(file, path, false).map(|(s, _)| s)
+    }
+
+    /// Read a scenario to look at it (`servocell render`): a file whose views are wrong
+    /// (a point outside the image or behind the camera, an auxiliary view that cannot
+    /// serve) still gives the scenario, with its errors; a file whose camera, target or
+    /// poses cannot be built at all is an error as [`Scenario::load`] gives it.
+    pub fn load_for_viewing(path: &Path) -> Result<(Self, Vec<FieldError>), ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: path.to_owned(),
+            source,
+        })?;
+        let file: ScenarioFile = toml::from_str(&text).map_err(|e| ScenarioError::Parse {
+            file: path.to_owned(),
+            message: parse_message(&e, &text),
+        })?;
+        Self::checked(file, path, true)
+    }
+
+    /// Validation; `lenient`: the errors are returned beside the scenario whenever its
+    /// camera, target and poses could be built.
+    fn checked(
+        file: ScenarioFile,
+        path: &Path,
+        lenient: bool,
+    ) -> Result<(Self, Vec<FieldError>), ScenarioError> {
         let mut errs = Vec::new();
         let name = file.name.clone().unwrap_or_else(|| {
             path.file_stem()
@@ -378,7 +404,15 @@ impl Scenario {
                 }
             }
         }
-        if !errs.is_empty() {
+        let buildable = camera.is_some()
+            && points.is_some()
+            && initial.is_some()
+            && goal.is_some()
+            && controller_camera.is_some()
+            && (file.target.kind != TargetKind::Coaxial || coaxial.is_some())
+            && (file.platform != PlatformKind::Robot || robot.is_some());
+        let shown_anyway = lenient && buildable;
+        if !errs.is_empty() && !shown_anyway {
             return Err(ScenarioError::Invalid {
                 file: path.to_owned(),
                 errors: errs,
@@ -388,7 +422,7 @@ impl Scenario {
         if let Some(r) = &robot {
             warnings.extend(r.config.model.warnings.iter().cloned());
         }
-        Ok(Scenario {
+        let scenario = Scenario {
             name,
             source: path.to_owned(),
             warnings,
@@ -404,7 +438,8 @@ impl Scenario {
             controller_camera: controller_camera.expect("checked"),
             robot,
             file,
-        })
+        };
+        Ok((scenario, errs))
     }
 
     /// Ground truth of the initial view's plane (planar targets lie in z = 0 of the
