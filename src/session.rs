@@ -266,6 +266,9 @@ pub fn record_run(
     }
     if let (Some(mut g), Some(path)) = (gif, out.gif.clone()) {
         match g.finish() {
+            Ok(0) => {
+                tracing::info!(path = %path.display(), "no GIF: the run ended before its first frame")
+            }
             Ok(frames) => {
                 tracing::info!(path = %path.display(), frames, "GIF written");
                 files.complete.push(path.clone());

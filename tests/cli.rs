@@ -1087,3 +1087,43 @@ fn render_of_an_invalid_scenario_draws_the_view_marked_with_what_is_wrong() {
     );
     assert!(!png.exists());
 }
+
+/// A GIF named by `--gif` is the run's own: a run that ends before its first frame (a
+/// plan refused before the arm moves) leaves no GIF there, not an empty file nor the
+/// earlier run's.
+#[test]
+fn a_run_without_frames_leaves_no_gif() {
+    let dir = tmpdir("gif-none");
+    let gif = dir.join("run.gif");
+    let o = servocell(&[
+        "run",
+        scenario("sim1_planar.toml").to_str().unwrap(),
+        "--out",
+        dir.join("a").to_str().unwrap(),
+        "--no-plots",
+        "--no-mcap",
+        "--gif",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::metadata(&gif).unwrap().len() > 1000);
+    let refused = common::root().join("tests/data/robot_exp01_as_printed.toml");
+    let o = servocell(&[
+        "run",
+        refused.to_str().unwrap(),
+        "--out",
+        dir.join("b").to_str().unwrap(),
+        "--no-plots",
+        "--no-mcap",
+        "--gif",
+        gif.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "its [expect] is plan_infeasible: {}",
+        stderr(&o)
+    );
+    assert!(!gif.exists(), "a GIF of no frames was left");
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("run.gif"));
+}

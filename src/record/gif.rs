@@ -78,7 +78,8 @@ impl GifRecorder {
         self.frames
     }
 
-    /// Finalize the file; reports the first error met.
+    /// Finalize the file; reports the first error met. A run that ended before its
+    /// first frame leaves no file (an empty one is not a GIF): `Ok(0)`.
     pub fn finish(&mut self) -> Result<u64, RecordError> {
         // Dropping the encoder writes the GIF trailer.
         self.encoder.take();
@@ -87,6 +88,13 @@ impl GifRecorder {
                 path: self.path.clone(),
                 reason: reason.clone(),
             }),
+            None if self.frames == 0 => match std::fs::remove_file(&self.path) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(RecordError {
+                    path: self.path.clone(),
+                    reason: format!("cannot remove the empty GIF: {e}"),
+                }),
+                _ => Ok(0),
+            },
             None => Ok(self.frames),
         }
     }
