@@ -164,7 +164,8 @@ enum Command {
         scenario: PathBuf,
         #[arg(long, value_enum, default_value = "initial")]
         pose: PoseArg,
-        /// Output PNG (default: out/<scenario file stem>/render_<pose>_<view>.png).
+        /// Output PNG (default: out/<scenario file stem>/render_<pose>_<view>.png); a
+        /// folder (one that exists, or a path ending in `/`) gets that file name in it.
         #[arg(long)]
         out: Option<PathBuf>,
         #[arg(long, value_enum, default_value = "camera")]
@@ -184,8 +185,9 @@ enum Command {
     /// Plan off-line only; writes the planned trajectories and the FOV report.
     Plan {
         scenario: PathBuf,
+        /// Output folder (default: out/<scenario file stem>).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
     },
     /// Check a scenario and say what is wrong, by field.
     Validate {
@@ -422,7 +424,10 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             true => sweep_merge(dir),
             false => run_sweep(&sweep, out, shard, trials, restart, quiet),
         },
-        Command::Plan { scenario, out } => plan(&scenario, &out),
+        Command::Plan { scenario, out } => {
+            let out = out.unwrap_or_else(|| servocell::session::default_dir(&scenario));
+            plan(&scenario, &out)
+        }
     }
 }
 
@@ -595,10 +600,14 @@ fn render(
             .collect();
         servocell::record::problems::mark_problems(&image, &lines).into()
     };
-    let path = out.unwrap_or_else(|| {
-        servocell::session::default_dir(scenario)
-            .join(format!("render_{pose_name}_{view_name}.png"))
-    });
+    let file_name = format!("render_{pose_name}_{view_name}.png");
+    let path = match out {
+        Some(dir) if dir.is_dir() || dir.as_os_str().to_string_lossy().ends_with('/') => {
+            dir.join(file_name)
+        }
+        Some(file) => file,
+        None => servocell::session::default_dir(scenario).join(file_name),
+    };
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("{}: cannot create the folder", parent.display()))?;

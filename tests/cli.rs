@@ -1127,3 +1127,51 @@ fn a_run_without_frames_leaves_no_gif() {
     assert!(!gif.exists(), "a GIF of no frames was left");
     assert!(!String::from_utf8_lossy(&o.stdout).contains("run.gif"));
 }
+
+/// `--out` means one thing for every command: `run` and `plan` write into the folder
+/// (default `out/<scenario file stem>` under the working directory), `render` writes its
+/// PNG into a folder given as one, or to the file named.
+#[test]
+fn out_names_a_folder_for_every_command_and_defaults_alike() {
+    let dir = tmpdir("out-alike");
+    let sim1 = scenario("sim1_planar.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_servocell"))
+        .current_dir(&dir)
+        .args(["plan", sim1.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("out/sim1_planar/fov.json").is_file());
+    assert!(dir.join("out/sim1_planar/trajectories.csv").is_file());
+    let folder = dir.join("renders");
+    std::fs::create_dir_all(&folder).unwrap();
+    for (out, expect) in [
+        (
+            folder.to_str().unwrap().to_owned(),
+            folder.join("render_goal_camera.png"),
+        ),
+        (
+            format!("{}/new/", dir.display()),
+            dir.join("new/render_goal_camera.png"),
+        ),
+        (
+            dir.join("g.png").to_str().unwrap().to_owned(),
+            dir.join("g.png"),
+        ),
+    ] {
+        let o = servocell(&[
+            "render",
+            sim1.to_str().unwrap(),
+            "--pose",
+            "goal",
+            "--out",
+            &out,
+        ]);
+        if !o.status.success() && common::may_skip_without_gpu() {
+            eprintln!("SKIPPED: {}", stderr(&o));
+            return;
+        }
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(expect.is_file(), "{out}: no {}", expect.display());
+    }
+}
