@@ -79,6 +79,14 @@ fn check_robot_variant(name: &str, noise_free: bool) {
         out.trace.iter().skip(1).all(|s| s.joints.is_some()),
         "every step after the first carries its joint sample"
     );
+    // The helix was checked in joint space before the arm moved, and passed.
+    let checks = &sm.plan.joint_check;
+    assert_eq!(checks.len(), 1, "{checks:?}");
+    assert!(
+        checks[0].feasible && checks[0].violation.is_none(),
+        "{checks:?}"
+    );
+    assert!(checks[0].closest_pair.is_some(), "{checks:?}");
     if noise_free {
         assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
         for k in c.k_relative_error {
@@ -264,4 +272,35 @@ fn the_principal_point_prior_keeps_one_pixel_trials_on_their_way() {
         near >= 55,
         "{near} of 60 within 20 % with the prior ({near_plain} without)"
     );
+}
+
+/// The coaxial helix on the arm is checked in joint space before the arm moves: asking
+/// for 30° of clearance to every joint limit (the target-axis helix keeps about 14°)
+/// ends the run `plan_infeasible` at t = 0, naming the joint and the time along the plan.
+#[test]
+fn a_coaxial_plan_too_close_to_a_joint_limit_is_refused_before_the_arm_moves() {
+    let (text, path) = common::scenario_text("robot_coaxial_axis_target.toml");
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(
+        text.contains(anchor),
+        "robot_coaxial_axis_target layout changed"
+    );
+    let text = text.replace(
+        anchor,
+        &format!("{anchor}plan_check = {{ limit_margin_deg = 30 }}\n"),
+    );
+    let s =
+        servocell::scenario::Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let sm = servocell::servo::run(&s, &servocell::servo::RunOptions::default()).summary;
+    assert_eq!(sm.status, Status::PlanInfeasible, "{}", sm.status_detail);
+    assert!(
+        sm.status_detail
+            .contains("coaxial_helix: joint_limit of joint `joint_a")
+            && sm.status_detail.contains("along the plan"),
+        "{}",
+        sm.status_detail
+    );
+    assert_eq!(sm.steps, 0);
+    let c = &sm.plan.joint_check[0];
+    assert!(!c.feasible && c.min_limit_distance_deg < 30.5, "{c:?}");
 }

@@ -162,8 +162,8 @@ fn a_prismatic_joint_on_the_chain_converges() {
 /// the servo would drive the wrist into A5's limit (docs/results.md, "Target placement and
 /// lost numbers"). The plan checked in joint space finds it before the arm moves: as A5
 /// nears its limit the flange (`link_6`) folds onto the forearm (`link_4`) and comes
-/// within the 10 mm clearance (at 5.0 s, A5 7.6° from its limit; with no clearance they
-/// touch at 5.27 s, A5's limit margin is reached at 5.3 s). The run ends
+/// within the 10 mm clearance (at 5.15 s, A5 5.2° from its limit; A5's limit margin
+/// is reached at 5.3 s). The run ends
 /// `plan_infeasible` at t = 0, naming the pair, the time along the plan and the distance,
 /// and the summary's `plan.joint_check` reports every variant tried.
 #[test]
@@ -190,7 +190,7 @@ fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
         let v = c.violation.as_ref().expect("a violation");
         assert!(v.time_s > 0.0 && v.time_s < 10.0, "{v:?}");
     }
-    // A5 is within 8° of its limit when the wrist meets the forearm (7.6°).
+    // A5 is within 8° of its limit when the wrist meets the forearm (5.2°).
     assert!(checks[0].min_limit_distance_deg < 8.0, "{:?}", checks[0]);
     let expect = s.file.expect.as_ref().expect("[expect] in the fixture");
     assert_eq!(expect.check(sm), Ok(()));

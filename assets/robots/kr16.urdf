@@ -32,7 +32,7 @@
   <link name="link_2">
     <inertial><origin xyz="0.34 0 0"/><mass value="40"/><inertia ixx="0.27" ixy="0" ixz="0" iyy="1.68" iyz="0" izz="1.68"/></inertial>
     <visual><origin xyz="0.34 0 0"/><geometry><box size="0.78 0.18 0.2"/></geometry><material name="kuka_orange"/></visual>
-    <collision><origin xyz="0.34 0 0"/><geometry><box size="0.78 0.18 0.2"/></geometry></collision>
+    <collision><origin xyz="0.225 0 0"/><geometry><box size="0.55 0.14 0.14"/></geometry></collision>
   </link>
 
   <link name="link_3">
@@ -44,7 +44,7 @@
   <link name="link_4">
     <inertial><origin xyz="0.4 0 0"/><mass value="12"/><inertia ixx="0.04" ixy="0" ixz="0" iyy="0.27" iyz="0" izz="0.27"/></inertial>
     <visual><origin xyz="0.4 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.08" length="0.5"/></geometry><material name="kuka_orange"/></visual>
-    <collision><origin xyz="0.4 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.08" length="0.5"/></geometry></collision>
+    <collision><origin xyz="0.465 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.075" length="0.27"/></geometry></collision>
   </link>
 
   <link name="link_5">

@@ -305,6 +305,51 @@ impl JointSpeedBound {
     }
 }
 
+/// A plan with a single path (the coaxial helix of §5.1.3.2) on the arm.
+#[derive(Default)]
+pub(crate) struct SingleArmCheck {
+    /// The joint check of the path (none without an arm or with the check off).
+    pub joint_check: Vec<JointCheck>,
+    /// What an automatic duration became on the arm, in words.
+    pub note: Option<String>,
+    /// The ending when the path does not pass.
+    pub refused: Option<Ending>,
+}
+
+/// [`check_on_the_arm`] for a plan of one path: with `duration_s = "auto"` lengthened
+/// for the joint speeds ([`ArmPath::within_joint_speeds`]), then checked.
+pub(crate) fn check_single_on_the_arm<P: HomographyPath>(
+    scenario: &Scenario,
+    plan: &mut ImagePlan<P>,
+    name: &str,
+) -> Result<SingleArmCheck, Ending> {
+    let Some(robot) = &scenario.robot else {
+        return Ok(SingleArmCheck::default());
+    };
+    let arm = ArmPath::new(robot, plan.path.scaled_pose(1.0).translation.vector.norm());
+    let mut out = SingleArmCheck::default();
+    if scenario.planner().duration_s.seconds().is_none() {
+        out.note = arm
+            .within_joint_speeds(scenario, plan)
+            .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?
+            .map(|b| b.sentence());
+    }
+    if robot.plan_check.is_some() {
+        let check = arm.check(
+            scenario,
+            &|t| plan.path.scaled_pose(plan.time_law.s(t)),
+            plan.duration(),
+            name,
+        );
+        let feasible = check.feasible;
+        out.joint_check.push(check);
+        if !feasible {
+            out.refused = Some(infeasible(&out.joint_check));
+        }
+    }
+    Ok(out)
+}
+
 /// The ending of a run none of whose planned paths passes the check.
 pub(crate) fn infeasible(checks: &[JointCheck]) -> Ending {
     let reasons: Vec<String> = checks

@@ -120,6 +120,8 @@ struct Offline {
     plan: Option<ImagePlan<CoaxialPath>>,
     singular: Option<SingularPlanes>,
     margin: Option<f64>,
+    /// The plan on the arm (`feature::arm_plan`): its joint check, what `auto` became.
+    arm: super::arm_plan::SingleArmCheck,
 }
 
 /// The quadrangle's pixels in the initial and goal views.
@@ -233,6 +235,7 @@ fn offline(
     (initial, initial_pts): &Measured,
     planning: bool,
     scale: PathScale,
+    scenario: &Scenario,
 ) -> Result<(Offline, Prepared, ViewPixels), Ending> {
     let cand = |m: &CoaxialMeasurement, view: &str| {
         axis_candidates(&m.conics[0], &m.conics[1])
@@ -334,6 +337,7 @@ fn offline(
     let reconstruction_s = reconstruction.elapsed().as_secs_f64();
     let planning_started = Instant::now();
     let (mut plan, mut singular, mut margin) = (None, None, None);
+    let mut arm = super::arm_plan::SingleArmCheck::default();
     let mut offsets = [vec![Vector2::zeros(); 4], vec![Vector2::zeros(); 4]];
     if planning {
         let sol = rec.planar.solution;
@@ -359,7 +363,8 @@ fn offline(
             .clone()
             .and_then(|time| time.law_for(&path))
             .map_err(|e| Ending::new(Status::PlanningFailed, e.to_string()))?;
-        let p = ImagePlan::new(path, law, &initial_normalized);
+        let mut p = ImagePlan::new(path, law, &initial_normalized);
+        arm = super::arm_plan::check_single_on_the_arm(scenario, &mut p, "coaxial_helix")?;
         singular = Some(singular_planes(&path, &rec.centres_scaled, 400));
         let mut camera_hat = settings.camera.clone();
         camera_hat.intrinsics = k;
@@ -407,6 +412,7 @@ fn offline(
             plan,
             singular,
             margin,
+            arm,
         },
         prepared,
         views,
@@ -487,10 +493,21 @@ impl FeatureFrontEnd for CoaxialFrontEnd<'_> {
                 .reference_plane_in_camera(&self.target_from_initial)
                 .1,
         };
-        let (offline, prepared, views) = offline(&self.settings, goal, initial, planning, scale)?;
+        let (mut offline, prepared, views) = offline(
+            &self.settings,
+            goal,
+            initial,
+            planning,
+            scale,
+            self.scenario,
+        )?;
+        let refused = offline.arm.refused.take();
         self.offline = Some(offline);
         self.view_pixels = Some(views);
-        Ok(prepared)
+        match refused {
+            Some(ending) => Err(ending),
+            None => Ok(prepared),
+        }
     }
 
     fn depth_noise_model(&self) -> (f64, f64) {
@@ -619,11 +636,16 @@ impl FeatureFrontEnd for CoaxialFrontEnd<'_> {
                 })
             }),
             duration_s: off.and_then(|o| o.plan.as_ref().map(|p| p.duration())),
-            reason: "coaxial helix of §5.1.3.2 about the requested axis; margins predicted with the self-calibrated K".to_owned(),
+            reason: format!(
+                "coaxial helix of §5.1.3.2 about the requested axis; margins predicted with the self-calibrated K{}",
+                off.and_then(|o| o.arm.note.as_ref())
+                    .map(|n| format!(". {n}"))
+                    .unwrap_or_default()
+            ),
             helix: None,
             variants: Vec::new(),
-            joint_check: Vec::new(),
-            collision_excluded: Vec::new(),
+            joint_check: off.map(|o| o.arm.joint_check.clone()).unwrap_or_default(),
+            collision_excluded: super::arm_plan::excluded_pairs(self.scenario),
         }
     }
 
