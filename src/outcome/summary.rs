@@ -266,16 +266,23 @@ impl Summary {
 
     /// The one line `servocell run` prints.
     pub fn one_line(&self) -> String {
+        // A run that ended before its first control step has no image error to tell.
+        let image = if self.steps == 0 {
+            "no control step".to_owned()
+        } else {
+            format!(
+                "final image rms {:.2e} px, max tracking {:.3} px",
+                self.image_error_px.final_rms, self.image_error_px.max_tracking
+            )
+        };
         format!(
-            "{}: {} after {:.2} s sim ({:.2} s wall) — |e_p| = {:.4} mm, rotation {:.5}°, final image rms {:.2e} px, max tracking {:.3} px, plan {}",
+            "{}: {} after {:.2} s sim ({:.2} s wall) — |e_p| = {:.4} mm, rotation {:.5}°, {image}, plan {}",
             self.scenario,
             self.status.name(),
             self.sim_time_s,
             self.wall_time_s,
             self.final_error.translation_norm_mm,
             self.final_error.rotation_angle_deg,
-            self.image_error_px.final_rms,
-            self.image_error_px.max_tracking,
             self.plan.variant,
         )
     }
