@@ -447,10 +447,9 @@ fn a_run_that_ends_early_leaves_a_finalized_mcap() {
 #[test]
 fn a_failed_offline_stage_still_gives_a_readable_mcap_and_plots() {
     // Auxiliary view equal to the initial one: the decomposition stays ambiguous.
-    let s = sim1_with(
-        "position_m = [0.5, -0.5, -1.2]\neuler = \"zyz\"\nangles_deg = [135.0, 30.3, 0.0]",
-        "position_m = [-0.6, 0.7, -1.0]\neuler = \"zyz\"\nangles_deg = [-35.0, 40.0, 65.0]",
-    );
+    // Validation refuses such a file, so the view is put in after it.
+    let mut s = Scenario::load(&scenario_path("sim1_planar.toml")).unwrap();
+    s.target_from_auxiliary = Some(s.target_from_initial);
     let (output, files, dir) = record(&s, "offline", false);
     assert_ne!(output.summary.status, Status::Converged);
     assert!(output.reference.is_none(), "{:?}", output.summary.status);

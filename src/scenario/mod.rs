@@ -349,14 +349,14 @@ impl Scenario {
                 }
             }
         }
-        if let (Some(camera), Some(points), Some(initial), Some(goal), TargetKind::Points, true) = (
-            &camera,
-            &points,
-            initial,
-            goal,
-            file.target.kind,
-            errs.is_empty(),
-        ) {
+        // The two-view checks on exact projections, once every view is in sight.
+        let exact_views = match (&camera, &points, initial, goal, errs.is_empty()) {
+            (Some(c), Some(p), Some(i), Some(g), true) => Some((c, p, i, g)),
+            _ => None,
+        };
+        if let (Some((camera, points, initial, goal)), TargetKind::Points) =
+            (exact_views, file.target.kind)
+        {
             nonplanar::check_general_views(camera, points, &initial, &goal, &mut errs);
             if let (SensingKind::Rendered, Some(believed), true) =
                 (file.sensing.kind, &controller_camera, errs.is_empty())
@@ -376,14 +376,9 @@ impl Scenario {
             }
         }
         let mut auxiliary_choice = None;
-        if let (Some(camera), Some(points), Some(initial), Some(goal), TargetKind::Planar, true) = (
-            &camera,
-            &points,
-            initial,
-            goal,
-            file.target.kind,
-            errs.is_empty(),
-        ) {
+        if let (Some((camera, points, initial, goal)), TargetKind::Planar) =
+            (exact_views, file.target.kind)
+        {
             match auxiliary.flatten() {
                 Some(given) => auxiliary::check_given(
                     camera,
