@@ -312,3 +312,149 @@ pub fn bench_vision(
         ellipses_robust_ms: 1e3 * robust / n as f64,
     })
 }
+
+/// [`bench_physics`]: the arm's physics alone, per control step.
+#[derive(Debug, Clone, Serialize)]
+pub struct PhysicsBench {
+    pub scenario: String,
+    /// The URDF as given in the scenario, resolved.
+    pub urdf: String,
+    pub joints: Vec<String>,
+    /// The move: from the initial view's joints to the goal view's (rad, m).
+    pub q_start: Vec<f64>,
+    pub q_end: Vec<f64>,
+    pub armature: Vec<f64>,
+    pub kp: Vec<f64>,
+    pub kd: Vec<f64>,
+    pub effort: Vec<f64>,
+    pub control_rate_hz: f64,
+    pub pd_rate_hz: f64,
+    pub physics_rate_hz: f64,
+    pub solver_substeps: usize,
+    pub steps: usize,
+    /// Duration of the quintic move (s); the arm holds the end for the rest.
+    pub move_s: f64,
+    /// Per control step (ms), over every step of every repetition.
+    pub min_ms: f64,
+    pub median_ms: f64,
+    /// Physics steps per control step, on average.
+    pub physics_steps_per_step: f64,
+    /// The PD's tracking over one repetition (deg): largest and RMS `|q_ref − q|` per
+    /// joint, and `|q − q_end|` at the end.
+    pub max_error_deg: Vec<f64>,
+    pub rms_error_deg: Vec<f64>,
+    pub final_error_deg: Vec<f64>,
+    pub repeats: u32,
+}
+
+impl PhysicsBench {
+    pub fn report(&self) -> String {
+        let fmt = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.4}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        format!(
+            "{}: {} control steps at {} Hz, PD at {} Hz, physics at {} Hz ({:.2} steps each, {} solver substep(s)), best of {}\n  per control step: {:.4} ms min, {:.4} ms median\n  PD tracking |q_ref − q| (deg): max [{}], rms [{}]; final |q − q_end| [{}]",
+            self.scenario,
+            self.steps,
+            self.control_rate_hz,
+            self.pd_rate_hz,
+            self.physics_rate_hz,
+            self.physics_steps_per_step,
+            self.solver_substeps,
+            self.repeats,
+            self.min_ms,
+            self.median_ms,
+            fmt(&self.max_error_deg),
+            fmt(&self.rms_error_deg),
+            fmt(&self.final_error_deg),
+        )
+    }
+}
+
+/// Why [`bench_physics`] cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum PhysicsBenchError {
+    #[error("{0}: bench physics needs a robot scenario (platform = \"robot\")")]
+    NotRobot(String),
+    #[error("{0}")]
+    World(#[from] crate::robot::WorldError),
+    #[error("the arm faulted during the move: {0}")]
+    Fault(crate::platform::PlatformFault),
+}
+
+/// Time the arm's physics alone (rapier steps, the PD at its rate, the torques) on the
+/// scenario's robot: `steps` control steps of `1 / control.rate_hz`, the joint reference
+/// moving from the initial view's joints to the goal view's by the quintic time law
+/// (4.44) over 80 % of them, then held. The workload `bench/physics_vs_mujoco.py`
+/// replays in MuJoCo.
+pub fn bench_physics(
+    scenario: &Scenario,
+    steps: usize,
+    repeats: u32,
+) -> Result<PhysicsBench, PhysicsBenchError> {
+    use crate::planning::QuinticTimeLaw;
+    use crate::robot::{JointVector, RobotPlatform};
+    let r = scenario
+        .robot
+        .as_ref()
+        .ok_or_else(|| PhysicsBenchError::NotRobot(scenario.name.clone()))?;
+    let dt = 1.0 / scenario.control().rate_hz;
+    let steps = steps.max(1);
+    let move_s = 0.8 * steps as f64 * dt;
+    let law = QuinticTimeLaw::new(move_s).expect("a positive duration");
+    let (q0, q1) = (&r.q_initial, &r.q_goal);
+    let reference = |t: f64| -> (JointVector, JointVector) {
+        let t = t.min(move_s);
+        (q0 + (q1 - q0) * law.s(t), (q1 - q0) * law.s_dot(t))
+    };
+    let mut times = Vec::with_capacity(steps * repeats.max(1) as usize);
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let mut arm = RobotPlatform::new(r.config.clone(), q0)?;
+        for i in 0..steps {
+            // The reference at the step's start, moving at the mean rate over the step.
+            let (q_a, _) = reference(i as f64 * dt);
+            let (q_b, _) = reference((i + 1) as f64 * dt);
+            let rate = (&q_b - &q_a) / dt;
+            let start = Instant::now();
+            arm.follow(&q_a, &rate, dt)
+                .map_err(PhysicsBenchError::Fault)?;
+            times.push(start.elapsed().as_secs_f64());
+        }
+        last = Some(arm);
+    }
+    let arm = last.expect("at least one repetition");
+    times.sort_by(f64::total_cmp);
+    let tracking = arm.tracking();
+    let q = arm.joint_positions();
+    let cfg = &r.config;
+    let gains = arm.gains();
+    let v = |x: &JointVector| x.as_slice().to_vec();
+    Ok(PhysicsBench {
+        scenario: scenario.name.clone(),
+        urdf: cfg.model.file.display().to_string(),
+        joints: cfg.model.joints.iter().map(|j| j.name.clone()).collect(),
+        q_start: v(q0),
+        q_end: v(q1),
+        armature: v(&cfg.armature),
+        kp: v(&gains.kp),
+        kd: v(&gains.kd),
+        effort: v(&gains.effort),
+        control_rate_hz: scenario.control().rate_hz,
+        pd_rate_hz: cfg.pd_rate_hz,
+        physics_rate_hz: cfg.physics_rate_hz,
+        solver_substeps: cfg.solver_substeps,
+        steps,
+        move_s,
+        min_ms: 1e3 * times[0],
+        median_ms: 1e3 * times[times.len() / 2],
+        physics_steps_per_step: tracking.physics_steps as f64 / steps as f64,
+        max_error_deg: tracking.max_error_deg.clone(),
+        rms_error_deg: tracking.rms_error_deg.clone(),
+        final_error_deg: (&q - q1).iter().map(|e| e.abs().to_degrees()).collect(),
+        repeats: repeats.max(1),
+    })
+}

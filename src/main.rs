@@ -105,6 +105,21 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Milliseconds per control step of a robot scenario's physics alone (rapier, PD,
+    /// torques), on a joint-space move from its initial to its goal view: the workload
+    /// bench/physics_vs_mujoco.py times in MuJoCo.
+    Physics {
+        scenario: PathBuf,
+        /// Control steps per repetition.
+        #[arg(long, default_value_t = 651)]
+        steps: usize,
+        /// Repetitions (the times of all are pooled).
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -657,6 +672,21 @@ fn bench(what: BenchCommand) -> Result<ExitCode> {
                 return Ok(interrupted(&format!("bench run {}", s.name))
                     .unwrap_or(ExitCode::from(EXIT_NOT_MET)));
             }
+            if json {
+                say!("{}", serde_json::to_string_pretty(&b)?);
+            } else {
+                say!("{}", b.report());
+            }
+        }
+        BenchCommand::Physics {
+            scenario,
+            steps,
+            repeat,
+            json,
+        } => {
+            let s = load(&scenario, None)?;
+            let b = servocell::bench::bench_physics(&s, steps, repeat)
+                .with_context(|| scenario.display().to_string())?;
             if json {
                 say!("{}", serde_json::to_string_pretty(&b)?);
             } else {

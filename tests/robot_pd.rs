@@ -70,3 +70,37 @@ fn pd_tracks_a_step_and_a_ramp() {
     );
     let _ = Vector3::<f64>::zeros();
 }
+
+/// At 1 kHz under a 60 Hz visual loop (a rate the physics rate is not a multiple of)
+/// each period takes the physics steps that keep the clocks together: one simulated
+/// second is 1000 steps, not 60 × round(16.67) = 1020, and the ramp is tracked as at
+/// 1.2 kHz.
+#[test]
+fn physics_steps_follow_the_clock_at_a_rate_the_visual_rate_does_not_divide() {
+    let q0 = deg([170.0, -60.0, 70.0, 10.0, 40.0, -20.0]);
+    let rate = deg([10.0, -10.0, 10.0, 20.0, -20.0, 30.0]);
+    let mut reached = Vec::new();
+    for physics_rate_hz in [1000.0, 1200.0] {
+        let mut arm = RobotPlatform::new(
+            RobotConfig {
+                physics_rate_hz,
+                ..config()
+            },
+            &q0,
+        )
+        .unwrap();
+        for k in 0..60 {
+            let r = &q0 + &rate * (k as f64 / 60.0);
+            arm.follow(&r, &rate, 1.0 / 60.0).unwrap();
+        }
+        assert_eq!(
+            arm.tracking().physics_steps,
+            physics_rate_hz as u64,
+            "one second at {physics_rate_hz} Hz"
+        );
+        reached.push(arm.joint_positions());
+    }
+    let gap = (&reached[0] - &reached[1]).amax().to_degrees();
+    println!("1 kHz against 1.2 kHz after 1 s of ramp: {gap:.2e}°");
+    assert!(gap < 0.01, "the two rates end {gap}° apart");
+}

@@ -59,6 +59,19 @@ fn exp01() {
 fn exp02() {
     check("robot_exp02");
 }
+/// exp02 with the physics at 1 kHz, a rate the 60 Hz loop does not divide (each period
+/// takes 17, 17, 16, … steps): the same task within the same tolerances.
+#[test]
+fn exp02_with_the_physics_at_1_khz() {
+    let path = scenario("robot_exp02");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let anchor = "camera_link = \"camera_link\"\n";
+    assert!(text.contains(anchor), "robot_exp02 layout changed");
+    let text = text.replace(anchor, &format!("{anchor}physics_rate_hz = 1000\n"));
+    let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    check_scenario("exp02 at 1 kHz", &s);
+}
+
 #[test]
 fn exp03() {
     check("robot_exp03");

@@ -8,6 +8,7 @@ pub(crate) mod dls;
 pub(crate) mod ik;
 pub(crate) mod inertia;
 pub mod kinematics;
+pub(crate) mod lumped;
 pub(crate) mod meshes;
 pub mod model;
 pub(crate) mod pd;

@@ -213,7 +213,7 @@ pub fn urdf_pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
 }
 
 /// An isometry as a URDF `<origin>` (the inverse of [`urdf_pose`]).
-fn pose_to_urdf(p: &Isometry3<f64>) -> urdf_rs::Pose {
+pub(crate) fn pose_to_urdf(p: &Isometry3<f64>) -> urdf_rs::Pose {
     let (roll, pitch, yaw) = p.rotation.euler_angles();
     let t = p.translation.vector;
     urdf_rs::Pose {

@@ -60,7 +60,11 @@ pub struct RobotPlatform {
     q_ref: JointVector,
     qd_ref: JointVector,
     steps_per_pd: u64,
+    /// Physics time (s): `dt` per physics step taken.
     time_s: f64,
+    /// The time (s) the platform has been asked to run for, in total: the physics steps
+    /// are scheduled on it ([`Self::run_for`]).
+    clock_s: f64,
     /// `time_s` at the end of the last acquisition move ([`Self::move_to`]): the servo
     /// loop's clock starts there, and the faults say their time on it.
     loop_start_s: f64,
@@ -112,6 +116,7 @@ impl RobotPlatform {
             qd_ref: JointVector::zeros(n),
             steps_per_pd,
             time_s: 0.0,
+            clock_s: 0.0,
             loop_start_s: 0.0,
             saturated_s: vec![0.0; n],
             sigma_min: f64::NAN,
@@ -174,8 +179,7 @@ impl RobotPlatform {
         self.q_ref = q.clone();
         self.qd_ref = JointVector::zeros(q.len());
         self.pd_sample();
-        let n = (self.cfg.settle_s * self.cfg.physics_rate_hz).round() as u64;
-        self.run_physics(n)?;
+        self.run_for(self.cfg.settle_s)?;
         self.loop_start_s = self.time_s;
         Ok(())
     }
@@ -195,8 +199,7 @@ impl RobotPlatform {
     ) -> Result<(), PlatformFault> {
         self.q_ref = q_ref.clone();
         self.qd_ref = qd_ref.clone();
-        let n = (duration_s * self.cfg.physics_rate_hz).round() as u64;
-        self.run_physics(n)
+        self.run_for(duration_s)
     }
 
     /// The current joint reference.
@@ -219,6 +222,16 @@ impl RobotPlatform {
             self.sq_sum[i] += e[i] * e[i];
         }
         out.saturated
+    }
+
+    /// Run for `duration_s` more: the physics steps that bring the steps taken to the
+    /// total asked for so far, rounded (a rate that is not a multiple of the visual
+    /// rate, 1 kHz under 60 Hz, takes 17, 17, 16, … steps and keeps the clocks
+    /// together).
+    fn run_for(&mut self, duration_s: f64) -> Result<(), PlatformFault> {
+        self.clock_s += duration_s;
+        let due = (self.clock_s * self.cfg.physics_rate_hz).round() as u64;
+        self.run_physics(due.saturating_sub(self.world.steps()))
     }
 
     /// Step physics `n` times, with a PD sample every `steps_per_pd` steps.
@@ -339,8 +352,7 @@ impl Platform for RobotPlatform {
         }
         self.qd_ref = sol.qd;
         let before = self.encoder_camera();
-        let n = (dt * self.cfg.physics_rate_hz).round() as u64;
-        let result = self.run_physics(n);
+        let result = self.run_for(dt);
         self.record();
         result?;
         Ok(before.inverse() * self.encoder_camera())

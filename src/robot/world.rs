@@ -1,4 +1,5 @@
-//! The physically simulated arm: the URDF as a rapier multibody with a fixed base,
+//! The physically simulated arm: the URDF as a rapier multibody with a fixed base, one
+//! body per chain link with the links fixed to it lumped in ([`super::lumped`]),
 //! stepped at a fixed rate (≥ 1 kHz). Joint torques are applied as equal and opposite
 //! torque pairs on the two links of each joint and held until the next command, as a
 //! zero-order hold does on a real drive. The joints' reflected motor inertia is rapier's
@@ -7,7 +8,6 @@
 //! rapier works in f32 with glam types; everything here is converted to f64 nalgebra at
 //! the boundary, and expressed in W, the frame of the chain's base link.
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
@@ -15,7 +15,8 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use super::kinematics::JointVector;
-use super::model::{JointKind, RobotModel};
+use super::lumped::lumped_urdf;
+use super::model::{JointKind, LinkFrame, RobotModel};
 
 /// Standard gravity (m/s²), along −z of W.
 pub const GRAVITY: f64 = 9.81;
@@ -55,10 +56,11 @@ fn vec_to_rapier(v: &Vector3<f64>) -> Vector {
 /// The rapier world holding one arm.
 pub struct RobotWorld {
     world: PhysicsWorld,
-    /// Rigid body of each chain joint's child link and of its parent link.
-    child_bodies: Vec<RigidBodyHandle>,
-    parent_bodies: Vec<RigidBodyHandle>,
-    link_bodies: HashMap<String, RigidBodyHandle>,
+    /// The rigid bodies: the base's, then each chain joint's child link's (the body of
+    /// carrier `k` is `bodies[k + 1]`, the base's `bodies[0]`).
+    bodies: Vec<RigidBodyHandle>,
+    /// Every link the chain carries, each on its carrier's body, sorted by name.
+    frames: Vec<LinkFrame>,
     /// DoF index of each chain joint in the multibody's generalized coordinates.
     dof: Vec<usize>,
     /// Multibody link id of each chain joint's child.
@@ -81,48 +83,40 @@ impl RobotWorld {
     ) -> Result<Self, WorldError> {
         let file = model.file.display().to_string();
         let options = UrdfLoaderOptions {
+            create_colliders_from_collision_shapes: false,
+            create_colliders_from_visual_shapes: false,
             make_roots_fixed: true,
             squeeze_empty_fixed_links: false,
             rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             ..Default::default()
         };
-        // The model's mesh file names are already resolved paths.
-        let robot = UrdfRobot::from_robot(&model.urdf, options, Path::new(""));
+        let urdf = lumped_urdf(model);
+        let robot = UrdfRobot::from_robot(&urdf, options, Path::new(""));
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = (1.0 / rate_hz) as f32;
+        // Nothing collides: no continuous collision detection to run.
+        world.integration_parameters.max_ccd_substeps = 0;
         let handles = robot.insert_using_multibody_joints(
             &mut world.bodies,
             &mut world.colliders,
             &mut world.multibody_joints,
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
-        let mut link_bodies = HashMap::new();
-        for (l, h) in model.urdf.links.iter().zip(&handles.links) {
-            link_bodies.insert(l.name.clone(), h.body);
-        }
-        let parent_of = |child: &str| -> String {
-            model
-                .urdf
-                .joints
+        let body_of = |name: &str| {
+            urdf.links
                 .iter()
-                .find(|j| j.child.link == child)
-                .map(|j| j.parent.link.clone())
-                .unwrap_or_default()
+                .zip(&handles.links)
+                .find(|(l, _)| l.name == name)
+                .map(|(_, h)| h.body)
+                .expect("the lumped URDF has a link per carrier")
         };
-        let child_bodies: Vec<RigidBodyHandle> = model
-            .joints
-            .iter()
-            .map(|j| link_bodies[&j.child_link])
-            .collect();
-        let parent_bodies: Vec<RigidBodyHandle> = model
-            .joints
-            .iter()
-            .map(|j| link_bodies[&parent_of(&j.child_link)])
+        let bodies: Vec<RigidBodyHandle> = std::iter::once(body_of(&model.base_link))
+            .chain(model.joints.iter().map(|j| body_of(&j.child_link)))
             .collect();
         let mut multibody = None;
         let mut mb_link = Vec::new();
-        for (j, h) in model.joints.iter().zip(&child_bodies) {
+        for (j, h) in model.joints.iter().zip(&bodies[1..]) {
             let Some(id) = world.multibody_joints.rigid_body_link(*h).copied() else {
                 return Err(WorldError::NoMultibody {
                     file,
@@ -133,13 +127,13 @@ impl RobotWorld {
             mb_link.push(id.id);
         }
         let multibody = multibody.expect("the chain has joints");
-        let base = link_bodies[&model.base_link];
-        let rapier_from_base = iso_from_rapier(world.bodies[base].position());
+        let rapier_from_base = iso_from_rapier(world.bodies[bodies[0]].position());
+        let mut frames = model.frames.clone();
+        frames.sort_by(|a, b| a.link.cmp(&b.link));
         let mut w = Self {
             world,
-            child_bodies,
-            parent_bodies,
-            link_bodies,
+            bodies,
+            frames,
             dof: Vec::new(),
             mb_link,
             kinds: model.joints.iter().map(|j| j.kind).collect(),
@@ -241,7 +235,7 @@ impl RobotWorld {
         mb.generalized_velocity_mut().fill(0.0);
         mb.forward_kinematics(bodies, false);
         mb.update_rigid_bodies(bodies, true);
-        for h in self.link_bodies.values() {
+        for h in &self.bodies {
             let b = &mut bodies[*h];
             b.set_linvel(Vector::ZERO, true);
             b.set_angvel(Vector::ZERO, true);
@@ -252,7 +246,7 @@ impl RobotWorld {
     /// next call.
     pub fn set_torques(&mut self, tau: &JointVector, axes_world: &[Vector3<f64>]) {
         self.torques.copy_from(tau);
-        for h in self.link_bodies.values() {
+        for h in &self.bodies {
             let b = &mut self.world.bodies[*h];
             b.reset_torques(true);
             b.reset_forces(true);
@@ -260,7 +254,7 @@ impl RobotWorld {
         for k in 0..self.kinds.len() {
             let a = self.rapier_from_base.rotation * axes_world[k];
             let t = vec_to_rapier(&(a * tau[k]));
-            let (child, parent) = (self.child_bodies[k], self.parent_bodies[k]);
+            let (child, parent) = (self.bodies[k + 1], self.bodies[k]);
             match self.kinds[k] {
                 JointKind::Revolute => {
                     self.world.bodies[child].add_torque(t, true);
@@ -299,19 +293,25 @@ impl RobotWorld {
         self.steps += 1;
     }
 
-    /// The pose of a URDF link in W, from rapier's body (ground truth).
     /// Every link's pose in the base frame, sorted by name.
     pub fn link_poses(&self) -> Vec<(String, Isometry3<f64>)> {
-        let mut names: Vec<&String> = self.link_bodies.keys().collect();
-        names.sort();
-        names
-            .into_iter()
-            .filter_map(|n| self.link_pose(n).map(|p| (n.clone(), p)))
+        self.frames
+            .iter()
+            .map(|f| (f.link.clone(), self.frame_pose(f)))
             .collect()
     }
 
+    /// The pose of a URDF link in W: its carrier's rapier body (ground truth) and the
+    /// link's fixed place on it; `None` for a link the chain does not carry.
     pub fn link_pose(&self, link: &str) -> Option<Isometry3<f64>> {
-        let h = self.link_bodies.get(link)?;
-        Some(self.rapier_from_base.inverse() * iso_from_rapier(self.world.bodies[*h].position()))
+        let f = self.frames.iter().find(|f| f.link == link)?;
+        Some(self.frame_pose(f))
+    }
+
+    fn frame_pose(&self, f: &LinkFrame) -> Isometry3<f64> {
+        let body = self.bodies[f.carrier.map_or(0, |k| k + 1)];
+        self.rapier_from_base.inverse()
+            * iso_from_rapier(self.world.bodies[body].position())
+            * f.carrier_from_link
     }
 }

@@ -165,21 +165,28 @@ pub fn check_robot(
             ));
             ok = false;
         }
-        for (field, rate) in [
-            ("robot.pd_rate_hz", spec.pd_rate_hz),
-            ("control.rate_hz", f.control.rate_hz),
-        ] {
-            let ratio = spec.physics_rate_hz / rate;
-            if (ratio - ratio.round()).abs() > 1e-9 || ratio < 1.0 {
-                errs.push(fe(
-                    field,
-                    format!(
-                        "{rate} Hz must divide robot.physics_rate_hz = {} Hz",
-                        spec.physics_rate_hz
-                    ),
-                ));
-                ok = false;
-            }
+        // The PD samples every n-th physics step; the visual steps are scheduled on the
+        // physics clock (a rate that does not divide it takes 17, 17, 16, … steps).
+        let ratio = spec.physics_rate_hz / spec.pd_rate_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio < 1.0 {
+            errs.push(fe(
+                "robot.pd_rate_hz",
+                format!(
+                    "{} Hz must divide robot.physics_rate_hz = {} Hz",
+                    spec.pd_rate_hz, spec.physics_rate_hz
+                ),
+            ));
+            ok = false;
+        }
+        if f.control.rate_hz > spec.physics_rate_hz {
+            errs.push(fe(
+                "control.rate_hz",
+                format!(
+                    "{} Hz is faster than robot.physics_rate_hz = {} Hz",
+                    f.control.rate_hz, spec.physics_rate_hz
+                ),
+            ));
+            ok = false;
         }
     }
     for (field, v) in [
