@@ -195,7 +195,7 @@ enum Command {
         #[arg(long)]
         explain: bool,
     },
-    /// Monte Carlo noise sweep of a coaxial scenario (thesis Fig. 6.18), or `sweep merge DIR`.
+    /// Sweep a scenario (parameters, random tasks, arms: docs/sweeps.md), or `sweep merge DIR`.
     Sweep {
         /// The sweep file, or `merge` followed by the folder of shard files.
         sweep: PathBuf,
@@ -207,7 +207,7 @@ enum Command {
         /// Run only shard K of N (0 ≤ K < N): trials with index mod N = K.
         #[arg(long)]
         shard: Option<servocell::sweep::Shard>,
-        /// Override the number of trials per noise level.
+        /// Override the number of trials per cell and arm.
         #[arg(long)]
         trials: Option<usize>,
         /// Run every trial again (by default the trials already in the output's trials
@@ -235,18 +235,46 @@ enum TargetArg {
     Coaxial,
 }
 
-/// One noise level of a sweep, as `servocell sweep` and `sweep merge` print it.
-fn level_line(a: &servocell::sweep::LevelAggregate) -> String {
-    format!(
-        "σ = {:.2} px: {} trials ({} failed), translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %",
-        a.sigma_px,
-        a.trials,
-        a.failed,
-        a.translation_percent_mean,
-        a.translation_percent_std,
-        a.rotation_percent_mean,
-        a.rotation_percent_std
-    )
+/// One (cell, arm) of a sweep, as `servocell sweep` and `sweep merge` print it.
+fn group_line(g: &servocell::sweep::GroupAggregate) -> String {
+    let mut line: Vec<String> = g.bins.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+    line.push(format!("arm {}", g.arm));
+    let failures: Vec<String> = g
+        .statuses
+        .iter()
+        .filter(|(s, _)| *s != "converged")
+        .map(|(s, n)| format!("{n} {s}"))
+        .collect();
+    let mut out = format!(
+        "{}: {} trials, {} converged",
+        line.join(", "),
+        g.trials,
+        g.converged
+    );
+    if !failures.is_empty() {
+        out.push_str(&format!(" ({})", failures.join(", ")));
+    }
+    match (
+        g.error("translation_error_percent"),
+        g.error("rotation_error_percent"),
+    ) {
+        (Some(t), Some(r)) => out.push_str(&format!(
+            ", translation {:.3} ± {:.3} %, rotation {:.3} ± {:.3} %",
+            t.mean, t.std, r.mean, r.std
+        )),
+        _ => {
+            if let (Some(t), Some(r)) = (
+                g.error("translation_error_mm"),
+                g.error("rotation_error_deg"),
+            ) {
+                out.push_str(&format!(
+                    ", median error {:.3} mm, {:.3} deg",
+                    t.median, r.median
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// Print a line to stdout; a closed pipe (`servocell run … | head`) is not an error.
@@ -670,7 +698,7 @@ fn bench(what: BenchCommand) -> Result<ExitCode> {
 /// `servocell sweep merge DIR`.
 fn sweep_merge(dir: Option<PathBuf>) -> Result<ExitCode> {
     let dir = dir.context("`servocell sweep merge DIR`: give the folder of the shard files")?;
-    let agg = match servocell::sweep::merge(&dir, None) {
+    let agg = match servocell::sweep::merge(&dir) {
         Ok(agg) => agg,
         Err(e @ servocell::sweep::SweepError::Output { .. }) => {
             eprintln!("error: {e}");
@@ -678,8 +706,8 @@ fn sweep_merge(dir: Option<PathBuf>) -> Result<ExitCode> {
         }
         Err(e) => return Err(e.into()),
     };
-    for a in &agg {
-        say!("{}", level_line(a));
+    for g in &agg {
+        say!("{}", group_line(g));
     }
     say!("wrote {}", dir.join("trials.csv").display());
     Ok(ExitCode::SUCCESS)
@@ -708,7 +736,7 @@ fn run_sweep(
     let mut sw = Sweep::load(path)?;
     if let Some(n) = trials {
         anyhow::ensure!(n > 0, "--trials must be at least 1");
-        sw.file.trials = n;
+        sw.trials = n;
     }
     let stem = path
         .file_stem()
@@ -755,10 +783,10 @@ fn run_sweep(
                 dir.display()
             );
         }
-        SweepWritten::Whole { levels, kept } => {
+        SweepWritten::Whole { groups, kept } => {
             say_kept(kept, &dir.join("trials.csv"));
-            for a in &levels {
-                say!("{}", level_line(a));
+            for g in &groups {
+                say!("{}", group_line(g));
             }
             say!("wrote {}", dir.display());
         }

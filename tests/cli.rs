@@ -683,7 +683,7 @@ fn sweep_shards_merge_into_the_unsharded_files() {
     let levels = |o: &Output| -> Vec<String> {
         String::from_utf8_lossy(&o.stdout)
             .lines()
-            .filter(|l| l.starts_with("σ = "))
+            .filter(|l| l.starts_with("sigma_px = "))
             .map(str::to_owned)
             .collect()
     };
@@ -704,15 +704,15 @@ fn sweep_shards_merge_into_the_unsharded_files() {
     }
     let trials = std::fs::read_to_string(whole.join("trials.csv")).unwrap();
     let mut lines = trials.lines();
-    assert!(lines.next().unwrap().ends_with(",status,translation_error_mm,rotation_error_deg,translation_error_percent,rotation_error_percent,fx_rel_error,fy_rel_error,skew_rel_error,cx_rel_error,cy_rel_error,detail"));
+    assert_eq!(lines.next().unwrap(), "index,task,arm,seed,sigma_px,status,translation_error_mm,rotation_error_deg,final_image_rms_px,sim_time_s,retreat_m,translation_error_percent,rotation_error_percent,fx_rel_error,fy_rel_error,skew_rel_error,cx_rel_error,cy_rel_error,detail");
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 6, "3 noise levels × 2 trials");
     for r in rows {
-        let c: Vec<&str> = r.splitn(15, ',').collect();
-        assert!(["converged", "timeout"].contains(&c[4]), "{r}");
+        let c: Vec<&str> = r.splitn(19, ',').collect();
+        assert!(["converged", "timeout"].contains(&c[5]), "{r}");
         // The run's own account of how it ended, in CSV quotes.
         assert!(
-            c[14].len() > 2 && c[14].starts_with('"') && c[14].ends_with('"'),
+            c[18].len() > 2 && c[18].starts_with('"') && c[18].ends_with('"'),
             "{r}"
         );
     }
@@ -767,7 +767,7 @@ fn the_principal_point_prior_must_be_a_standard_deviation() {
     std::fs::write(
         &sweep,
         format!(
-            "scenario = {:?}\nsigmas_px = [0.2]\ntrials = 1\nprincipal_point_prior_px = 0.0\n",
+            "scenario = {:?}\ntrials = 1\n[set]\n\"self_calibration.principal_point_prior_px\" = 0.0\n",
             base.to_str().unwrap()
         ),
     )

@@ -5,7 +5,7 @@
 mod common;
 
 use servocell::outcome::Status;
-use servocell::sweep::{aggregate, NoiseTarget, Shard, Sweep, TrialResult};
+use servocell::sweep::{aggregate, Shard, Sweep, TrialResult};
 
 use common::{root, run_checked};
 
@@ -125,6 +125,21 @@ fn robot_online_noise() {
     check_robot_variant("robot_coaxial_online_noise.toml", false);
 }
 
+/// A sweep of the noise σ on `coaxial_online_noise.toml` (the Fig. 6.18 study's base)
+/// on `paths`, with `extra` lines, as [`Sweep::from_toml`] reads it.
+fn noise_sweep(sigmas: &str, trials: usize, seed: u64, paths: &str, extra: &str) -> Sweep {
+    let text = format!(
+        "scenario = \"../coaxial_online_noise.toml\"\ntrials = {trials}\nseed = {seed}\n{extra}\n[[parameter]]\nname = \"sigma_px\"\nvalues = {sigmas}\npaths = {paths}\n"
+    );
+    Sweep::from_toml(&text, &root().join("scenarios/sweeps/test.toml")).unwrap()
+}
+
+const BOTH: &str = "[\"sensing.pixel_noise_px\", \"sensing.offline_pixel_noise_px\"]";
+
+fn sigma(r: &TrialResult) -> f64 {
+    r.bin_number("sigma_px").unwrap()
+}
+
 #[test]
 fn small_sweep_is_independent_of_sharding() {
     let sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();
@@ -142,26 +157,29 @@ fn small_sweep_is_independent_of_sharding() {
     // `offline_noise_monte_carlo_reaches_the_goal`). Before the six-point homography of
     // π_r, several of these trials ended in the mirror pose under the target (≈ 105 %)
     // or lost the reference point.
-    let reached =
-        |r: &&TrialResult| r.translation_error_percent < 5.0 && r.rotation_error_percent < 5.0;
-    for r in all.iter().filter(|r| r.sigma_px <= 0.1) {
+    let reached = |r: &&TrialResult| {
+        r.measure("translation_error_percent") < 5.0 && r.measure("rotation_error_percent") < 5.0
+    };
+    for r in all.iter().filter(|r| sigma(r) <= 0.1) {
         assert!(reached(&r), "{r:?}");
     }
     let missed: Vec<&TrialResult> = all
         .iter()
-        .filter(|r| r.sigma_px > 0.1)
+        .filter(|r| sigma(r) > 0.1)
         .filter(|r| !reached(r))
         .collect();
     assert!(missed.len() <= 1, "{missed:#?}");
     let agg = aggregate(&all);
     assert_eq!(agg.len(), 3);
-    assert!(agg[0].failed + agg[1].failed == 0, "{agg:?}");
-    assert!(agg[2].translation_percent_mean.is_finite(), "{agg:?}");
+    let t = |i: usize| agg[i].error("translation_error_percent").unwrap().mean;
+    let r = |i: usize| agg[i].error("rotation_error_percent").unwrap().mean;
+    assert!(agg[0].final_pose + agg[1].final_pose == 16, "{agg:?}");
+    assert!(t(2).is_finite(), "{agg:?}");
     // Noise-free trials are exact; the error grows with σ.
-    assert!(agg[0].translation_percent_mean < 0.1, "{agg:?}");
-    assert!(agg[1].translation_percent_mean > agg[0].translation_percent_mean);
-    assert!(agg[2].translation_percent_mean > agg[1].translation_percent_mean);
-    assert!(agg[2].rotation_percent_mean > agg[1].rotation_percent_mean);
+    assert!(t(0) < 0.1, "{agg:?}");
+    assert!(t(1) > t(0));
+    assert!(t(2) > t(1));
+    assert!(r(2) > r(1));
 }
 
 /// σ = 0.2 px on the off-line views only, exact on-line
@@ -173,15 +191,17 @@ fn small_sweep_is_independent_of_sharding() {
 /// at most a few.
 #[test]
 fn offline_noise_monte_carlo_reaches_the_goal() {
-    let mut sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();
-    sw.file.sigmas_px = vec![0.2];
-    sw.file.trials = 40;
-    sw.file.seed = 2026;
-    sw.file.noise = NoiseTarget::Offline;
+    let sw = noise_sweep(
+        "[0.2]",
+        40,
+        2026,
+        "[\"sensing.offline_pixel_noise_px\"]",
+        "[set]\n\"sensing.pixel_noise_px\" = 0.0",
+    );
     let rows = sw.run(None, &|| {});
     let bad: Vec<&TrialResult> = rows
         .iter()
-        .filter(|r| !(r.status == "converged" && r.translation_error_percent < 5.0))
+        .filter(|r| !(r.status == "converged" && r.measure("translation_error_percent") < 5.0))
         .collect();
     assert!(
         bad.len() <= 3,
@@ -189,7 +209,10 @@ fn offline_noise_monte_carlo_reaches_the_goal() {
         bad.len()
     );
     let agg = aggregate(&rows);
-    assert!(agg[0].translation_percent_mean < 3.0, "{agg:?}");
+    assert!(
+        agg[0].error("translation_error_percent").unwrap().mean < 3.0,
+        "{agg:?}"
+    );
 }
 
 /// σ = 0.5 px (off-line and on-line noise), 40 seeded trials. With the
@@ -201,11 +224,7 @@ fn offline_noise_monte_carlo_reaches_the_goal() {
 /// and 32 end within 10 %.
 #[test]
 fn half_pixel_noise_monte_carlo_mostly_reaches_the_goal() {
-    let mut sw = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_ci.toml")).unwrap();
-    sw.file.sigmas_px = vec![0.5];
-    sw.file.trials = 40;
-    sw.file.seed = 99;
-    sw.file.noise = NoiseTarget::Both;
+    let sw = noise_sweep("[0.5]", 40, 99, BOTH, "");
     let rows = sw.run(None, &|| {});
     let failed = rows
         .iter()
@@ -213,7 +232,10 @@ fn half_pixel_noise_monte_carlo_mostly_reaches_the_goal() {
         .count();
     let near = rows
         .iter()
-        .filter(|r| r.translation_error_percent < 10.0 && r.rotation_error_percent < 10.0)
+        .filter(|r| {
+            r.measure("translation_error_percent") < 10.0
+                && r.measure("rotation_error_percent") < 10.0
+        })
         .count();
     assert!(failed <= 10, "{failed} of 40 failed");
     assert!(near >= 24, "only {near} of 40 within 10 %");
@@ -234,22 +256,31 @@ fn the_principal_point_prior_keeps_one_pixel_trials_on_their_way() {
             .count();
         let near = rows
             .iter()
-            .filter(|r| r.translation_error_percent < 20.0 && r.rotation_error_percent < 20.0)
+            .filter(|r| {
+                r.measure("translation_error_percent") < 20.0
+                    && r.measure("rotation_error_percent") < 20.0
+            })
             .count();
         (failed, near)
     };
-    let mut with = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_prior.toml")).unwrap();
-    assert!(with
-        .base
-        .file
-        .self_calibration
-        .as_ref()
-        .is_some_and(|c| c.principal_point_prior_px.is_some()));
-    with.file.sigmas_px = vec![1.0];
-    with.file.trials = 60;
-    with.file.seed = 11;
-    let mut without = with.clone();
-    without.base.file.self_calibration = None;
+    // The shipped file sets the prior for every trial.
+    let shipped = Sweep::load(&root().join("scenarios/sweeps/coaxial_noise_prior.toml")).unwrap();
+    assert_eq!(
+        servocell::sweep::dotted_path::number(
+            &shipped.base,
+            "self_calibration.principal_point_prior_px"
+        )
+        .unwrap(),
+        20.0
+    );
+    let with = noise_sweep(
+        "[1.0]",
+        60,
+        11,
+        BOTH,
+        "[set]\n\"self_calibration.principal_point_prior_px\" = 20.0",
+    );
+    let without = noise_sweep("[1.0]", 60, 11, BOTH, "");
     let (failed, near) = count(&with);
     let (failed_plain, near_plain) = count(&without);
     assert!(

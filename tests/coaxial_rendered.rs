@@ -159,35 +159,6 @@ fn rendered_views_with_camera_noise_calibrate_and_converge_by_the_mean_error() {
     assert!(sm.final_error.rotation_angle_deg < 0.05);
 }
 
-/// The Monte Carlo sweep draws the noise of projected views: a rendered scenario is
-/// refused, naming the sweep file, the field and the reason.
-#[test]
-fn a_sweep_of_a_rendered_scenario_is_refused() {
-    let dir = std::env::temp_dir().join(format!("servocell-sweep-rendered-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scenario = common::root()
-        .join("scenarios")
-        .join("coaxial_rendered.toml");
-    let file = dir.join("sweep.toml");
-    std::fs::write(
-        &file,
-        format!(
-            "scenario = {:?}\nsigmas_px = [0.0]\ntrials = 1\nseed = 1\n",
-            scenario.display().to_string()
-        ),
-    )
-    .unwrap();
-    let e = match servocell::sweep::Sweep::load(&file) {
-        Ok(_) => panic!("a rendered scenario was accepted by the sweep"),
-        Err(e) => e.to_string(),
-    };
-    assert!(
-        e.contains("sweep.toml") && e.contains("field `scenario`") && e.contains("rendered"),
-        "{e}"
-    );
-    std::fs::remove_dir_all(&dir).ok();
-}
-
 /// The same on the KR 16-2 (`scenarios/robot_coaxial_rendered.toml`, written by
 /// `scenarios/robot_open/generate_coaxial_robot.py`): the arm takes the two rendered
 /// views, then servos on rendered frames through the 100 Hz joint loop.

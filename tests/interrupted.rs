@@ -473,7 +473,7 @@ fn small_sweep(dir: &Path, trials: usize) -> PathBuf {
     std::fs::write(
         &p,
         format!(
-            "scenario = \"{}\"\nsigmas_px = [0.0, 0.5]\ntrials = {trials}\nseed = 7\n",
+            "scenario = \"{}\"\ntrials = {trials}\nseed = 7\n[[parameter]]\nname = \"sigma_px\"\nvalues = [0.0, 0.5]\npaths = [\"sensing.pixel_noise_px\", \"sensing.offline_pixel_noise_px\"]\n",
             scenario.display()
         ),
     )
