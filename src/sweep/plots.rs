@@ -1,7 +1,7 @@
 //! The plots of a sweep, against each numeric bin column `x` (a parameter, or a task
 //! bin at its middle): `success_vs_<x>` (the % of trials that converged) and
 //! `error_vs_<x>` (the median final translation and rotation errors of the trials with
-//! a final pose, log scale), one curve per arm and per value of the non-numeric bins
+//! a final pose, log scale) and `retreat_vs_<x>` (the median `retreat_m`), one curve per arm and per value of the non-numeric bins
 //! (the rotation axis), pooled over the other bins; and, for a coaxial target swept
 //! over one parameter, the Fig. 6.18 plot `monte_carlo` (thesis §6.1.2.2) per arm.
 
@@ -127,7 +127,7 @@ pub fn write_plots(dir: &Path, rows: &[TrialResult]) -> std::io::Result<Vec<Path
         let r = curves(rows, c, &numeric, &|m| median_of(m, "rotation_error_deg"));
         let fig = Figure {
             name: format!("error_vs_{name}"),
-            title: format!("final error against {name} (median of the trials with a final pose)"),
+            title: format!("final error against {name} (median, trials with a final pose)"),
             panels: vec![
                 panel("(a) translation", name, "error [mm]", t, true),
                 panel("(b) rotation", name, "error [deg]", r, true),
@@ -136,6 +136,24 @@ pub fn write_plots(dir: &Path, rows: &[TrialResult]) -> std::io::Result<Vec<Path
             panel_size: (560, 420),
         };
         written.extend(fig.write(dir)?);
+        if rows[0].columns.measures.iter().any(|m| m == "retreat_m") {
+            let retreat = curves(rows, c, &numeric, &|m| {
+                let x: Vec<f64> = m
+                    .iter()
+                    .map(|r| r.measure("retreat_m"))
+                    .filter(|x| x.is_finite())
+                    .collect();
+                ErrorStats::of(&x).median
+            });
+            let fig = Figure {
+                name: format!("retreat_vs_{name}"),
+                title: format!("retreat against {name} (median)"),
+                panels: vec![panel("", name, "retreat [m]", retreat, false)],
+                columns: 1,
+                panel_size: (720, 480),
+            };
+            written.extend(fig.write(dir)?);
+        }
     }
     written.extend(monte_carlo(dir, rows, &numeric)?);
     Ok(written)
