@@ -37,6 +37,9 @@ fn curve_of(r: &TrialResult, numeric: &[usize]) -> String {
     parts.join(", ")
 }
 
+/// The rows of one curve, by `x`.
+type CurveRows<'a> = Vec<(f64, Vec<&'a TrialResult>)>;
+
 /// Per curve (in order of appearance), the points `(x, y)` of `y(rows at x)`.
 fn curves(
     rows: &[TrialResult],
@@ -44,7 +47,7 @@ fn curves(
     numeric: &[usize],
     y: &dyn Fn(&[&TrialResult]) -> f64,
 ) -> Vec<(String, Vec<(f64, f64)>)> {
-    let mut out: Vec<(String, Vec<(f64, Vec<&TrialResult>)>)> = Vec::new();
+    let mut out: Vec<(String, CurveRows)> = Vec::new();
     for r in rows {
         let c = curve_of(r, numeric);
         let x = super::task::column_number(&r.bins[column]).expect("a numeric column");

@@ -226,7 +226,7 @@ impl Sweep {
         let options = RunOptions {
             no_plan: options.no_plan || arm.no_plan,
             keep_trace: true,
-            ..options.clone()
+            ..*options
         };
         let out = run(&sc, &options);
         let farthest = out
