@@ -47,5 +47,5 @@ pub mod vision;
 pub use outcome::{Status, Summary};
 pub use scenario::Scenario;
 pub use servo::{plan, run, run_observed, RunOptions, RunOutput};
-pub use session::{record_run, OutputOptions};
+pub use session::{record_run, record_run_live, OutputOptions};
 pub use sweep::Sweep;

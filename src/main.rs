@@ -9,11 +9,12 @@ use clap::{Parser, Subcommand, ValueEnum};
 use servocell::interrupt::{Interrupt, Signal};
 use servocell::outcome::Status;
 use servocell::record::McapOptions;
+use servocell::record::{LiveServer, Pacing};
 use servocell::render::{bench::bench_render, BackendChoice};
 use servocell::scenario::{render_view, Scenario, ViewKind};
 use servocell::sensing::SensingKind;
 use servocell::servo::RunOptions;
-use servocell::session::{record_run, OutputOptions, SessionError};
+use servocell::session::{record_run_live, OutputOptions, SessionError};
 use servocell::vision::detection::{detect_files, image_list, TargetKind};
 
 #[derive(Parser)]
@@ -158,6 +159,15 @@ enum Command {
         /// Graphics backend for --frames (default: [render] backend, else SERVOCELL_BACKEND, else auto).
         #[arg(long, value_enum)]
         backend: Option<BackendArg>,
+        /// Stream the run live to the Foxglove app (the MCAP's channels) through a
+        /// WebSocket server at ADDR (IP:port, default 127.0.0.1:8765); the run waits
+        /// for the first client to subscribe, then goes at real time.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1,
+              default_missing_value = servocell::record::DEFAULT_LIVE_ADDR)]
+        live: Option<std::net::SocketAddr>,
+        /// With --live: stream as fast as the run goes, not at real time.
+        #[arg(long, requires = "live")]
+        live_fast: bool,
     },
     /// Render the camera's image at one of the scenario's poses (or a world view).
     Render {
@@ -298,6 +308,21 @@ fn main() -> ExitCode {
     }
 }
 
+/// The WebSocket server of `run --live`, started (an address in use: exit 2).
+fn start_live(addr: std::net::SocketAddr, fast: bool) -> Result<LiveServer> {
+    let pacing = if fast {
+        Pacing::AsFastAsItRuns
+    } else {
+        Pacing::RealTime
+    };
+    let server = LiveServer::start(addr, pacing, Some(interrupt()?))?;
+    say!(
+        "live: {} (Foxglove: Open connection → Foxglove WebSocket); the run starts when a client subscribes",
+        server.url()
+    );
+    Ok(server)
+}
+
 /// The process' interrupt: from here on SIGINT/SIGTERM stop the command at its next
 /// step (a second signal ends it at once).
 fn interrupt() -> Result<&'static Interrupt> {
@@ -365,6 +390,8 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             sensing,
             frames,
             backend,
+            live,
+            live_fast,
         } => {
             let s = load(&scenario, sensing)?;
             let dir = out.unwrap_or_else(|| servocell::session::default_dir(&scenario));
@@ -402,7 +429,11 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                 keep_trace: true,
                 interrupt: Some(interrupt()?),
             };
-            run(&s, &options, &outputs)
+            let live = match live {
+                Some(addr) => Some(start_live(addr, live_fast)?),
+                None => None,
+            };
+            run(&s, &options, &outputs, live)
         }
         Command::Render {
             scenario,
@@ -501,8 +532,13 @@ fn validate(scenario: &Path, explain: bool) -> Result<ExitCode> {
 /// An output that could not be written: exit 3, after every other output was written.
 /// A signal: the run stopped at its next step as `interrupted`, its outputs finalized,
 /// exit 130 (SIGINT) or 143 (SIGTERM).
-fn run(s: &Scenario, options: &RunOptions, outputs: &OutputOptions) -> Result<ExitCode> {
-    let (output, files) = match record_run(s, options, outputs) {
+fn run(
+    s: &Scenario,
+    options: &RunOptions,
+    outputs: &OutputOptions,
+    live: Option<LiveServer>,
+) -> Result<ExitCode> {
+    let (output, files) = match record_run_live(s, options, outputs, live) {
         Ok(written) => written,
         Err(e) => {
             if let Some(output) = &e.output {

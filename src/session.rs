@@ -1,5 +1,5 @@
 //! Everything `servocell run` writes, in one call: the run with its observers (progress
-//! bar, `trace.csv`, MCAP, GIF: written as the run goes, handed to the OS about every
+//! bar, `trace.csv`, MCAP, GIF, the live stream to Foxglove: written as the run goes, handed to the OS about every
 //! second, `crate::record::flush`), then `summary.json` (whole or absent, `crate::output_file`) and the figures.
 
 use std::path::{Path, PathBuf};
@@ -10,8 +10,8 @@ use crate::outcome::StepRecord;
 use crate::progress::RunProgress;
 use crate::record::write_frames;
 use crate::record::{
-    write_run_plots, GifRecorder, JointLog, McapOptions, McapRecorder, McapStats, RecordError,
-    RunPlotInput, TraceRecorder,
+    write_run_plots, GifRecorder, JointLog, LiveServer, McapOptions, McapRecorder, McapStats,
+    RecordError, RunPlotInput, TraceRecorder,
 };
 use crate::render::{BackendChoice, RenderInfo, Renderer};
 use crate::scenario::{scenario_scene, scenario_settings, Scenario};
@@ -180,6 +180,18 @@ pub fn record_run(
     options: &RunOptions,
     out: &OutputOptions,
 ) -> Result<(RunOutput, RunFiles), SessionError> {
+    record_run_live(scenario, options, out, None)
+}
+
+/// [`record_run`], and the run streamed live to the Foxglove app through `live` (the
+/// channels and messages of `run.mcap`, at `out.mcap_options`' image rate; the server
+/// stops when the run ends).
+pub fn record_run_live(
+    scenario: &Scenario,
+    options: &RunOptions,
+    out: &OutputOptions,
+    live: Option<LiveServer>,
+) -> Result<(RunOutput, RunFiles), SessionError> {
     let setup = |e| SessionError::before_the_run(e);
     std::fs::create_dir_all(&out.dir).map_err(|e| setup(io_error(&out.dir, e)))?;
     clear_earlier_outputs(out).map_err(setup)?;
@@ -201,6 +213,7 @@ pub fn record_run(
         .map(|p| GifRecorder::create(p, out.gif_fps))
         .transpose()
         .map_err(setup)?;
+    let mut live = live.map(|server| McapRecorder::live(server, out.mcap_options));
     let mut progress = RunProgress::new(out.quiet);
     let mut joints = JointLog::default();
     let output = {
@@ -211,8 +224,15 @@ pub fn record_run(
         if let Some(g) = gif.as_mut() {
             observers.push(g);
         }
+        if let Some(l) = live.as_mut() {
+            observers.push(l);
+        }
         run_observed(scenario, options, &mut observers)
     };
+    // The live stream ends with the run (a client's failure does not fail the run).
+    if let Some(mut l) = live {
+        let _ = l.finish();
+    }
     let started = Instant::now();
     let mut output = output;
     let mut failures = Vec::new();

@@ -42,6 +42,7 @@ use serde::Serialize;
 use serde_json::Value;
 
 use super::camera_view::{encode_png_gray, encode_png_rgb, synthetic_view};
+use super::live::LiveServer;
 use crate::foxglove::{self as fg, nanos, Color, Point2, Pose, Timestamp};
 use crate::geometry::Camera;
 use crate::observe::{
@@ -133,6 +134,60 @@ pub struct McapStats {
 
 type McapWriter = mcap::Writer<BufWriter<OutputFile>>;
 
+/// Where a recorder's messages go: the file, or the Foxglove app live
+/// ([`super::live`]).
+enum Sink {
+    File(Box<McapWriter>),
+    Live(LiveServer),
+}
+
+impl Sink {
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &[u8],
+    ) -> Result<u16, String> {
+        match self {
+            Sink::File(w) => w
+                .add_schema(schema_name, "jsonschema", schema)
+                .and_then(|sid| w.add_channel(sid, topic, "json", &BTreeMap::new()))
+                .map_err(|e| with_causes(&e)),
+            Sink::Live(l) => l.add_channel(topic, schema_name, schema),
+        }
+    }
+
+    fn write(&mut self, header: &mcap::records::MessageHeader, data: &[u8]) -> Result<(), String> {
+        match self {
+            Sink::File(w) => w
+                .write_to_known_channel(header, data)
+                .map_err(|e| with_causes(&e)),
+            Sink::Live(l) => {
+                l.log(header.channel_id, header.log_time, data);
+                Ok(())
+            }
+        }
+    }
+
+    /// Close the open chunk and hand it to the OS.
+    fn flush(&mut self) -> Result<(), String> {
+        match self {
+            Sink::File(w) => w.flush().map_err(|e| with_causes(&e)),
+            Sink::Live(_) => Ok(()),
+        }
+    }
+
+    fn finish(&mut self) -> Result<(), String> {
+        match self {
+            Sink::File(w) => w.finish().map(|_| ()).map_err(|e| with_causes(&e)),
+            Sink::Live(l) => {
+                l.stop();
+                Ok(())
+            }
+        }
+    }
+}
+
 /// The camera path so far, decimated by 2 whenever it reaches
 /// [`ACTUAL_PATH_POSES`] poses (every `stride`-th step kept).
 #[derive(Debug, Default)]
@@ -200,7 +255,9 @@ struct Prepared {
 pub struct McapRecorder {
     path: PathBuf,
     options: McapOptions,
-    writer: Option<McapWriter>,
+    writer: Option<Sink>,
+    /// Whether the messages go to the file at `path` (else live).
+    to_file: bool,
     channels: BTreeMap<&'static str, u16>,
     prepared: Prepared,
     buffer: Vec<u8>,
@@ -316,7 +373,8 @@ impl McapRecorder {
         Ok(Self {
             path: path.to_owned(),
             options,
-            writer: Some(writer),
+            writer: Some(Sink::File(Box::new(writer))),
+            to_file: true,
             channels: BTreeMap::new(),
             prepared: Prepared::default(),
             buffer: Vec::with_capacity(1 << 16),
@@ -325,6 +383,24 @@ impl McapRecorder {
             stats: McapStats::default(),
             finished: false,
         })
+    }
+
+    /// A recorder that streams the messages `run.mcap` would hold to the Foxglove app
+    /// through `server` (its "path" in errors is the server's `ws://` address).
+    pub fn live(server: LiveServer, options: McapOptions) -> Self {
+        Self {
+            path: PathBuf::from(server.url()),
+            options,
+            writer: Some(Sink::Live(server)),
+            to_file: false,
+            channels: BTreeMap::new(),
+            prepared: Prepared::default(),
+            buffer: Vec::with_capacity(1 << 16),
+            error: None,
+            sequence: 0,
+            stats: McapStats::default(),
+            finished: false,
+        }
     }
 
     pub fn path(&self) -> &Path {
@@ -338,11 +414,12 @@ impl McapRecorder {
             self.finished = true;
             if let Some(mut w) = self.writer.take() {
                 if let Err(e) = w.finish() {
-                    self.error
-                        .get_or_insert(format!("cannot finalize: {}", with_causes(&e)));
+                    self.error.get_or_insert(format!("cannot finalize: {e}"));
                 }
             }
-            self.stats.bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+            if self.to_file {
+                self.stats.bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
+            }
         }
         match &self.error {
             Some(reason) => Err(RecordError {
@@ -368,14 +445,11 @@ impl McapRecorder {
             return;
         };
         let data = serde_json::to_vec(schema).expect("a JSON value serializes");
-        let result = w
-            .add_schema(schema_name, "jsonschema", &data)
-            .and_then(|sid| w.add_channel(sid, topic, "json", &BTreeMap::new()));
-        match result {
+        match w.add_channel(topic, schema_name, &data) {
             Ok(id) => {
                 self.channels.insert(topic, id);
             }
-            Err(e) => self.fail(format!("cannot add channel {topic}: {}", with_causes(&e))),
+            Err(e) => self.fail(format!("cannot add channel {topic}: {e}")),
         }
     }
 
@@ -406,7 +480,7 @@ impl McapRecorder {
             log_time: ns,
             publish_time: ns,
         };
-        match w.write_to_known_channel(&header, data) {
+        match w.write(&header, data) {
             Ok(()) => {
                 self.stats.messages += 1;
                 match self.stats.per_topic.get_mut(topic) {
@@ -416,7 +490,7 @@ impl McapRecorder {
                     }
                 }
             }
-            Err(e) => self.fail(format!("{topic}: cannot write: {}", with_causes(&e))),
+            Err(e) => self.fail(format!("{topic}: cannot write: {e}")),
         }
     }
 
@@ -836,7 +910,7 @@ impl McapRecorder {
         // Close the chunk and hand it to the OS, about every second.
         if self.prepared.flushes.due(t) {
             if let Some(Err(e)) = self.writer.as_mut().map(|w| w.flush()) {
-                return self.fail(format!("cannot write: {}", with_causes(&e)));
+                return self.fail(format!("cannot write: {e}"));
             }
             self.prepared.flushed_to_s = Some(t);
         }
