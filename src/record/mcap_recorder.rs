@@ -370,29 +370,26 @@ impl McapRecorder {
             .library(concat!("servocell ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(|e| err(format!("cannot start the MCAP file: {}", with_causes(&e))))?;
-        Ok(Self {
-            path: path.to_owned(),
+        Ok(Self::with_sink(
+            path.to_owned(),
             options,
-            writer: Some(Sink::File(Box::new(writer))),
-            to_file: true,
-            channels: BTreeMap::new(),
-            prepared: Prepared::default(),
-            buffer: Vec::with_capacity(1 << 16),
-            error: None,
-            sequence: 0,
-            stats: McapStats::default(),
-            finished: false,
-        })
+            Sink::File(Box::new(writer)),
+        ))
     }
 
     /// A recorder that streams the messages `run.mcap` would hold to the Foxglove app
     /// through `server` (its "path" in errors is the server's `ws://` address).
     pub fn live(server: LiveServer, options: McapOptions) -> Self {
+        Self::with_sink(PathBuf::from(server.url()), options, Sink::Live(server))
+    }
+
+    /// A recorder writing to `sink`, named `path` in errors.
+    fn with_sink(path: PathBuf, options: McapOptions, sink: Sink) -> Self {
         Self {
-            path: PathBuf::from(server.url()),
+            path,
             options,
-            writer: Some(Sink::Live(server)),
-            to_file: false,
+            to_file: matches!(sink, Sink::File(_)),
+            writer: Some(sink),
             channels: BTreeMap::new(),
             prepared: Prepared::default(),
             buffer: Vec::with_capacity(1 << 16),
