@@ -146,6 +146,10 @@ enum Command {
         /// A camera image in the MCAP at every control step.
         #[arg(long)]
         image_every_step: bool,
+        /// How the MCAP encodes Foxglove's well-known messages: protobuf or json
+        /// (default: the scenario's `[record] mcap_encoding`, else protobuf).
+        #[arg(long, value_name = "ENCODING")]
+        mcap_encoding: Option<servocell::foxglove::Encoding>,
         /// Write an animated GIF of the camera view with the features and planned paths.
         #[arg(long)]
         gif: Option<PathBuf>,
@@ -424,6 +428,7 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
             no_mcap,
             image_rate,
             image_every_step,
+            mcap_encoding,
             gif,
             gif_fps,
             no_plots,
@@ -457,7 +462,12 @@ fn dispatch(command: Command, quiet: bool) -> Result<ExitCode> {
                 McapOptions::at_image_rate(0.0)
             } else {
                 McapOptions::at_image_rate(image_rate)
-            };
+            }
+            .encoded(
+                mcap_encoding
+                    .or(s.file.record.mcap_encoding)
+                    .unwrap_or_default(),
+            );
             outputs.gif = gif;
             outputs.gif_fps = gif_fps;
             outputs.plots = !no_plots;

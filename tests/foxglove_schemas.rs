@@ -1,7 +1,9 @@
 //! Every `foxglove.*` channel of a recording against Foxglove's published JSON
 //! schemas (`tests/data/foxglove_schemas/`, vendored from the Foxglove SDK with its
-//! licence): the schema embedded in the MCAP equals the published one without its
-//! descriptions, and every message validates against the published one.
+//! licence), in both encodings. JSON: the schema embedded in the MCAP equals the
+//! published one without its descriptions. Protobuf: the embedded descriptor has the
+//! published schema's fields, types and enumeration numbers. In both, every message
+//! (protobuf decoded by the embedded descriptor) validates against the published one.
 
 mod common;
 
@@ -9,24 +11,16 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde_json::Value;
+use servocell::foxglove::Encoding;
 use servocell::record::mcap_recorder::topics;
+use servocell::record::McapOptions;
 use servocell::scenario::Scenario;
 use servocell::servo::RunOptions;
 use servocell::session::{record_run, OutputOptions};
 
-use common::json_schema::validate;
+use common::json_schema::{published, validate};
+use common::protobuf::{message_json, Descriptors};
 use common::{scenario_path, tmpdir};
-
-/// The published schema of `name` (`foxglove.SceneUpdate` → `SceneUpdate.json`).
-fn published(name: &str) -> Value {
-    let file = name.strip_prefix("foxglove.").expect("a foxglove schema");
-    let path = common::root()
-        .join("tests/data/foxglove_schemas")
-        .join(format!("{file}.json"));
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (a schema not vendored?)", path.display()));
-    serde_json::from_str(&text).unwrap()
-}
 
 /// The schema without what only documents it.
 fn without_descriptions(v: &Value) -> Value {
@@ -67,8 +61,9 @@ fn first_difference(a: &Value, b: &Value, at: &str) -> Option<String> {
     }
 }
 
-/// Check every foxglove channel of `path`; returns the messages per topic checked.
-fn check_file(path: &Path) -> BTreeMap<String, usize> {
+/// Check every foxglove channel of `path`, all in `encoding`; returns the messages per
+/// topic checked.
+fn check_file(path: &Path, encoding: Encoding) -> BTreeMap<String, usize> {
     let bytes = std::fs::read(path).unwrap();
     let mut published_of: BTreeMap<String, Value> = BTreeMap::new();
     let mut checked: BTreeMap<String, usize> = BTreeMap::new();
@@ -78,19 +73,34 @@ fn check_file(path: &Path) -> BTreeMap<String, usize> {
         if !schema.name.starts_with("foxglove.") {
             continue;
         }
-        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(schema.encoding, encoding.schema_encoding());
+        assert_eq!(m.channel.message_encoding, encoding.name());
         let reference = published_of.entry(schema.name.clone()).or_insert_with(|| {
             let p = published(&schema.name);
-            let embedded: Value = serde_json::from_slice(&schema.data).unwrap();
-            if let Some(d) = first_difference(&embedded, &without_descriptions(&p), "") {
-                panic!(
-                    "{} on {}: the embedded schema differs from the published one at {d}",
-                    schema.name, m.channel.topic
-                );
+            match encoding {
+                Encoding::Json => {
+                    let embedded: Value = serde_json::from_slice(&schema.data).unwrap();
+                    if let Some(d) = first_difference(&embedded, &without_descriptions(&p), "")
+                    {
+                        panic!(
+                            "{} on {}: the embedded schema differs from the published one at {d}",
+                            schema.name, m.channel.topic
+                        );
+                    }
+                }
+                Encoding::Protobuf => {
+                    let d = Descriptors::parse(&schema.data).unwrap();
+                    if let Err(e) = d.conforms(&schema.name, &p) {
+                        panic!(
+                            "{} on {}: the embedded descriptor differs from the published schema: {e}",
+                            schema.name, m.channel.topic
+                        );
+                    }
+                }
             }
             p
         });
-        let value: Value = serde_json::from_slice(&m.data).unwrap();
+        let value = message_json(schema, &m.channel.message_encoding, &m.data);
         if let Err(e) = validate(reference, &value, &m.channel.topic) {
             panic!("{} ({}): {e}", m.channel.topic, schema.name);
         }
@@ -99,12 +109,13 @@ fn check_file(path: &Path) -> BTreeMap<String, usize> {
     checked
 }
 
-fn record(name: &str, tag: &str) -> std::path::PathBuf {
+fn record(name: &str, tag: &str, encoding: Encoding) -> std::path::PathBuf {
     let s = Scenario::load(&scenario_path(name)).unwrap();
     let dir = tmpdir(tag);
     let mut out = OutputOptions::in_dir(&dir);
     out.quiet = true;
     out.plots = false;
+    out.mcap_options = McapOptions::default().encoded(encoding);
     let (_, files) = record_run(&s, &RunOptions::default(), &out).unwrap();
     files.mcap.unwrap().0
 }
@@ -132,10 +143,36 @@ fn the_validator_refuses_what_the_published_schemas_refuse() {
 }
 
 /// The free camera (sim1): images, calibration, annotations and the plan's, frames,
-/// the planned and actual paths, the scene.
+/// the planned and actual paths, the scene; in both encodings, with the same messages.
 #[test]
 fn a_free_camera_recording_has_the_published_schemas() {
-    let checked = check_file(&record("sim1_planar.toml", "sim1"));
+    let json = record("sim1_planar.toml", "sim1-json", Encoding::Json);
+    let checked = check_file(&json, Encoding::Json);
+    let protobuf = record("sim1_planar.toml", "sim1-protobuf", Encoding::Protobuf);
+    assert_eq!(check_file(&protobuf, Encoding::Protobuf), checked);
+    let (a, b) = (
+        std::fs::read(&json).unwrap(),
+        std::fs::read(&protobuf).unwrap(),
+    );
+    let (a, b) = (mcap_messages(&a), mcap_messages(&b));
+    assert_eq!(a.len(), b.len());
+    for ((ta, va), (tb, vb)) in a.iter().zip(&b) {
+        assert_eq!(ta, tb);
+        // The SDK's ImageAnnotations has a message-level timestamp and metadata the
+        // JSON form leaves out (both optional in the published schema).
+        let mut vb = vb.clone();
+        let annotations = [topics::ANNOTATIONS, topics::PLAN_ANNOTATIONS].contains(&tb.as_str());
+        if let Some(o) = vb.as_object_mut().filter(|_| annotations) {
+            o.remove("timestamp");
+            o.remove("metadata");
+        }
+        assert!(same_numbers(va, &vb), "{ta}: the two encodings differ");
+    }
+    assert!(
+        b.len() > 1000 && b.iter().any(|(t, _)| t == topics::IMAGE),
+        "{} messages",
+        b.len()
+    );
     for topic in [
         topics::IMAGE,
         topics::CALIBRATION,
@@ -153,8 +190,8 @@ fn a_free_camera_recording_has_the_published_schemas() {
 /// The robot's scene carries cylinders (its links) and its frame chain.
 #[test]
 fn a_robot_recording_has_the_published_schemas() {
-    let path = record("robot_exp02.toml", "robot");
-    let checked = check_file(&path);
+    let path = record("robot_exp02.toml", "robot", Encoding::Protobuf);
+    let checked = check_file(&path, Encoding::Protobuf);
     assert!(checked[topics::SCENE] > 0 && checked[topics::TF] > 0);
     let bytes = std::fs::read(&path).unwrap();
     let scene = mcap::MessageStream::new(&bytes)
@@ -162,7 +199,11 @@ fn a_robot_recording_has_the_published_schemas() {
         .map(Result::unwrap)
         .find(|m| m.channel.topic == topics::SCENE)
         .unwrap();
-    let v: Value = serde_json::from_slice(&scene.data).unwrap();
+    let v = message_json(
+        scene.channel.schema.as_ref().unwrap(),
+        &scene.channel.message_encoding,
+        &scene.data,
+    );
     let cylinders: usize = v["entities"]
         .as_array()
         .unwrap()
@@ -178,6 +219,74 @@ fn a_robot_recording_has_the_published_schemas() {
 /// A coaxial target (chapter 5) with its fitted ellipses.
 #[test]
 fn a_coaxial_recording_has_the_published_schemas() {
-    let checked = check_file(&record("coaxial_axis_target.toml", "coaxial"));
+    let checked = check_file(
+        &record("coaxial_axis_target.toml", "coaxial", Encoding::Protobuf),
+        Encoding::Protobuf,
+    );
     assert!(checked[topics::ANNOTATIONS] > 0);
+}
+
+/// Every message of a file, in order, as (topic, JSON).
+fn mcap_messages(bytes: &[u8]) -> Vec<(String, Value)> {
+    mcap::MessageStream::new(bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .map(|m| {
+            let v = message_json(
+                m.channel.schema.as_ref().unwrap(),
+                &m.channel.message_encoding,
+                &m.data,
+            );
+            (m.channel.topic.clone(), v)
+        })
+        .collect()
+}
+
+/// Equal JSON values, numbers compared by value (`1` and `1.0` alike) to the last
+/// bits of a double (serde_json's default float parsing is not correctly rounded: the
+/// JSON text of a double can read back one ulp away).
+fn same_numbers(a: &Value, b: &Value) -> bool {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= 1e-14 * x.abs().max(1.0)
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .all(|(k, v)| y.get(k).is_some_and(|w| same_numbers(v, w)))
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(v, w)| same_numbers(v, w))
+        }
+        _ => a == b,
+    }
+}
+
+/// A descriptor that differs from the published schema is caught: a field renamed, an
+/// enumeration number changed.
+#[test]
+fn the_descriptor_check_refuses_what_differs_from_the_published_schema() {
+    let schema = servocell::foxglove::descriptor("foxglove.ImageAnnotations").unwrap();
+    let d = Descriptors::parse(&schema).unwrap();
+    let p = published("foxglove.ImageAnnotations");
+    d.conforms("foxglove.ImageAnnotations", &p).unwrap();
+    let mut renamed = p.clone();
+    let circles = renamed["properties"]["circles"].take();
+    renamed["properties"]["rings"] = circles;
+    renamed["properties"]
+        .as_object_mut()
+        .unwrap()
+        .remove("circles");
+    assert!(d
+        .conforms("foxglove.ImageAnnotations", &renamed)
+        .unwrap_err()
+        .contains("rings"));
+    let mut renumbered = p;
+    let kinds = &mut renumbered["properties"]["points"]["items"]["properties"]["type"]["oneOf"];
+    kinds[0]["const"] = Value::from(9);
+    assert!(d
+        .conforms("foxglove.ImageAnnotations", &renumbered)
+        .unwrap_err()
+        .contains("values"));
 }

@@ -3,12 +3,15 @@
 //! subscribes and receives the run's messages while the run converges; an address in
 //! use is refused (exit 2, the address named).
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
+use common::protobuf::Descriptors;
 use serde_json::Value;
 use servocell::record::mcap_recorder::topics;
 use tungstenite::client::IntoClientRequest;
@@ -85,6 +88,7 @@ fn a_client_on_the_loopback_receives_the_mcap_channels_while_the_run_converges()
     // serverInfo, then the channels advertised (in one or more messages).
     let mut server_info = None;
     let mut channels: BTreeMap<String, (u64, String)> = BTreeMap::new();
+    let mut descriptors: BTreeMap<u64, (String, Descriptors)> = BTreeMap::new();
     let expected = [
         topics::IMAGE,
         topics::CALIBRATION,
@@ -115,11 +119,24 @@ fn a_client_on_the_loopback_receives_the_mcap_channels_while_the_run_converges()
                             c["schemaName"].as_str().unwrap().to_owned(),
                         ),
                     );
-                    assert_eq!(c["encoding"], "json", "{c}");
-                    assert_eq!(c["schemaEncoding"], "jsonschema", "{c}");
-                    let schema: Value = serde_json::from_str(c["schema"].as_str().unwrap())
-                        .unwrap_or_else(|e| panic!("{}: schema is not JSON: {e}", c["topic"]));
-                    assert!(schema.is_object(), "{c}");
+                    let name = c["schemaName"].as_str().unwrap();
+                    let text = c["schema"].as_str().unwrap();
+                    if name.starts_with("foxglove.") {
+                        // The SDK's protobuf messages, the schema a base64
+                        // FileDescriptorSet (as in run.mcap by default).
+                        assert_eq!(c["encoding"], "protobuf", "{c}");
+                        assert_eq!(c["schemaEncoding"], "protobuf", "{c}");
+                        let data = servocell::foxglove::base64_decode(text).unwrap();
+                        let d = Descriptors::parse(&data).unwrap();
+                        assert!(d.get(name).is_some(), "{name} in its descriptor");
+                        descriptors.insert(c["id"].as_u64().unwrap(), (name.to_owned(), d));
+                    } else {
+                        assert_eq!(c["encoding"], "json", "{c}");
+                        assert_eq!(c["schemaEncoding"], "jsonschema", "{c}");
+                        let schema: Value = serde_json::from_str(text)
+                            .unwrap_or_else(|e| panic!("{}: schema is not JSON: {e}", c["topic"]));
+                        assert!(schema.is_object(), "{c}");
+                    }
                 }
             }
             _ => {}
@@ -162,7 +179,13 @@ fn a_client_on_the_loopback_receives_the_mcap_channels_while_the_run_converges()
         assert_eq!(data[0], 1, "message data");
         let sub = u32::from_le_bytes(data[1..5].try_into().unwrap());
         let log_ns = u64::from_le_bytes(data[5..13].try_into().unwrap());
-        let msg: Value = serde_json::from_slice(&data[13..]).unwrap();
+        let msg: Value = match sub {
+            2 => {
+                let (name, d) = &descriptors[&channels[topics::IMAGE].0];
+                d.to_json(name, &data[13..]).unwrap()
+            }
+            _ => serde_json::from_slice(&data[13..]).unwrap(),
+        };
         let stamp = msg["timestamp"]["sec"].as_u64().unwrap() * 1_000_000_000
             + msg["timestamp"]["nsec"].as_u64().unwrap();
         assert_eq!(stamp, log_ns, "log time = the message's simulated time");

@@ -16,7 +16,8 @@ use servocell::scenario::Scenario;
 use servocell::servo::{run, RunOptions, RunOutput};
 use servocell::session::{record_run, OutputOptions, RunFiles};
 
-use common::json_schema::validate;
+use common::json_schema::{published, validate};
+use common::protobuf::message_json;
 use common::{scenario_path, tmpdir};
 
 /// sim1 with `from` replaced by `to`.
@@ -55,8 +56,13 @@ fn read_mcap(path: &Path) -> BTreeMap<String, TopicLog> {
             .schema
             .as_ref()
             .expect("every channel has a schema");
-        let schema_json: Value = serde_json::from_slice(&schema.data).expect("schema is JSON");
-        let value: Value = serde_json::from_slice(&m.data).expect("message is JSON");
+        // A JSON channel's own schema; a protobuf one's, decoded by its descriptor,
+        // against the published JSON schema of the same name.
+        let schema_json: Value = match schema.encoding.as_str() {
+            "protobuf" => published(&schema.name),
+            _ => serde_json::from_slice(&schema.data).expect("schema is JSON"),
+        };
+        let value = message_json(schema, &m.channel.message_encoding, &m.data);
         if let Err(e) = validate(&schema_json, &value, &m.channel.topic) {
             panic!("{} ({}): {e}", m.channel.topic, schema.name);
         }
@@ -140,8 +146,14 @@ fn sim1_mcap_has_foxglove_channels_one_message_per_step_and_valid_json() {
             .get(topic)
             .unwrap_or_else(|| panic!("no channel {topic}"));
         assert_eq!(l.schema, schema, "{topic}");
-        assert_eq!(l.schema_encoding, "jsonschema");
-        assert_eq!(l.message_encoding, "json");
+        // Foxglove's well-known schemas in the SDK's protobuf (the default),
+        // servocell's own in JSON.
+        let (schema_encoding, message_encoding) = match schema.starts_with("foxglove.") {
+            true => ("protobuf", "protobuf"),
+            false => ("jsonschema", "json"),
+        };
+        assert_eq!(l.schema_encoding, schema_encoding, "{topic}");
+        assert_eq!(l.message_encoding, message_encoding, "{topic}");
     }
     assert!(
         !log.contains_key(topics::JOINTS),

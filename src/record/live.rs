@@ -123,19 +123,22 @@ impl LiveServer {
         format!("ws://{}", self.addr)
     }
 
-    /// Advertise a channel of JSON messages with a JSON schema; its id for
-    /// [`Self::log`].
+    /// Advertise a channel with its schema (JSON or protobuf, its messages in the same
+    /// encoding); its id for [`Self::log`].
     pub(crate) fn add_channel(
         &mut self,
         topic: &str,
-        schema_name: &str,
-        schema: &[u8],
+        schema: &crate::foxglove::ChannelSchema,
     ) -> Result<u16, String> {
         let id = u16::try_from(self.channels.len()).map_err(|_| "too many channels".to_owned())?;
         let channel = ChannelBuilder::new(topic)
             .context(&self.context)
-            .message_encoding("json")
-            .schema(Schema::new(schema_name, "jsonschema", schema.to_vec()))
+            .message_encoding(schema.encoding.name())
+            .schema(Schema::new(
+                schema.name,
+                schema.encoding.schema_encoding(),
+                schema.data.to_vec(),
+            ))
             .build_raw()
             .map_err(|e| e.to_string())?;
         self.channels.push(channel);

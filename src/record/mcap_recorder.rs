@@ -1,9 +1,10 @@
 //! `run.mcap`: the whole run for Foxglove, written as the run goes (mcap crate, zstd
 //! chunks). Log time = publish time = simulation time in ns since the start of the
 //! on-line loop; the off-line products (scene, planned paths) are logged at t = 0.
-//! Every message is JSON; Foxglove's well-known schemas are used under their exact
-//! names and in their published form (see [`crate::foxglove`]), the time series have
-//! servocell's own schemas.
+//! Foxglove's well-known schemas are used under their exact names and in their
+//! published form, encoded as protobuf (the Foxglove SDK's messages and descriptors,
+//! the default) or as JSON ([`McapOptions::encoding`], see [`crate::foxglove`]); the
+//! time series have servocell's own JSON schemas.
 //!
 //! What does not change is written once or at a low rate, what changes every step is
 //! written every step, and the camera image (the one heavy message) at
@@ -43,7 +44,7 @@ use serde_json::Value;
 
 use super::camera_view::{encode_png_gray, encode_png_rgb, synthetic_view};
 use super::live::LiveServer;
-use crate::foxglove::{self as fg, nanos, Color, Point2, Pose, Timestamp};
+use crate::foxglove::{self as fg, nanos, Color, Encoding, Point2, Pose, Timestamp, WellKnown};
 use crate::geometry::Camera;
 use crate::observe::{
     CameraImage, RunContext, RunObserver, StepExtras, CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME,
@@ -96,12 +97,15 @@ pub struct McapOptions {
     /// Least simulated time (s) between two camera images (with their calibration and
     /// annotations); `None`: every control step.
     pub image_period_s: Option<f64>,
+    /// The encoding of Foxglove's well-known messages.
+    pub encoding: Encoding,
 }
 
 impl Default for McapOptions {
     fn default() -> Self {
         Self {
             image_period_s: Some(1.0 / DEFAULT_IMAGE_RATE_HZ),
+            encoding: Encoding::default(),
         }
     }
 }
@@ -111,7 +115,13 @@ impl McapOptions {
     pub fn at_image_rate(rate_hz: f64) -> Self {
         Self {
             image_period_s: (rate_hz.is_finite() && rate_hz > 0.0).then(|| 1.0 / rate_hz),
+            ..Self::default()
         }
+    }
+
+    /// The same with the well-known messages in `encoding`.
+    pub fn encoded(self, encoding: Encoding) -> Self {
+        Self { encoding, ..self }
     }
 }
 
@@ -142,18 +152,13 @@ enum Sink {
 }
 
 impl Sink {
-    fn add_channel(
-        &mut self,
-        topic: &str,
-        schema_name: &str,
-        schema: &[u8],
-    ) -> Result<u16, String> {
+    fn add_channel(&mut self, topic: &str, schema: &fg::ChannelSchema) -> Result<u16, String> {
         match self {
             Sink::File(w) => w
-                .add_schema(schema_name, "jsonschema", schema)
-                .and_then(|sid| w.add_channel(sid, topic, "json", &BTreeMap::new()))
+                .add_schema(schema.name, schema.encoding.schema_encoding(), &schema.data)
+                .and_then(|sid| w.add_channel(sid, topic, schema.encoding.name(), &BTreeMap::new()))
                 .map_err(|e| with_causes(&e)),
-            Sink::Live(l) => l.add_channel(topic, schema_name, schema),
+            Sink::Live(l) => l.add_channel(topic, schema),
         }
     }
 
@@ -236,8 +241,8 @@ impl DecimatedPath {
 struct Prepared {
     camera: Option<Camera>,
     world_from_target: Isometry3<f64>,
-    /// Messages resent every [`STATIC_EVERY_S`]: (topic, JSON).
-    statics: Vec<(&'static str, Vec<u8>)>,
+    /// Messages resent every [`STATIC_EVERY_S`], with every timestamp at 0.
+    statics: Vec<(&'static str, StaticMessage)>,
     last_static: Option<f64>,
     actual_path: DecimatedPath,
     last_actual_publish: Option<f64>,
@@ -437,16 +442,46 @@ impl McapRecorder {
         }
     }
 
-    fn add_channel(&mut self, topic: &'static str, schema_name: &str, schema: &Value) {
+    /// A channel of servocell's own (JSON, `schema` its JSON schema).
+    fn add_channel(&mut self, topic: &'static str, schema_name: &'static str, schema: &Value) {
+        let data = serde_json::to_vec(schema).expect("a JSON value serializes");
+        self.add_channel_with(
+            topic,
+            &fg::ChannelSchema {
+                name: schema_name,
+                encoding: Encoding::Json,
+                data: data.into(),
+            },
+        );
+    }
+
+    fn add_channel_with(&mut self, topic: &'static str, schema: &fg::ChannelSchema) {
         let Some(w) = self.writer.as_mut() else {
             return;
         };
-        let data = serde_json::to_vec(schema).expect("a JSON value serializes");
-        match w.add_channel(topic, schema_name, &data) {
+        match w.add_channel(topic, schema) {
             Ok(id) => {
                 self.channels.insert(topic, id);
             }
             Err(e) => self.fail(format!("cannot add channel {topic}: {e}")),
+        }
+    }
+
+    /// A Foxglove well-known message, in the recording's encoding.
+    fn write_known<T: WellKnown>(&mut self, topic: &'static str, ns: u64, message: &T) {
+        match self.options.encoding {
+            Encoding::Json => self.write(topic, ns, message),
+            Encoding::Protobuf => {
+                if self.writer.is_none() || !self.channels.contains_key(topic) {
+                    return;
+                }
+                let mut data = std::mem::take(&mut self.buffer);
+                match fg::encode_into(message, &mut data) {
+                    Ok(()) => self.write_bytes(topic, ns, &data),
+                    Err(e) => self.fail(format!("{topic}: cannot encode: {e}")),
+                }
+                self.buffer = data;
+            }
         }
     }
 
@@ -502,8 +537,9 @@ impl McapRecorder {
             (topics::ACTUAL_PATH, "foxglove.PosesInFrame"),
             (topics::SCENE, "foxglove.SceneUpdate"),
         ] {
-            let schema = fg::schema(name).expect("a schema servocell writes");
-            self.add_channel(topic, name, &schema);
+            let schema = fg::ChannelSchema::well_known(name, self.options.encoding)
+                .expect("a schema servocell writes");
+            self.add_channel_with(topic, &schema);
         }
         let series: [SeriesChannel; 4] = [
             (
@@ -560,9 +596,12 @@ impl McapRecorder {
     fn publish_statics(&mut self, ns: u64) {
         let ts = Timestamp::from_nanos(ns);
         let statics = std::mem::take(&mut self.prepared.statics);
-        for (topic, data) in &statics {
-            let stamped = restamp(data, ts);
-            self.write_bytes(topic, ns, &stamped);
+        for (topic, message) in &statics {
+            match message.stamped(ts) {
+                StaticMessage::Annotations(m) => self.write_known(topic, ns, &m),
+                StaticMessage::Poses(m) => self.write_known(topic, ns, &m),
+                StaticMessage::Scene(m) => self.write_known(topic, ns, &m),
+            }
         }
         self.prepared.statics = statics;
         let tf = fg::FrameTransform::new(
@@ -571,15 +610,12 @@ impl McapRecorder {
             TARGET_FRAME,
             &self.prepared.world_from_target,
         );
-        self.write(topics::TF, ns, &tf);
+        self.write_known(topics::TF, ns, &tf);
         self.prepared.last_static = Some(ns as f64 * 1e-9);
     }
 
-    fn keep_static<T: Serialize>(&mut self, topic: &'static str, message: &T) {
-        match serde_json::to_vec(message) {
-            Ok(data) => self.prepared.statics.push((topic, data)),
-            Err(e) => self.fail(format!("{topic}: cannot serialize: {e}")),
-        }
+    fn keep_static(&mut self, topic: &'static str, message: StaticMessage) {
+        self.prepared.statics.push((topic, message));
     }
 
     fn publish_actual_path(&mut self, ns: u64) {
@@ -588,7 +624,7 @@ impl McapRecorder {
             frame_id: WORLD_FRAME.to_owned(),
             poses: self.prepared.actual_path.poses(),
         };
-        self.write(topics::ACTUAL_PATH, ns, &msg);
+        self.write_known(topics::ACTUAL_PATH, ns, &msg);
     }
 
     fn publish_image(
@@ -608,42 +644,76 @@ impl McapRecorder {
                 &step.measured_px,
             )),
         };
-        // `foxglove.CompressedImage`, written directly: the base64 text needs no
-        // escaping, so it goes into the message without an intermediate string.
         let mut data = std::mem::take(&mut self.buffer);
-        data.clear();
-        data.extend_from_slice(
-            format!(
-                r#"{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"{CAMERA_FRAME}","data":""#,
-                ts.sec, ts.nsec
-            )
-            .as_bytes(),
-        );
-        fg::base64_encode_into(&png, &mut data);
-        data.extend_from_slice(br#"","format":"png"}"#);
-        self.write_bytes(topics::IMAGE, ns, &data);
+        let encoded = match self.options.encoding {
+            Encoding::Json => {
+                json_compressed_image(ts, &png, &mut data);
+                Ok(())
+            }
+            Encoding::Protobuf => {
+                data.clear();
+                ::foxglove::Encode::encode(
+                    &fg::compressed_image(ts, CAMERA_FRAME, png, "png"),
+                    &mut data,
+                )
+                .map_err(|e| e.to_string())
+            }
+        };
+        match encoded {
+            Ok(()) => self.write_bytes(topics::IMAGE, ns, &data),
+            Err(e) => self.fail(format!("{}: cannot encode: {e}", topics::IMAGE)),
+        }
         self.buffer = data;
         let calibration = fg::CameraCalibration::from_camera(ts, CAMERA_FRAME, camera);
-        self.write(topics::CALIBRATION, ns, &calibration);
+        self.write_known(topics::CALIBRATION, ns, &calibration);
         let annotations = step_annotations(ts, step, extras);
-        self.write(topics::ANNOTATIONS, ns, &annotations);
+        self.write_known(topics::ANNOTATIONS, ns, &annotations);
     }
 }
 
-/// A static message (serialized with every `timestamp` at 0) with every `timestamp`
-/// (its own and its entities') set to `ts`.
-fn restamp(data: &[u8], ts: Timestamp) -> Vec<u8> {
-    const ZERO: &[u8] = br#""timestamp":{"sec":0,"nsec":0}"#;
-    let stamp = format!(r#""timestamp":{{"sec":{},"nsec":{}}}"#, ts.sec, ts.nsec);
-    let mut out = Vec::with_capacity(data.len() + 64);
-    let mut rest = data;
-    while let Some(i) = rest.windows(ZERO.len()).position(|w| w == ZERO) {
-        out.extend_from_slice(&rest[..i]);
-        out.extend_from_slice(stamp.as_bytes());
-        rest = &rest[i + ZERO.len()..];
+/// `foxglove.CompressedImage` as JSON into `data` (cleared first), written directly:
+/// the base64 text needs no escaping, so it goes into the message without an
+/// intermediate string.
+fn json_compressed_image(ts: Timestamp, png: &[u8], data: &mut Vec<u8>) {
+    data.clear();
+    data.extend_from_slice(
+        format!(
+            r#"{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"{CAMERA_FRAME}","data":""#,
+            ts.sec, ts.nsec
+        )
+        .as_bytes(),
+    );
+    fg::base64_encode_into(png, data);
+    data.extend_from_slice(br#"","format":"png"}"#);
+}
+
+/// A message that does not change during the run, resent every [`STATIC_EVERY_S`].
+#[derive(Debug, Clone)]
+enum StaticMessage {
+    Annotations(fg::ImageAnnotations),
+    Poses(fg::PosesInFrame),
+    Scene(fg::SceneUpdate),
+}
+
+impl StaticMessage {
+    /// The message with every `timestamp` (its own, its annotations' and its
+    /// entities') set to `ts`.
+    fn stamped(&self, ts: Timestamp) -> Self {
+        let mut m = self.clone();
+        match &mut m {
+            StaticMessage::Annotations(a) => {
+                a.circles.iter_mut().for_each(|c| c.timestamp = ts);
+                a.points.iter_mut().for_each(|p| p.timestamp = ts);
+                a.texts.iter_mut().for_each(|t| t.timestamp = ts);
+            }
+            StaticMessage::Poses(p) => p.timestamp = ts,
+            StaticMessage::Scene(s) => {
+                s.entities.iter_mut().for_each(|e| e.timestamp = ts);
+                s.deletions.iter_mut().for_each(|d| d.timestamp = ts);
+            }
+        }
+        m
     }
-    out.extend_from_slice(rest);
-    out
 }
 
 /// The target as the renderer draws it (thesis §6.1: the board in z = 0 of T with a
@@ -728,7 +798,10 @@ impl RunObserver for McapRecorder {
                 }
             }
             let plan_annotations = plan_annotations(ts, &paths);
-            self.keep_static(topics::PLAN_ANNOTATIONS, &plan_annotations);
+            self.keep_static(
+                topics::PLAN_ANNOTATIONS,
+                StaticMessage::Annotations(plan_annotations),
+            );
             // Fig. 6.2: the planned path scaled by the true d_i.
             let poses: Vec<Pose> = (0..PLANNED_PATH_SAMPLES)
                 .map(|i| {
@@ -743,7 +816,7 @@ impl RunObserver for McapRecorder {
                 frame_id: WORLD_FRAME.to_owned(),
                 poses,
             };
-            self.keep_static(topics::PLANNED_PATH, &msg);
+            self.keep_static(topics::PLANNED_PATH, StaticMessage::Poses(msg));
         }
         let mut entities = vec![target_entity(ctx)];
         entities.extend(ctx.scene.iter().cloned());
@@ -751,7 +824,7 @@ impl RunObserver for McapRecorder {
             deletions: Vec::new(),
             entities,
         };
-        self.keep_static(topics::SCENE, &scene);
+        self.keep_static(topics::SCENE, StaticMessage::Scene(scene));
         self.publish_statics(0);
         self.prepared.camera = Some(ctx.scenario.camera.clone());
     }
@@ -798,11 +871,11 @@ impl McapRecorder {
         let world_from_camera = self.prepared.world_from_target * step.target_from_camera;
         if extras.links.is_empty() {
             let tf = fg::FrameTransform::new(ts, WORLD_FRAME, CAMERA_FRAME, &world_from_camera);
-            self.write(topics::TF, ns, &tf);
+            self.write_known(topics::TF, ns, &tf);
         } else {
             for l in extras.links {
                 let tf = fg::FrameTransform::new(ts, &l.parent, &l.child, &l.parent_from_child);
-                self.write(topics::TF, ns, &tf);
+                self.write_known(topics::TF, ns, &tf);
             }
         }
 
@@ -1078,8 +1151,8 @@ mod tests {
     }
 
     #[test]
-    fn restamp_sets_every_timestamp() {
-        // As the static messages are written: typed, every stamp at 0.
+    fn a_static_message_restamped_changes_only_its_stamps() {
+        // As the static messages are kept: typed, every stamp at 0.
         let ts0 = Timestamp::from_nanos(0);
         let mut entity = fg::SceneEntity::new(ts0, "target", "target");
         entity.cubes.push(fg::CubePrimitive {
@@ -1095,36 +1168,37 @@ mod tests {
             deletions: Vec::new(),
             entities: vec![entity.clone(), entity],
         };
-        let data = serde_json::to_vec(&scene).unwrap();
-        let back: Value =
-            serde_json::from_slice(&restamp(&data, Timestamp::from_nanos(2_500_000_000))).unwrap();
-        for e in back["entities"].as_array().unwrap() {
-            assert_eq!(e["timestamp"]["sec"], 2);
-            assert_eq!(e["timestamp"]["nsec"], 500_000_000);
-            assert_eq!(e["lifetime"]["sec"], 0);
-            assert_eq!(e["cubes"][0]["size"]["x"], 1.0);
+        let ts = Timestamp::from_nanos(2_500_000_000);
+        let StaticMessage::Scene(back) = StaticMessage::Scene(scene.clone()).stamped(ts) else {
+            panic!("a scene stays a scene");
+        };
+        for e in &back.entities {
+            assert_eq!(e.timestamp, ts);
+            assert_eq!(e.lifetime, ts0);
         }
-        let mut original: Value = serde_json::from_slice(&data).unwrap();
-        let mut restamped = back.clone();
-        for v in [&mut original, &mut restamped] {
-            for e in v["entities"].as_array_mut().unwrap() {
-                e.as_object_mut().unwrap().remove("timestamp");
-            }
-        }
-        assert_eq!(original, restamped, "only the stamps change");
+        let mut unstamped = back.clone();
+        unstamped
+            .entities
+            .iter_mut()
+            .for_each(|e| e.timestamp = ts0);
+        assert_eq!(unstamped, scene, "only the stamps change");
+        let paths = vec![vec![Point2 { x: 1.0, y: 2.0 }, Point2 { x: 3.0, y: 4.0 }]];
+        let StaticMessage::Annotations(a) =
+            StaticMessage::Annotations(plan_annotations(ts0, &paths)).stamped(ts)
+        else {
+            panic!("annotations stay annotations");
+        };
+        assert!(a.points.iter().all(|p| p.timestamp == ts));
+        assert!(a.texts.iter().all(|t| t.timestamp == ts));
+        assert_eq!(a.points[0].points, paths[0]);
     }
 
     #[test]
     fn the_image_message_is_the_compressed_image_serialized() {
         let png = vec![1u8, 2, 3, 250, 251];
         let ts = Timestamp::from_nanos(1_000_000_007);
-        let mut data = format!(
-            r#"{{"timestamp":{{"sec":{},"nsec":{}}},"frame_id":"{CAMERA_FRAME}","data":""#,
-            ts.sec, ts.nsec
-        )
-        .into_bytes();
-        fg::base64_encode_into(&png, &mut data);
-        data.extend_from_slice(br#"","format":"png"}"#);
+        let mut data = b"left over".to_vec();
+        json_compressed_image(ts, &png, &mut data);
         let typed = fg::CompressedImage {
             timestamp: ts,
             frame_id: CAMERA_FRAME.to_owned(),

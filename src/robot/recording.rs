@@ -5,7 +5,6 @@
 
 use nalgebra::Isometry3;
 use rapier3d_urdf::urdf_rs;
-use serde_json::json;
 
 use super::model::{urdf_pose, RobotModel};
 use crate::foxglove::{self as fg, Color, Pose, Timestamp};
@@ -133,13 +132,17 @@ pub fn link_entities(model: &RobotModel) -> Vec<fg::SceneEntity> {
                 urdf_rs::Geometry::Cylinder { radius, length }
                 | urdf_rs::Geometry::Capsule { radius, length } => {
                     // foxglove.CylinderPrimitive: axis along z of its pose, as URDF's.
-                    e.cylinders.push(json!({
-                        "pose": pose,
-                        "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": length},
-                        "bottom_scale": 1.0,
-                        "top_scale": 1.0,
-                        "color": color,
-                    }))
+                    e.cylinders.push(fg::CylinderPrimitive {
+                        pose,
+                        size: fg::Vector3 {
+                            x: 2.0 * radius,
+                            y: 2.0 * radius,
+                            z: *length,
+                        },
+                        bottom_scale: 1.0,
+                        top_scale: 1.0,
+                        color,
+                    })
                 }
                 urdf_rs::Geometry::Mesh { .. } => {}
             }

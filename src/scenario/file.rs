@@ -390,6 +390,10 @@ pub struct RecordSpec {
     /// (`None`: 10; `servocell run --image-rate` or `--image-every-step` overrides it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub image_rate_hz: Option<f64>,
+    /// How the MCAP encodes Foxglove's well-known messages, `"protobuf"` or `"json"`
+    /// (`None`: protobuf; `servocell run --mcap-encoding` overrides it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mcap_encoding: Option<crate::foxglove::Encoding>,
 }
 
 /// What kind of target.

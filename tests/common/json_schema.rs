@@ -88,3 +88,15 @@ pub fn validate(schema: &Value, value: &Value, at: &str) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// Foxglove's published JSON schema of `name` (`foxglove.SceneUpdate` →
+/// `tests/data/foxglove_schemas/SceneUpdate.json`, vendored with its licence).
+pub fn published(name: &str) -> Value {
+    let file = name.strip_prefix("foxglove.").expect("a foxglove schema");
+    let path = super::root()
+        .join("tests/data/foxglove_schemas")
+        .join(format!("{file}.json"));
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (a schema not vendored?)", path.display()));
+    serde_json::from_str(&text).unwrap()
+}

@@ -1,10 +1,12 @@
 //! Shared by the test binaries (each uses part of it): the shipped scenarios, temporary
 //! folders, a renderer or a skip, a run checked against its scenario's `[expect]`, and
-//! the fuzz tests' mutations, the recordings' JSON-schema validator.
+//! the fuzz tests' mutations, the recordings' JSON-schema validator and their
+//! descriptor-driven protobuf decoder.
 #![allow(dead_code)]
 
 pub mod json_schema;
 pub mod mutation;
+pub mod protobuf;
 
 use std::path::{Path, PathBuf};
 

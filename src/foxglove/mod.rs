@@ -1,21 +1,95 @@
-//! Foxglove's well-known message types, written as JSON (MCAP schema encoding
-//! `jsonschema`, message encoding `json`), and the JSON schemas that describe them.
+//! Foxglove's well-known message types as servocell writes them, in both of their
+//! encodings: JSON (MCAP schema encoding `jsonschema`, message encoding `json`) with
+//! the JSON schemas that describe them, and protobuf ([`protobuf`]: the Foxglove SDK's
+//! prost types and descriptors).
 //!
-//! The schemas are written here from Foxglove's published schema definitions
+//! The JSON schemas are written here from Foxglove's published schema definitions
 //! (`foxglove-sdk`, `schemas/jsonschema/<Name>.json`): same schema names
 //! (`foxglove.FrameTransform`, …), same titles, field names, types, required lists,
 //! nesting and enumerations (named constants under `oneOf`); only the descriptions
 //! are left out. `tests/foxglove_schemas.rs` compares each with the published file
-//! (vendored in `tests/data/foxglove_schemas/`).
+//! (vendored in `tests/data/foxglove_schemas/`), and the protobuf descriptors'
+//! fields with the same files.
 //!
 //! Conventions: a `Timestamp` is simulation time since the start of the run; colours
 //! are RGBA in [0, 1]; image coordinates are pixels with the origin at the top-left
 //! *corner* of the top-left pixel (Foxglove's convention; servocell's pixel centres are
 //! at integer coordinates, so annotations are shifted by +0.5 px).
 
+mod protobuf;
+
+pub use protobuf::{compressed_image, descriptor, encode_into, WellKnown};
+
 use nalgebra::{Isometry3, Vector2};
 use serde::Serialize;
 use serde_json::{json, Value};
+
+/// How a recording encodes Foxglove's well-known messages (servocell's own time series
+/// are JSON in both).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Encoding {
+    /// The Foxglove SDK's protobuf messages and descriptors (smaller, faster to write).
+    #[default]
+    Protobuf,
+    /// JSON with the published JSON schemas (readable with any JSON tool).
+    Json,
+}
+
+impl Encoding {
+    /// `protobuf` or `json`: the MCAP message encoding.
+    pub fn name(self) -> &'static str {
+        match self {
+            Encoding::Protobuf => "protobuf",
+            Encoding::Json => "json",
+        }
+    }
+
+    /// The MCAP schema encoding that goes with it.
+    pub fn schema_encoding(self) -> &'static str {
+        match self {
+            Encoding::Protobuf => "protobuf",
+            Encoding::Json => "jsonschema",
+        }
+    }
+}
+
+impl std::str::FromStr for Encoding {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "protobuf" => Ok(Encoding::Protobuf),
+            "json" => Ok(Encoding::Json),
+            _ => Err(format!("{s:?} is not an MCAP encoding (protobuf or json)")),
+        }
+    }
+}
+
+/// A channel's schema as a recording declares it: name, encoding and data (a JSON
+/// schema, or a protobuf `FileDescriptorSet`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelSchema {
+    pub name: &'static str,
+    pub encoding: Encoding,
+    pub data: std::borrow::Cow<'static, [u8]>,
+}
+
+impl ChannelSchema {
+    /// A well-known schema servocell writes, by its exact name, in `encoding`; `None`
+    /// for another name.
+    pub fn well_known(name: &str, encoding: Encoding) -> Option<Self> {
+        let name = *SCHEMA_NAMES.iter().find(|n| **n == name)?;
+        let data = match encoding {
+            Encoding::Json => serde_json::to_vec(&schema(name)?).ok()?.into(),
+            Encoding::Protobuf => descriptor(name)?,
+        };
+        Some(Self {
+            name,
+            encoding,
+            data,
+        })
+    }
+}
 
 /// Foxglove's `time` (seconds and nanoseconds).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -361,9 +435,7 @@ pub struct LinePrimitive {
 }
 
 /// `foxglove.SceneEntity`. servocell writes cubes, spheres, lines and (robot links)
-/// cylinders; the other primitive lists stay empty but present. `cylinders` holds
-/// `foxglove.CylinderPrimitive` objects as JSON values (built by the robot's scene,
-/// [`CylinderPrimitive`] serializes to one).
+/// cylinders; the other primitive lists stay empty but present.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SceneEntity {
     pub timestamp: Timestamp,
@@ -375,7 +447,7 @@ pub struct SceneEntity {
     pub arrows: Vec<Value>,
     pub cubes: Vec<CubePrimitive>,
     pub spheres: Vec<SpherePrimitive>,
-    pub cylinders: Vec<Value>,
+    pub cylinders: Vec<CylinderPrimitive>,
     pub lines: Vec<LinePrimitive>,
     pub triangles: Vec<Value>,
     pub texts: Vec<Value>,
@@ -405,8 +477,7 @@ impl SceneEntity {
 
     /// Add a cylinder.
     pub fn push_cylinder(&mut self, c: &CylinderPrimitive) {
-        self.cylinders
-            .push(serde_json::to_value(c).expect("a cylinder serializes"));
+        self.cylinders.push(c.clone());
     }
 }
 
