@@ -1,6 +1,6 @@
 //! The thesis' robot experiments (§6.2) as regression tests on the final end-effector
-//! pose error (6.6)–(6.7): |e_p| < 1 mm and |e_a| < 0.1° per axis, projected sensing (and one
-//! experiment on rendered images).
+//! pose error (6.6)–(6.7): |e_p| < 1 mm and |e_a| < 0.1° per axis, projected and rendered
+//! sensing, and the placement of their targets.
 
 mod common;
 
@@ -65,7 +65,7 @@ fn exp02() {
 fn exp02_with_the_physics_at_1_khz() {
     let path = scenario("robot_exp02");
     let text = std::fs::read_to_string(&path).unwrap();
-    let anchor = "camera_link = \"camera_link\"\n";
+    let anchor = "tip_link = \"flange\"\n";
     assert!(text.contains(anchor), "robot_exp02 layout changed");
     let text = text.replace(anchor, &format!("{anchor}physics_rate_hz = 1000\n"));
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
@@ -212,12 +212,12 @@ fn a_plan_into_a_joint_limit_is_rejected_before_the_arm_moves() {
 /// Experiment III asking for 18.6° of clearance to every joint limit beyond the run's
 /// 0.5° (`[robot] plan_check = { limit_margin_deg = 18.6 }`): the planner's original helix comes to
 /// 19.1° of a limit and is rejected before the arm moves; the convexity flip, which the
-/// field of view also allows, keeps 19.6° and is taken; the run converges on it.
+/// field of view also allows, keeps 19.5° and is taken; the run converges on it.
 #[test]
 fn an_infeasible_variant_is_rejected_and_the_next_feasible_one_taken() {
     let path = scenario("robot_exp03");
     let text = std::fs::read_to_string(&path).unwrap();
-    let anchor = "camera_link = \"camera_link\"\n";
+    let anchor = "tip_link = \"flange\"\n";
     assert!(text.contains(anchor), "robot_exp03 layout changed");
     let text = text.replace(
         anchor,
@@ -271,20 +271,20 @@ fn a_run_into_a_joint_limit_ends_joint_limit_naming_the_joint() {
     );
 }
 
-/// Experiment V with `[robot] min_singular_value = 0.21`: the arm's smallest singular
-/// value along the run is 0.203 (with 0.25 the run ends while the arm moves into the
-/// views), so it stops 2.9 s in as `kinematic_singularity`, with the value, the bound and
+/// Experiment V with `[robot] min_singular_value = 0.26`: the arm's smallest singular
+/// value along the run is 0.253 (with 0.28 the run ends at its start: 0.278 at the initial
+/// view), so it stops 2.1 s in as `kinematic_singularity`, with the value, the bound and
 /// the time.
 #[test]
 fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
     let path = scenario("robot_exp05");
     let text = std::fs::read_to_string(&path).unwrap();
-    let anchor = "camera_link = \"camera_link\"\n";
+    let anchor = "tip_link = \"flange\"\n";
     assert!(text.contains(anchor), "robot_exp05 layout changed");
     // The run's fault, not the plan check's.
     let text = text.replace(
         anchor,
-        &format!("{anchor}min_singular_value = 0.21\nplan_check = false\n"),
+        &format!("{anchor}min_singular_value = 0.26\nplan_check = false\n"),
     );
     let s = Scenario::from_toml(&text, &path).unwrap_or_else(|e| panic!("{e}"));
     let sm = run(&s, &RunOptions::default()).summary;
@@ -301,7 +301,7 @@ fn a_run_below_the_singularity_bound_ends_kinematic_singularity() {
         sm.sim_time_s
     );
     assert!(
-        sm.status_detail.contains("< 2.1e-1"),
+        sm.status_detail.contains("< 2.6e-1"),
         "{}",
         sm.status_detail
     );
@@ -491,15 +491,78 @@ fn every_thesis_pose_is_reachable_in_w_and_the_kuka_flange_frame() {
     assert_eq!(tool0.iter().filter(|&&ok| !ok).count(), 3, "{tool0:?}");
 }
 
-/// Experiment II with the loop closed on rendered images (the arm's camera drawn by
-/// wgpu, measured by the vision pipeline): the same bounds.
-#[test]
-fn exp02_on_rendered_images() {
-    let path = scenario("robot_exp02");
+/// A §6.2 scenario with the loop closed on rendered images (the arm's camera drawn by
+/// wgpu, measured by the vision pipeline): the same bounds as projected.
+fn check_rendered(name: &str) {
+    let path = scenario(name);
     let mut s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
     s.file.sensing.kind = servocell::sensing::SensingKind::Rendered;
     let s = Scenario::from_file(s.file, &path).unwrap_or_else(|e| panic!("{e}"));
-    check_scenario("robot_exp02 (rendered)", &s);
+    check_scenario(&format!("{name} (rendered)"), &s);
+}
+#[test]
+fn exp00_no_planning_on_rendered_images() {
+    check_rendered("robot_exp00_no_planning");
+}
+#[test]
+fn exp01_on_rendered_images() {
+    check_rendered("robot_exp01");
+}
+#[test]
+fn exp02_on_rendered_images() {
+    check_rendered("robot_exp02");
+}
+#[test]
+fn exp03_on_rendered_images() {
+    check_rendered("robot_exp03");
+}
+#[test]
+fn exp04_on_rendered_images() {
+    check_rendered("robot_exp04");
+}
+#[test]
+fn exp05_on_rendered_images() {
+    check_rendered("robot_exp05");
+}
+#[test]
+fn exp06_on_rendered_images() {
+    check_rendered("robot_exp06");
+}
+#[test]
+fn exp07_on_rendered_images() {
+    check_rendered("robot_exp07");
+}
+#[test]
+fn exp08_on_rendered_images() {
+    check_rendered("robot_exp08");
+}
+#[test]
+fn exp09_on_rendered_images() {
+    check_rendered("robot_exp09");
+}
+#[test]
+fn exp10_on_rendered_images() {
+    check_rendered("robot_exp10");
+}
+#[test]
+fn calib_00_on_rendered_images() {
+    check_rendered("robot_calib_00");
+}
+#[test]
+fn calib_10_on_rendered_images() {
+    check_rendered("robot_calib_10");
+}
+#[test]
+fn calib_20_on_rendered_images() {
+    check_rendered("robot_calib_20");
+}
+#[test]
+fn calib_30_on_rendered_images() {
+    check_rendered("robot_calib_30");
+}
+#[test]
+fn calib_40_on_rendered_images() {
+    check_rendered("robot_calib_40");
 }
 
 /// The test arm written as published URDFs are, with a gripper off the chain held half
@@ -596,8 +659,9 @@ fn obstacle(name: &str, size: f64, at: &nalgebra::Point3<f64>) -> String {
 fn a_plan_through_a_declared_obstacle_is_rejected_before_the_arm_moves() {
     let path = exp01_camera_path();
     let (t_mid, world_from_camera) = path[path.len() / 2];
-    // The middle of the camera body (behind the optical centre, `camera_link`).
-    let centre = world_from_camera * nalgebra::Point3::new(0.0, 0.0, -0.03);
+    // The middle of the camera body (`[robot] camera_body_m`, 7 cm deep behind the
+    // optical centre of the `camera_mount`ed camera).
+    let centre = world_from_camera * nalgebra::Point3::new(0.0, 0.0, -0.035);
     let s = exp01_with(&obstacle("fixture", 0.03, &centre));
     let out = run(&s, &RunOptions::default());
     let sm = &out.summary;
@@ -613,16 +677,17 @@ fn a_plan_through_a_declared_obstacle_is_rejected_before_the_arm_moves() {
     );
     let checks = &sm.plan.joint_check;
     assert!(!checks.is_empty());
-    for c in checks {
-        let v = c.violation.as_ref().expect("a violation");
-        assert_eq!(v.kind, "collision", "{v:?}");
-        let [a, b] = v.bodies.as_ref().expect("the pair");
-        assert_eq!(b, "obstacle `fixture`", "{v:?}");
-        assert!(a.starts_with("link `") || a.starts_with("camera"), "{v:?}");
-        assert!(v.time_s <= t_mid + 1e-9, "{v:?} after {t_mid} s");
-        let cp = c.closest_pair.as_ref().expect("the closest pair");
-        assert!(cp.distance_mm < 10.0, "{cp:?}");
-    }
+    // The planned path meets the block; another variant may fail first on something else.
+    assert_eq!(checks[0].variant, sm.plan.variant);
+    let v = checks[0].violation.as_ref().expect("a violation");
+    assert_eq!(v.kind, "collision", "{v:?}");
+    let [a, b] = v.bodies.as_ref().expect("the pair");
+    assert_eq!(b, "obstacle `fixture`", "{v:?}");
+    assert!(a.starts_with("link `") || a.starts_with("camera"), "{v:?}");
+    assert!(v.time_s <= t_mid + 1e-9, "{v:?} after {t_mid} s");
+    let cp = checks[0].closest_pair.as_ref().expect("the closest pair");
+    assert!(cp.distance_mm < 10.0, "{cp:?}");
+    assert!(checks.iter().all(|c| !c.feasible), "{checks:?}");
 }
 
 /// The same block 4 cm in front of the camera's final position: the camera approaches
@@ -632,9 +697,9 @@ fn a_plan_through_a_declared_obstacle_is_rejected_before_the_arm_moves() {
 fn a_plan_passing_an_obstacle_at_a_few_cm_is_accepted() {
     let path = exp01_camera_path();
     let (_, world_from_camera) = *path.last().unwrap();
-    // camera_link's body ends 5 mm in front of the optical centre.
+    // The mounted camera's body ends at the optical centre.
     let gap = 0.04;
-    let centre = world_from_camera * nalgebra::Point3::new(0.0, 0.0, 0.005 + gap + 0.015);
+    let centre = world_from_camera * nalgebra::Point3::new(0.0, 0.0, gap + 0.015);
     let s = exp01_with(&obstacle("fixture", 0.03, &centre));
     let sm = run(&s, &RunOptions::default()).summary;
     assert_eq!(sm.status, Status::Converged, "{}", sm.status_detail);
@@ -642,13 +707,14 @@ fn a_plan_passing_an_obstacle_at_a_few_cm_is_accepted() {
     let c = &sm.plan.joint_check[0];
     assert!(c.feasible, "{c:?}");
     let cp = c.closest_pair.as_ref().expect("the closest pair");
-    assert_eq!(
-        (cp.a.as_str(), cp.b.as_str()),
-        ("camera `camera_link`", "obstacle `fixture`"),
+    // The camera's bodies: the mounted one and the URDF's `camera_link` housing beside
+    // it, which reaches 7 mm further along z of E (docs/results.md, "Frames of §6.2").
+    assert!(
+        ["camera", "link `camera_link`"].contains(&cp.a.as_str()) && cp.b == "obstacle `fixture`",
         "{cp:?}"
     );
     assert!(
-        cp.distance_mm > 30.0 && cp.distance_mm < gap * 1000.0 + 0.5,
+        cp.distance_mm > 25.0 && cp.distance_mm < gap * 1000.0 + 0.5,
         "{cp:?}"
     );
 }
@@ -686,7 +752,7 @@ fn every_shipped_robot_scenario_passes_the_plan_check() {
 fn obstacles_and_plan_check_settings_are_validated_by_field() {
     let path = scenario("robot_exp01");
     let base = std::fs::read_to_string(&path).unwrap();
-    let anchor = "camera_link = \"camera_link\"\n";
+    let anchor = "tip_link = \"flange\"\n";
     for (extra, field) in [
         (
             "\n[[robot.obstacles]]\nname = \"t\"\nsize_m = [0.1, 0, 0.1]\nposition_m = [0, 0, 0]\n",
@@ -776,7 +842,7 @@ fn with_slow_joints(scenario_text: &str, factor: f64, tag: &str) -> (String, Pat
 fn an_automatic_duration_on_the_arm_keeps_the_joint_speeds_within_their_limits() {
     let path = scenario("robot_exp02");
     let text = std::fs::read_to_string(&path).unwrap();
-    let anchor = "camera_link = \"camera_link\"\n";
+    let anchor = "tip_link = \"flange\"\n";
     assert!(text.contains(anchor) && text.contains("duration_s = 10\n"));
     let auto = text.replace("duration_s = 10\n", "duration_s = \"auto\"\n");
     let slow = auto.replace(
@@ -856,4 +922,131 @@ fn a_joint_speed_beyond_its_limit_is_scaled_or_ends_speed_limit() {
         "{}",
         stopped.status_detail
     );
+}
+
+/// The §6.2 poses as the scenario files take them from the thesis: (scenario, initial
+/// E, goal E), position (m) and RPY (deg). Experiments I and V with the goal's
+/// t_y = −0.6, IV with its lost goal t_y = −0.3, t_z = 0.9, §6.2.4 with §6.2.1's goal
+/// position (docs/results.md, "Target placement and lost numbers").
+#[rustfmt::skip]
+const SECTION_6_2: [(&str, [f64; 6], [f64; 6]); 16] = [
+    ("robot_exp00_no_planning", [-0.9, -0.4, 0.9, -89.4, 17.8, 34.3], [-0.9, -0.4, 0.8, -95.1, 18.79, 48.58]),
+    ("robot_exp01", [-0.8, -0.16, 0.62, -112.0, 30.0, 0.0], [-1.2, -0.6, 0.8, -37.0, -31.5, 40.0]),
+    ("robot_exp02", [-0.8, -0.16, 0.62, -112.0, 30.0, 0.0], [-0.8, -0.3, 1.2, -91.7, 23.0, 83.0]),
+    ("robot_exp03", [-0.8, -0.16, 0.62, -112.0, 30.0, 0.0], [-0.65, -0.55, 0.9, -68.8, 34.4, 51.6]),
+    ("robot_exp04", [-0.67, -0.5, 0.6, -91.7, 23.0, 83.1], [-0.8, -0.3, 0.9, -68.8, 22.9, 54.4]),
+    ("robot_exp05", [-0.8, -0.1, 0.4, -137.5, 33.2, -5.7], [-1.2, -0.6, 0.8, -37.0, -31.5, 65.9]),
+    ("robot_exp06", [-0.8, -0.1, 0.4, -137.5, 33.2, -5.7], [-0.8, -0.3, 1.2, -91.7, 22.9, 83.1]),
+    ("robot_exp07", [-0.8, -0.1, 0.4, -137.5, 33.2, -5.7], [-0.8, 0.3, 1.2, -80.2, 29.9, 68.8]),
+    ("robot_exp08", [-0.8, -0.16, 0.4, -137.5, 35.5, -17.2], [-0.67, -0.5, 0.6, -68.75, 22.9, 54.4]),
+    ("robot_exp09", [-0.8, -0.16, 0.4, -137.5, 35.5, -17.2], [-0.65, -0.55, 1.15, -68.75, 34.4, 45.8]),
+    ("robot_exp10", [-0.8, -0.16, 0.4, -137.5, 35.5, -17.2], [-0.65, -0.55, 0.7, -68.7, 28.6, 45.8]),
+    ("robot_calib_00", [-0.8, -0.16, 0.62, -112.97, 28.65, 0.0], [-0.9, -0.4, 0.8, -95.11, 18.79, 48.59]),
+    ("robot_calib_10", [-0.8, -0.16, 0.62, -112.97, 28.65, 0.0], [-0.9, -0.4, 0.8, -95.11, 18.79, 48.59]),
+    ("robot_calib_20", [-0.8, -0.16, 0.62, -112.97, 28.65, 0.0], [-0.9, -0.4, 0.8, -95.11, 18.79, 48.59]),
+    ("robot_calib_30", [-0.8, -0.16, 0.62, -112.97, 28.65, 0.0], [-0.9, -0.4, 0.8, -95.11, 18.79, 48.59]),
+    ("robot_calib_40", [-0.8, -0.16, 0.62, -112.97, 28.65, 0.0], [-0.9, -0.4, 0.8, -95.11, 18.79, 48.59]),
+];
+
+fn rpy_rotation(a: &[f64]) -> nalgebra::Rotation3<f64> {
+    use servocell::geometry::euler::EulerConvention;
+    let r =
+        EulerConvention::Rpy.to_matrix([a[0].to_radians(), a[1].to_radians(), a[2].to_radians()]);
+    nalgebra::Rotation3::from_matrix_unchecked(r)
+}
+
+/// Every §6.2 file keeps the thesis' positions and goal attitude, and its initial
+/// attitude is the printed one turned by exactly the re-aim its header states; every
+/// file has the same camera mount; and in the initial, goal and auxiliary views every
+/// dot is wholly inside the image with the placement's 10 px to spare, the target at
+/// 0.35–1.2 m and facing the camera within 50° (the generator's constraints, checked
+/// here on the views the scenario resolves).
+#[test]
+fn every_section_6_2_file_keeps_the_printed_poses_but_its_stated_re_aim_and_sees_the_target() {
+    use servocell::scenario::pose_of;
+    let mut mount = None;
+    for (name, init, goal) in SECTION_6_2 {
+        let path = scenario(name);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let s = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let key = "# Re-aim of the initial attitude: ";
+        let at = text
+            .find(key)
+            .unwrap_or_else(|| panic!("{name}: no re-aim line"))
+            + key.len();
+        let stated: f64 = text[at..].split('°').next().unwrap().parse().unwrap();
+        let file_init = pose_of(&s.file.poses.initial);
+        let file_goal = pose_of(&s.file.poses.goal);
+        for k in 0..3 {
+            assert!(
+                (file_init.translation.vector[k] - init[k]).abs() < 1e-6,
+                "{name}: initial position"
+            );
+            assert!(
+                (file_goal.translation.vector[k] - goal[k]).abs() < 1e-6,
+                "{name}: goal position"
+            );
+        }
+        let angle = |a: nalgebra::UnitQuaternion<f64>, b: nalgebra::Rotation3<f64>| {
+            a.angle_to(&nalgebra::UnitQuaternion::from_rotation_matrix(&b))
+                .to_degrees()
+        };
+        let goal_off = angle(file_goal.rotation, rpy_rotation(&goal[3..]));
+        assert!(goal_off < 1e-4, "{name}: goal attitude off by {goal_off}°");
+        let reaim = angle(file_init.rotation, rpy_rotation(&init[3..]));
+        assert!(
+            (reaim - stated).abs() < 0.01,
+            "{name}: re-aim {reaim}°, stated {stated}°"
+        );
+        let m = s
+            .file
+            .robot
+            .as_ref()
+            .unwrap()
+            .camera_mount
+            .as_ref()
+            .map(pose_of);
+        let m = m.unwrap_or_else(|| panic!("{name}: no camera_mount"));
+        let first = *mount.get_or_insert(m);
+        assert!(
+            (first.inverse() * m).translation.vector.norm() < 1e-9,
+            "{name}: another mount"
+        );
+        assert!(
+            (first.inverse() * m).rotation.angle() < 1e-9,
+            "{name}: another mount"
+        );
+        let radius_px = |z: f64| s.camera.intrinsics.fx * 0.0075 / z;
+        let views = [
+            ("initial", s.target_from_initial),
+            ("goal", s.target_from_goal),
+            ("auxiliary", s.target_from_auxiliary.unwrap()),
+        ];
+        for (view, target_from_camera) in views {
+            let centre = target_from_camera.translation.vector;
+            // The target's normal towards the cameras is −z of the target frame.
+            let obliquity = centre.angle(&-nalgebra::Vector3::z()).to_degrees();
+            assert!(
+                obliquity < 50.0 + 1e-3,
+                "{name} {view}: obliquity {obliquity}°"
+            );
+            let depth = (target_from_camera.inverse() * nalgebra::Point3::origin()).z;
+            assert!(
+                (0.35 - 1e-3..=1.2 + 1e-3).contains(&depth),
+                "{name} {view}: depth {depth} m"
+            );
+            for p in &s.points {
+                let q = target_from_camera.inverse() * p;
+                let px = s.camera.project(&q).unwrap();
+                let spare = (px.x - radius_px(q.z))
+                    .min(640.0 - px.x - radius_px(q.z))
+                    .min(px.y - radius_px(q.z))
+                    .min(480.0 - px.y - radius_px(q.z));
+                assert!(
+                    spare > 10.0 - 0.05,
+                    "{name} {view}: a dot {spare} px from the border"
+                );
+            }
+        }
+    }
 }
