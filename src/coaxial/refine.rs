@@ -349,8 +349,19 @@ impl CoaxialModel {
                 let mut b = SVector::<f64, 6>::zeros();
                 for p in pts.iter() {
                     let w = sampson_gradient(&d.base[v][rim], p);
-                    s.ger(1.0, &w, &w, 1.0);
+                    // `Σ w wᵀ`, its upper triangle (the same products as a full outer
+                    // product, in the same order; half the work of the 400-point loop).
+                    for j in 0..6 {
+                        for i in 0..=j {
+                            s[(i, j)] += w[j] * w[i];
+                        }
+                    }
                     b.axpy(*ri.next()?, &w, 1.0);
+                }
+                for j in 0..6 {
+                    for i in 0..j {
+                        s[(j, i)] = s[(i, j)];
+                    }
                 }
                 let dc = &d.conic[v][rim];
                 jtj += dc * s * dc.transpose();

@@ -9,10 +9,15 @@ use nalgebra::{Matrix3, SVector, Vector2, Vector3};
 /// the sign of `x̃ᵀCx̃` (negative inside the images of [`super::circle_image`]). The
 /// gradient's norm is floored at the smallest positive `f64`, so the value stays
 /// defined (and huge) at the conic's centre.
+///
+/// The norm is `√(u₀² + u₁²)`, not `hypot`: the refinement's conics have unit Frobenius
+/// norm and pixels are below 10⁵, so the squares neither overflow nor lose precision
+/// before the floor applies, and libm's `hypot` was 13 % of the Fig. 6.18 sweep's time
+/// (`docs/sweeps.md`).
 pub fn sampson(c: &Matrix3<f64>, p: &Vector2<f64>) -> f64 {
     let x = Vector3::new(p.x, p.y, 1.0);
     let cx = c * x;
-    let grad = 2.0 * cx.x.hypot(cx.y);
+    let grad = 2.0 * (cx.x * cx.x + cx.y * cx.y).sqrt();
     x.dot(&cx) / grad.max(f64::MIN_POSITIVE)
 }
 
@@ -23,7 +28,7 @@ pub fn sampson_gradient(c: &Matrix3<f64>, p: &Vector2<f64>) -> SVector<f64, 6> {
     let x = Vector3::new(p.x, p.y, 1.0);
     let u = c * x;
     let s = x.dot(&u);
-    let g = (2.0 * u.x.hypot(u.y)).max(f64::MIN_POSITIVE);
+    let g = (2.0 * (u.x * u.x + u.y * u.y).sqrt()).max(f64::MIN_POSITIVE);
     let f = 4.0 * s / (g * g * g);
     let a = Vector3::new(x.x / g - f * u.x, x.y / g - f * u.y, x.z / g);
     SVector::<f64, 6>::new(
