@@ -23,6 +23,7 @@ use super::mesh::{Mesh, Topology};
 use super::projection::clip_from_camera;
 use super::scene::{Rgb, Scene, MAX_BANDS, MAX_DOTS};
 use super::target::{OffscreenTarget, COLOUR_FORMAT, DEPTH_FORMAT};
+use super::texture::TexturePipeline;
 use crate::geometry::Camera;
 use crate::vision::Window;
 
@@ -62,6 +63,8 @@ const MATERIAL_PLAIN: f32 = 0.0;
 const MATERIAL_BOARD: f32 = 1.0;
 const MATERIAL_LATHE: f32 = 2.0;
 const MATERIAL_UNLIT: f32 = 3.0;
+/// The textured plane of `shaders/textured.wgsl`.
+const MATERIAL_TEXTURED: f32 = 4.0;
 
 /// The pipeline of a draw: its material's fragment entry point (lines are unlit); a
 /// board with a sliver among its dots in this frame has its own.
@@ -69,6 +72,7 @@ fn pipeline_index(topology: Topology, material: f32, slivers: bool) -> usize {
     match topology {
         Topology::Lines => 4,
         Topology::Triangles if slivers && material == MATERIAL_BOARD => 5,
+        Topology::Triangles if material == MATERIAL_TEXTURED => 6,
         Topology::Triangles => (material.round() as usize).min(3),
     }
 }
@@ -92,6 +96,11 @@ struct DrawUniform {
     bands: [[f32; 4]; MAX_BANDS],
     mark: [f32; 4],
     mark_end: [f32; 4],
+    /// Textured planes (`shaders/textured.wgsl`; the surface shader reads the fields
+    /// above only): the rectangle's `(min.x, min.y, 1 / width, 1 / height)`.
+    uv: [f32; 4],
+    /// Textured planes: specular strength and exponent.
+    surface: [f32; 4],
 }
 
 #[repr(C)]
@@ -115,6 +124,8 @@ struct GpuDraw {
     /// marker, and their buffer, which receives each dot's image every frame (see
     /// [`Renderer::dot_uniforms`]).
     dots: Option<BoardDots>,
+    /// A textured plane's texture and sampler (group 2).
+    picture: Option<wgpu::BindGroup>,
 }
 
 /// The dots of a board draw.
@@ -132,6 +143,8 @@ pub struct GpuScene {
     light: super::scene::Light,
     /// Index in `draws` of each of the scene's `meshes`.
     mesh_draws: Vec<usize>,
+    /// Index in `draws` of each of the scene's `textures`.
+    texture_draws: Vec<usize>,
 }
 
 impl GpuScene {
@@ -147,6 +160,19 @@ impl GpuScene {
             None => false,
         }
     }
+
+    /// Set the gain of the `k`-th of the scene's textured planes (`Scene::textures`) for
+    /// the next frames (an illumination change). `false` when there is no such plane or
+    /// the gain is not finite and ≥ 0.
+    pub fn set_texture_gain(&mut self, k: usize, gain: f64) -> bool {
+        match self.texture_draws.get(k) {
+            Some(&i) if gain.is_finite() && gain >= 0.0 => {
+                self.draws[i].draw.base_colour = rgba([gain; 3]);
+                true
+            }
+            _ => false,
+        }
+    }
 }
 
 /// The headless renderer of one camera (intrinsics, image size, distortion).
@@ -157,8 +183,10 @@ pub struct Renderer {
     raster: Camera,
     settings: RenderSettings,
     target: OffscreenTarget,
-    /// Triangles with the plain, board, lathe and unlit materials; unlit lines.
+    /// Triangles with the plain, board, lathe and unlit materials; unlit lines; the
+    /// board with slivers; the textured plane (`pipeline_index`).
     pipelines: Vec<wgpu::RenderPipeline>,
+    textured: TexturePipeline,
     draw_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
@@ -282,7 +310,7 @@ impl Renderer {
         // One pipeline per material (see shaders/surface.wgsl), in the order of
         // `pipeline_index`.
         let tri = wgpu::PrimitiveTopology::TriangleList;
-        let pipelines = vec![
+        let mut pipelines = vec![
             make_pipeline(tri, "fs_plain"),
             make_pipeline(tri, "fs_board"),
             make_pipeline(tri, "fs_lathe"),
@@ -290,6 +318,13 @@ impl Renderer {
             make_pipeline(wgpu::PrimitiveTopology::LineList, "fs_unlit"),
             make_pipeline(tri, "fs_board_slivers"),
         ];
+        let textured = TexturePipeline::new(
+            device,
+            &frame_layout,
+            &draw_layout,
+            std::mem::size_of::<Vertex>() as u64,
+        );
+        pipelines.push(textured.pipeline.clone());
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
             size: std::mem::size_of::<FrameUniform>() as u64,
@@ -330,6 +365,7 @@ impl Renderer {
             settings: *settings,
             target,
             pipelines,
+            textured,
             draw_layout,
             frame_buffer,
             frame_group,
@@ -367,6 +403,8 @@ impl Renderer {
             bands: [[0.0; 4]; MAX_BANDS],
             mark: [0.0; 4],
             mark_end: [0.0; 4],
+            uv: [0.0; 4],
+            surface: [0.0; 4],
         };
         for board in &scene.boards {
             let mut d = base(board.colour, MATERIAL_BOARD);
@@ -404,6 +442,25 @@ impl Renderer {
             }
             draws.push(self.make_draw(&mesh, Isometry3::identity(), d, None));
         }
+        let mut texture_draws = Vec::with_capacity(scene.textures.len());
+        for t in &scene.textures {
+            let mut d = base([t.gain; 3], MATERIAL_TEXTURED);
+            let size = t.max - t.min;
+            d.uv = [
+                t.min.x as f32,
+                t.min.y as f32,
+                (1.0 / size.x) as f32,
+                (1.0 / size.y) as f32,
+            ];
+            d.surface = [t.specular as f32, t.shininess as f32, 0.0, 0.0];
+            let picture = self
+                .textured
+                .upload(&self.gpu.device, &self.gpu.queue, &t.image)?;
+            texture_draws.push(draws.len());
+            let mut draw = self.make_draw(&t.mesh(), t.pose, d, None);
+            draw.picture = Some(picture);
+            draws.push(draw);
+        }
         let mut mesh_draws = Vec::with_capacity(scene.meshes.len());
         for m in &scene.meshes {
             mesh_draws.push(draws.len());
@@ -417,6 +474,7 @@ impl Renderer {
         Ok(GpuScene {
             draws,
             mesh_draws,
+            texture_draws,
             background: scene.background,
             light: scene.light,
         })
@@ -496,6 +554,7 @@ impl Renderer {
                     marker,
                     buffer,
                 }),
+            picture: None,
         }
     }
 
@@ -636,6 +695,9 @@ impl Renderer {
                 for (d, &p) in scene.draws.iter().zip(&pipelines) {
                     pass.set_pipeline(&self.pipelines[p]);
                     pass.set_bind_group(1, &d.group, &[]);
+                    if let Some(picture) = &d.picture {
+                        pass.set_bind_group(2, picture, &[]);
+                    }
                     pass.set_vertex_buffer(0, d.vertices.slice(..));
                     pass.set_index_buffer(d.indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..d.count, 0, 0..1);

@@ -3,6 +3,9 @@
 //! §5.1.1, Fig. 5.1), extra posed meshes (robot links, camera frusta), a directional
 //! light and a plain background. Colours are linear RGB in `[0, 1]`.
 
+use std::sync::Arc;
+
+use image::RgbImage;
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 
 use super::mesh::{Mesh, ProfileError};
@@ -111,6 +114,63 @@ impl Board {
             best / 12.0
         } else {
             0.01
+        }
+    }
+
+    pub fn mesh(&self) -> Mesh {
+        Mesh::rectangle(self.min.x, self.max.x, self.min.y, self.max.y)
+    }
+}
+
+/// A planar rectangle carrying an image (a natural target, thesis §6.2.3): in z = 0 of
+/// its own frame, placed in T by `pose`, seen from the −z side of its frame. The image's
+/// column axis runs along +x, its row axis along +y, and texel `(i, j)` of a `W × H`
+/// image covers `min + ([i, i + 1]/W, [j, j + 1]/H) ⊙ (max − min)`. Its 8-bit values are
+/// linear intensities, as the frames' (no sRGB decoding).
+#[derive(Clone, PartialEq)]
+pub struct TexturedPlane {
+    /// `target_from_plane`.
+    pub pose: Isometry3<f64>,
+    pub min: Vector2<f64>,
+    pub max: Vector2<f64>,
+    pub image: Arc<RgbImage>,
+    /// Multiplies the texture (an illumination change: `GpuScene::set_texture_gain`
+    /// changes it between frames).
+    pub gain: f64,
+    /// Strength of the specular highlight of the light (Blinn–Phong; 0: matte).
+    pub specular: f64,
+    /// Its exponent (larger: a smaller highlight).
+    pub shininess: f64,
+}
+
+impl std::fmt::Debug for TexturedPlane {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TexturedPlane")
+            .field("pose", &self.pose)
+            .field("min", &self.min)
+            .field("max", &self.max)
+            .field("image", &self.image.dimensions())
+            .field("gain", &self.gain)
+            .field("specular", &self.specular)
+            .field("shininess", &self.shininess)
+            .finish()
+    }
+}
+
+impl TexturedPlane {
+    /// `image` on the rectangle `[−w/2, w/2] × [−h/2, h/2]` of T's plane z = 0, `w` =
+    /// `width_m` and `h` the width times the image's aspect ratio; matte, gain 1.
+    pub fn centred(image: Arc<RgbImage>, width_m: f64) -> TexturedPlane {
+        let (w, h) = image.dimensions();
+        let half = Vector2::new(0.5 * width_m, 0.5 * width_m * h as f64 / w.max(1) as f64);
+        TexturedPlane {
+            pose: Isometry3::identity(),
+            min: -half,
+            max: half,
+            image,
+            gain: 1.0,
+            specular: 0.0,
+            shininess: 50.0,
         }
     }
 
@@ -246,6 +306,8 @@ pub struct Scene {
     /// The dot boards: one for a planar target, the faces of a non-planar one's solid.
     pub boards: Vec<Board>,
     pub lathe: Option<Lathe>,
+    /// Planes carrying images (natural targets).
+    pub textures: Vec<TexturedPlane>,
     pub meshes: Vec<PosedMesh>,
 }
 
@@ -257,6 +319,7 @@ impl Scene {
             light: Light::default(),
             boards: Vec::new(),
             lathe: None,
+            textures: Vec::new(),
             meshes: Vec::new(),
         }
     }
@@ -299,6 +362,35 @@ impl Scene {
                         b.dots.len()
                     ));
                 }
+            }
+        }
+        for t in &self.textures {
+            let (w, h) = t.image.dimensions();
+            if w == 0 || h == 0 {
+                return Err("a textured plane's image is empty".into());
+            }
+            let size = t.max - t.min;
+            if !(size.x.is_finite() && size.y.is_finite() && size.x > 0.0 && size.y > 0.0) {
+                return Err(format!(
+                    "a textured plane must have a positive size, got {} × {} m",
+                    size.x, size.y
+                ));
+            }
+            if !(t.gain.is_finite() && t.gain >= 0.0) {
+                return Err(format!(
+                    "a texture's gain must be finite and ≥ 0, got {}",
+                    t.gain
+                ));
+            }
+            if !(t.specular.is_finite()
+                && t.specular >= 0.0
+                && t.shininess.is_finite()
+                && t.shininess >= 1.0)
+            {
+                return Err(format!(
+                    "specular strength must be finite and ≥ 0 and the exponent ≥ 1, got {} and {}",
+                    t.specular, t.shininess
+                ));
             }
         }
         if let Some(l) = &self.lathe {

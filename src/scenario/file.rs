@@ -94,6 +94,11 @@ pub struct RenderSpec {
     /// Clipping planes (m).
     pub near_m: f64,
     pub far_m: f64,
+    /// Textured targets: strength of the light's specular highlight (Blinn–Phong; 0:
+    /// matte), which moves over the target with the camera.
+    pub specular: f64,
+    /// Textured targets: the highlight's exponent (≥ 1; larger: smaller).
+    pub shininess: f64,
 }
 
 impl Default for RenderSpec {
@@ -115,6 +120,8 @@ impl Default for RenderSpec {
             distortion: true,
             near_m: 0.01,
             far_m: 100.0,
+            specular: 0.0,
+            shininess: 50.0,
         }
     }
 }
@@ -404,6 +411,9 @@ pub enum TargetKind {
     /// A solid of revolution about the z axis of the target frame: two coaxial circles
     /// and a reference point on the first (thesis chapter 5).
     Coaxial,
+    /// A natural planar target: an image on the plane z = 0 of the target frame
+    /// (thesis §6.2.3).
+    Textured,
 }
 
 /// `[target]`: the feature points in the target frame.
@@ -431,6 +441,10 @@ pub struct TargetSpec {
     /// axes (`[[target.boxes]]`); every point lies on a face of one. Absent: each point
     /// is drawn as a small sphere.
     pub boxes: Option<Vec<BoxSpec>>,
+    /// Textured targets: the image file (PNG), relative to the scenario file.
+    pub texture: Option<std::path::PathBuf>,
+    /// Textured targets: the image's physical width along x of T (m).
+    pub width_m: Option<f64>,
 }
 
 /// `[[target.boxes]]`: a box aligned with the axes of T.

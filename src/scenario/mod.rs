@@ -7,6 +7,7 @@ pub(crate) mod file;
 mod nonplanar;
 mod robot;
 pub(crate) mod scene;
+pub mod textured;
 mod visibility;
 mod workcell;
 
@@ -97,6 +98,9 @@ pub struct Scenario {
     /// The solid-of-revolution target (`target.kind = "coaxial"`); `points` then holds
     /// its reference quadrangle `P_r, O₁, O₂, Q_r`.
     pub coaxial: Option<crate::coaxial::CoaxialTarget>,
+    /// The natural planar target (`target.kind = "textured"`); `points` then holds the
+    /// corners of its image.
+    pub texture: Option<textured::TexturedTarget>,
     /// The camera model the planner and the controller use: `camera` with
     /// `camera.controller_intrinsics` when given (thesis §6.2.4).
     pub controller_camera: Camera,
@@ -186,10 +190,16 @@ impl Scenario {
         } else {
             None
         };
-        let points = if file.target.kind == TargetKind::Coaxial {
-            coaxial.map(|c| c.quadrangle().to_vec())
+        textured::check_unused(&file.target, &mut errs);
+        let texture = if file.target.kind == TargetKind::Textured {
+            textured::check(&file.target, path, &mut errs)
         } else {
-            check_target(&file.target, &mut errs)
+            None
+        };
+        let points = match file.target.kind {
+            TargetKind::Coaxial => coaxial.map(|c| c.quadrangle().to_vec()),
+            TargetKind::Textured => texture.as_ref().map(|t| t.corners()),
+            _ => check_target(&file.target, &mut errs),
         };
         let mut initial = check_pose(&file.poses.initial, "poses.initial", &mut errs);
         let mut goal = check_pose(&file.poses.goal, "poses.goal", &mut errs);
@@ -376,7 +386,7 @@ impl Scenario {
             }
         }
         let mut auxiliary_choice = None;
-        if let (Some((camera, points, initial, goal)), TargetKind::Planar) =
+        if let (Some((camera, points, initial, goal)), TargetKind::Planar | TargetKind::Textured) =
             (exact_views, file.target.kind)
         {
             match auxiliary.flatten() {
@@ -399,12 +409,19 @@ impl Scenario {
                 }
             }
         }
+        if file.target.kind == TargetKind::Textured && !lenient {
+            errs.push(fe(
+                "target.kind",
+                "textured targets are drawn (`servocell render`) but not yet servoed: no feature front-end measures their corners".into(),
+            ));
+        }
         let buildable = camera.is_some()
             && points.is_some()
             && initial.is_some()
             && goal.is_some()
             && controller_camera.is_some()
             && (file.target.kind != TargetKind::Coaxial || coaxial.is_some())
+            && (file.target.kind != TargetKind::Textured || texture.is_some())
             && (file.platform != PlatformKind::Robot || robot.is_some());
         let shown_anyway = lenient && buildable;
         if !errs.is_empty() && !shown_anyway {
@@ -430,6 +447,7 @@ impl Scenario {
             target_from_auxiliary: auxiliary.flatten(),
             auxiliary_choice,
             coaxial,
+            texture,
             controller_camera: controller_camera.expect("checked"),
             robot,
             file,
@@ -1027,10 +1045,17 @@ fn check_render(r: &RenderSpec, errs: &mut Vec<FieldError>) {
         ("render.ambient", r.ambient),
         ("render.diffuse", r.diffuse),
         ("render.image_noise_levels", r.image_noise_levels),
+        ("render.specular", r.specular),
     ] {
         if !(v.is_finite() && v >= 0.0) {
             errs.push(fe(name, format!("must be a finite number ≥ 0, got {v}")));
         }
+    }
+    if !(r.shininess.is_finite() && r.shininess >= 1.0) {
+        errs.push(fe(
+            "render.shininess",
+            format!("must be a finite exponent ≥ 1, got {}", r.shininess),
+        ));
     }
     if !(r.near_m.is_finite() && r.near_m > 0.0) {
         errs.push(fe(

@@ -137,7 +137,18 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
             light,
             boards: Vec::new(),
             lathe: Some(coaxial_lathe(t, r)),
+            textures: Vec::new(),
             meshes: Vec::new(),
+        };
+    }
+    if let Some(t) = &s.texture {
+        return Scene {
+            background: r.background,
+            light,
+            boards: Vec::new(),
+            lathe: None,
+            textures: vec![t.plane(r)],
+            meshes: occluder_meshes(s),
         };
     }
     let radius = r
@@ -162,6 +173,7 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
             light,
             boards,
             lathe: None,
+            textures: Vec::new(),
             meshes,
         };
     }
@@ -176,6 +188,7 @@ pub fn scenario_scene(s: &Scenario) -> Scene {
         light,
         boards: vec![board],
         lathe: None,
+        textures: Vec::new(),
         meshes: occluder_meshes(s),
     }
 }
