@@ -350,3 +350,107 @@ fn a_textured_scenario_renders_inside_its_outline() {
     eprintln!("inside the outline: mean {mean:.1}, σ {sd:.1} levels");
     assert!(sd > 30.0, "σ {sd}");
 }
+
+/// Pyramidal Lucas–Kanade against the renderer's ground truth: the corners of a
+/// rendered view of the cobbles, tracked into a view after a random camera motion
+/// (up to 5 mm and 0.5° per axis, a few control periods of the arm's motion at 60 Hz;
+/// up to 10 px in the image), each seeded with its true motion off by up to 2 px per
+/// axis (a planned motion's error), land where the exact camera model maps their plane
+/// points: median error within 0.06 px, 95 % within 0.3 px, and at least 90 % of the
+/// corners whose true position is 10 px or more inside the image kept. (The rendered
+/// frames are not exact warps of each other: the texture's mipmap level blends with the
+/// distance, which changes its fine grain; the tail of the errors comes from there.)
+#[test]
+fn klt_tracks_rendered_corners_to_their_true_motion() {
+    use rand::{Rng, SeedableRng};
+    use servocell::vision::corners::{detect_corners, CornerSettings};
+    use servocell::vision::klt::{track, KltSettings, Pyramid};
+    let camera = camera();
+    let Some(mut r) = common::renderer(&camera, &RenderSettings::default()) else {
+        return;
+    };
+    let texture = image::open(common::root().join("assets/textures/cobbles.png"))
+        .unwrap()
+        .to_rgb8();
+    let width_m = 0.6;
+    let scene = Scene {
+        light: flat_light(),
+        textures: vec![TexturedPlane::centred(Arc::new(texture), width_m)],
+        ..Scene::empty()
+    };
+    let scene = r.upload(&scene).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
+    let settings = KltSettings::default();
+    let (mut sq, mut n, mut kept, mut total, mut worst) = (0.0, 0, 0, 0, 0.0f64);
+    let mut errors = Vec::new();
+    let mut losses = std::collections::BTreeMap::new();
+    for trial in 0..6 {
+        let eye = Point3::new(
+            rng.random_range(-0.05..0.05),
+            rng.random_range(-0.05..0.05),
+            rng.random_range(-0.55..-0.4),
+        );
+        let a = look_at(&eye, &Point3::origin(), &Vector3::new(0.0, -1.0, 0.0)).unwrap();
+        let mut jitter = || rng.random_range(-1.0..1.0);
+        let motion = Isometry3::new(
+            Vector3::new(jitter(), jitter(), jitter()) * 0.005,
+            Vector3::new(jitter(), jitter(), jitter()) * 0.5f64.to_radians(),
+        );
+        let b = a * motion;
+        let ia = r.render(&scene, &a).unwrap().clone();
+        let ib = r.render(&scene, &b).unwrap().clone();
+        let (pa, pb) = (Pyramid::new(&ia, 3), Pyramid::new(&ib, 3));
+        let corners = detect_corners(&ia, &CornerSettings::default());
+        assert!(
+            corners.len() >= 40,
+            "trial {trial}: {} corners",
+            corners.len()
+        );
+        for c in &corners {
+            let hit = plane_hit(&camera, &a, c.position.x, c.position.y).unwrap();
+            let truth = camera
+                .project(&(b.inverse() * Point3::new(hit.x, hit.y, 0.0)))
+                .unwrap();
+            let inside = truth.x >= 10.0
+                && truth.y >= 10.0
+                && truth.x <= camera.width as f64 - 11.0
+                && truth.y <= camera.height as f64 - 11.0;
+            if !inside {
+                continue;
+            }
+            total += 1;
+            let guess =
+                truth + Vector2::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+            let tracked = track(&pa, &pb, c.position, guess, &settings);
+            if let Err(l) = &tracked {
+                let reason = format!("{l:?}");
+                *losses
+                    .entry(reason.split('(').next().unwrap().to_owned())
+                    .or_insert(0) += 1;
+            }
+            if let Ok(t) = tracked {
+                let e = (t.position - truth).norm();
+                errors.push(e);
+                sq += e * e;
+                n += 1;
+                kept += 1;
+                worst = worst.max(e);
+            }
+        }
+    }
+    let rms = (sq / n as f64).sqrt();
+    errors.sort_by(f64::total_cmp);
+    let p95 = errors[(0.95 * errors.len() as f64) as usize];
+    eprintln!(
+        "95th percentile {p95:.3} px, median {:.3} px; lost: {losses:?}",
+        errors[errors.len() / 2]
+    );
+    eprintln!("{kept} of {total} corners kept: RMS {rms:.3} px, worst {worst:.3} px");
+    assert!(
+        errors[errors.len() / 2] < 0.06,
+        "median {:.3} px",
+        errors[errors.len() / 2]
+    );
+    assert!(p95 < 0.3, "95th percentile {p95:.3} px");
+    assert!(kept as f64 >= 0.9 * total as f64, "{kept} of {total}");
+}

@@ -12,6 +12,8 @@
 //! - [`robust_fit`]: RANSAC and refits of rim points on the direct ellipse fit of
 //!   [`crate::geometry::conic`] (where the conic of (2.6) and the ellipse live);
 //! - [`correspondence`]: the automatic labelling rule between views;
+//! - [`corners`]: Shi–Tomasi corners of natural targets, sub-pixel (Förstner);
+//! - [`klt`]: pyramidal Lucas–Kanade tracking with a forward–backward check;
 //! - [`solid_layout`]: labelling the dots of a non-planar target by its known layout
 //!   (P3P hypotheses, a DLT refit), hidden points reported as hidden;
 //! - [`tiles`]: detection by tiles, each with its own threshold (shaded solids);
@@ -22,10 +24,12 @@
 pub mod coaxial_rims;
 pub(crate) mod colour;
 pub(crate) mod components;
+pub mod corners;
 pub(crate) mod correspondence;
 pub mod detection;
 pub(crate) mod dots;
 pub(crate) mod edges;
+pub mod klt;
 pub(crate) mod loss;
 pub(crate) mod perspective;
 pub(crate) mod robust_fit;
