@@ -57,6 +57,43 @@ fn an_unreadable_texture_is_refused() {
 }
 
 #[test]
+fn a_texture_with_too_few_corners_is_refused() {
+    let dir = common::tmpdir("few_corners");
+    // A grey field with one dark square: its four corners only.
+    let few = dir.join("square.png");
+    RgbImage::from_fn(200, 150, |x, y| {
+        let v = if (60..120).contains(&x) && (40..100).contains(&y) {
+            30
+        } else {
+            200
+        };
+        Rgb([v, v, v])
+    })
+    .save(&few)
+    .unwrap();
+    let text = fixture_text().replace(
+        "../../../assets/textures/poster.png",
+        &few.display().to_string(),
+    );
+    let e = Scenario::from_toml(&text, &fixture())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("field `target.texture`"), "{e}");
+    assert!(
+        e.contains("square.png: 4 corners found in the image"),
+        "{e}"
+    );
+    // The shipped textures have plenty.
+    for name in ["poster.png", "cobbles.png"] {
+        let grey = image::open(common::root().join("assets/textures").join(name))
+            .unwrap()
+            .to_luma8();
+        let n = servocell::vision::corners::detect_corners(&grey, &Default::default()).len();
+        assert_eq!(n, 50, "{name}");
+    }
+}
+
+#[test]
 fn widths_must_be_positive() {
     for w in ["0.0", "-0.2", "nan", "inf"] {
         let e = variant("width_m = 0.4", &format!("width_m = {w}"));

@@ -11,6 +11,7 @@ use nalgebra::Point3;
 use super::file::{RenderSpec, TargetKind, TargetSpec};
 use super::{fe, FieldError};
 use crate::render::TexturedPlane;
+use crate::vision::corners::{detect_corners, CornerSettings};
 
 /// A textured target: its image and physical size.
 #[derive(Clone)]
@@ -135,6 +136,18 @@ pub(super) fn check(
         ));
         return None;
     }
+    let grey = image::DynamicImage::ImageRgb8(image.clone()).to_luma8();
+    let found = detect_corners(&grey, &CornerSettings::default()).len();
+    if found < MIN_CORNERS {
+        errs.push(fe(
+            "target.texture",
+            format!(
+                "{}: {found} corners found in the image (Shi–Tomasi, `vision::corners`), at least {MIN_CORNERS} are needed: a natural target is servoed on its corners",
+                file.display()
+            ),
+        ));
+        return None;
+    }
     let width_m = width?;
     Some(TexturedTarget {
         height_m: width_m * h as f64 / w as f64,
@@ -143,6 +156,10 @@ pub(super) fn check(
         image: Arc::new(image),
     })
 }
+
+/// The fewest corners a texture must have at its own resolution: twice the four
+/// features the control law needs at least.
+pub const MIN_CORNERS: usize = 8;
 
 /// The smallest texture side (pixels).
 pub const MIN_SIDE_PX: u32 = 16;
