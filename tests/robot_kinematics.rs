@@ -123,6 +123,54 @@ fn geometric_jacobian_matches_finite_differences_of_rapier_poses() {
     }
 }
 
+/// The arm driven into its joint limits: every joint starts 0.05 rad below its upper
+/// limit with a torque of a third of its effort pushing it up (gravity acting, no PD),
+/// one solver substep per 1.2 kHz step as the robot platform steps.
+/// The joints stop at their limits, and the steps are the same as with every limit in
+/// rapier's solver at every step (`set_limits_always_solved`).
+#[test]
+fn joints_driven_into_their_limits_stop_there_and_step_as_with_every_limit_solved() {
+    let model = kr16();
+    let kin = Kinematics::new(&model);
+    let q0 = JointVector::from_iterator(6, model.joints.iter().map(|j| j.upper - 0.05));
+    let tau = JointVector::from_iterator(6, model.joints.iter().map(|j| j.effort / 3.0));
+    let run = |always: bool| {
+        let mut world = RobotWorld::new(&model, &JointVector::repeat(6, 1.0), 1200.0).unwrap();
+        world.set_solver_substeps(1);
+        world.set_limits_always_solved(always);
+        world.set_configuration(&q0);
+        let mut path = Vec::new();
+        for _ in 0..1200 {
+            let axes = kin.poses(&world.joint_positions()).axes_world;
+            world.set_torques(&tau, &axes);
+            world.step();
+            path.push(world.joint_positions());
+        }
+        path
+    };
+    let (ours, always) = (run(false), run(true));
+    let mut past = vec![0.0f64; 6];
+    for (a, b) in ours.iter().zip(&always) {
+        assert_eq!(a, b, "the steps differ from those with every limit solved");
+        for (k, j) in model.joints.iter().enumerate() {
+            past[k] = past[k].max(a[k] - j.upper);
+        }
+    }
+    let end = ours.last().unwrap();
+    println!("largest overshoot past the upper limits (rad): {past:?}; end {end}");
+    for (k, p) in past.iter().enumerate() {
+        assert!(*p < 0.02, "joint {k} went {p} rad past its limit");
+    }
+    // Joint 1 turns about the vertical: gravity does not hold it back, so it ends at its
+    // limit.
+    assert!(
+        (end[0] - model.joints[0].upper).abs() < 0.01,
+        "joint 1 ended at {} (limit {})",
+        end[0],
+        model.joints[0].upper
+    );
+}
+
 #[test]
 fn ik_reaches_random_reachable_poses_and_refuses_far_ones() {
     let model = kr16();

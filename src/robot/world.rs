@@ -3,7 +3,8 @@
 //! stepped at a fixed rate (≥ 1 kHz). Joint torques are applied as equal and opposite
 //! torque pairs on the two links of each joint and held until the next command, as a
 //! zero-order hold does on a real drive. The joints' reflected motor inertia is rapier's
-//! multibody armature; the joint limits are rapier's joint limits.
+//! multibody armature; the joint limits are rapier's joint limits, handed to its solver
+//! only in the steps that start past one ([`RobotWorld::step`]).
 //!
 //! rapier works in f32 with glam types; everything here is converted to f64 nalgebra at
 //! the boundary, and expressed in W, the frame of the chain's base link.
@@ -71,6 +72,20 @@ pub struct RobotWorld {
     rapier_from_base: Isometry3<f64>,
     torques: JointVector,
     steps: u64,
+    /// Each chain joint's limit as rapier has it (`None`: an unlimited joint).
+    limits: Vec<Option<JointLimit>>,
+    /// Every limit in the solver at every step, as rapier would have it (for comparison).
+    limits_always_solved: bool,
+}
+
+/// A chain joint's limit: its axis in rapier's joint frame, the coordinate it bounds,
+/// the bounds.
+#[derive(Debug, Clone, Copy)]
+struct JointLimit {
+    axis: JointAxesMask,
+    coordinate: usize,
+    min: f32,
+    max: f32,
 }
 
 impl RobotWorld {
@@ -141,6 +156,8 @@ impl RobotWorld {
             rapier_from_base,
             torques: JointVector::zeros(model.joints.len()),
             steps: 0,
+            limits: Vec::new(),
+            limits_always_solved: false,
         };
         // Settle the root type (fixed base) so that the DoF count is final.
         {
@@ -169,6 +186,24 @@ impl RobotWorld {
                 mb.armature_mut()[d] = armature[k] as f32;
                 mb.damping_mut()[d] = 0.0;
             }
+            w.limits = w
+                .mb_link
+                .iter()
+                .zip(&w.kinds)
+                .map(|(&l, kind)| {
+                    let data = &mb.link(l).expect("link").joint.data;
+                    let (axis, coordinate) = match kind {
+                        JointKind::Revolute => (JointAxesMask::ANG_X, 3),
+                        JointKind::Prismatic => (JointAxesMask::LIN_X, 0),
+                    };
+                    data.limit_axes.contains(axis).then(|| JointLimit {
+                        axis,
+                        coordinate,
+                        min: data.limits[coordinate].min,
+                        max: data.limits[coordinate].max,
+                    })
+                })
+                .collect();
         }
         let g = w.rapier_from_base.rotation * Vector3::new(0.0, 0.0, -GRAVITY);
         w.world.gravity = vec_to_rapier(&g);
@@ -287,8 +322,41 @@ impl RobotWorld {
         self.world.integration_parameters.num_solver_iterations = n.max(1);
     }
 
+    /// Hand every joint limit to rapier's solver at every step (`true`), as rapier does
+    /// by itself, instead of only in the steps that start past one (the default, the
+    /// same steps at less cost: [`Self::step`]).
+    pub fn set_limits_always_solved(&mut self, on: bool) {
+        self.limits_always_solved = on;
+    }
+
     /// One physics step.
+    ///
+    /// A joint's limit is in rapier's solver only when the step starts with the joint
+    /// past it: rapier's limit constraint (`unit_joint_limit_constraint`) allows no
+    /// impulse when the coordinate at the step's start lies within the bounds, so it
+    /// changes nothing then, but it is still built (a solve with the augmented mass's
+    /// LU) and iterated, 10 % of a step for six limited joints. Handing it over only
+    /// past the bound gives the same steps without that cost. This holds for one solver
+    /// substep per step ([`Self::set_solver_substeps`], the robot's default); with more,
+    /// every limit is in the solver at every step.
     pub fn step(&mut self) {
+        // With substeps, rapier rebuilds the limits at each substep from the positions
+        // the substep before reached: a joint may cross its bound inside the step.
+        let every_step = self.limits_always_solved
+            || self.world.integration_parameters.num_solver_iterations > 1;
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.multibody)
+            .expect("multibody exists");
+        for (limit, &l) in self.limits.iter().zip(&self.mb_link) {
+            if let Some(limit) = limit {
+                let joint = &mut mb.link_mut(l).expect("link").joint;
+                let c = joint.coords()[limit.coordinate];
+                let past = c < limit.min || c > limit.max;
+                joint.data.limit_axes.set(limit.axis, past || every_step);
+            }
+        }
         self.world.step();
         self.steps += 1;
     }
