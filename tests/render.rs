@@ -605,3 +605,79 @@ fn the_dots_of_a_solid_are_drawn_on_its_faces_and_hidden_behind_it() {
         );
     }
 }
+
+/// A frame drawn only in regions (no whole-frame clear: each region filled with the
+/// background colour and the far depth, then drawn) has in its regions exactly the
+/// pixels of the whole frame, over frames that move: regions on the dots, one across
+/// the board's edge onto the background, two that overlap, one in the background only.
+#[test]
+fn regions_have_the_pixels_of_the_whole_frame() {
+    use servocell::vision::Window;
+    let camera = k61();
+    let (Some(mut whole), Some(mut parts)) = (
+        renderer(&camera, RenderSettings::default()),
+        renderer(&camera, RenderSettings::default()),
+    ) else {
+        return;
+    };
+    let h = 0.1;
+    let square = [
+        Point3::new(-h, -h, 0.0),
+        Point3::new(h, -h, 0.0),
+        Point3::new(h, h, 0.0),
+        Point3::new(-h, h, 0.0),
+    ];
+    let mut scene = Scene::planar(&square, 0.02);
+    scene.background = [0.3, 0.45, 0.6];
+    let (gw, gp) = (whole.upload(&scene).unwrap(), parts.upload(&scene).unwrap());
+    let mut compared = 0usize;
+    for i in 0..12 {
+        let a = 0.15 * i as f64;
+        let eye = [0.15 * a.cos(), 0.1 * a.sin(), -0.6 - 0.02 * i as f64];
+        let pose = pose_looking_at(eye, [0.0; 3], [0.0, -1.0, 0.0]);
+        let camera_from_target = pose.inverse();
+        let mut windows: Vec<Window> = square
+            .iter()
+            .filter_map(|p| {
+                let px = camera.project(&(camera_from_target * p))?;
+                Window::around(px.x, px.y, 30.0, camera.width, camera.height)
+            })
+            .collect();
+        assert_eq!(windows.len(), 4, "every dot in view");
+        // Across the board's edge (the corner beyond the first dot), overlapping the
+        // first window, and one in the background.
+        let corner = camera
+            .project(&(camera_from_target * Point3::new(-1.6 * h, -1.6 * h, 0.0)))
+            .unwrap();
+        windows
+            .push(Window::around(corner.x, corner.y, 40.0, camera.width, camera.height).unwrap());
+        windows.push(Window {
+            x0: 0,
+            y0: 0,
+            x1: 24,
+            y1: 16,
+        });
+        let full = whole.render(&gw, &pose).unwrap().clone();
+        let img = parts
+            .render_regions(&gp, &pose, &windows)
+            .unwrap()
+            .expect("regions drawn")
+            .clone();
+        for w in &windows {
+            for y in w.y0..w.y1 {
+                for x in w.x0..w.x1 {
+                    assert_eq!(
+                        img.get_pixel(x, y),
+                        full.get_pixel(x, y),
+                        "frame {i}, pixel ({x}, {y})"
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        // The background region holds the background's level.
+        let bg = img.get_pixel(2, 2).0[0];
+        assert!((bg as f64 - 255.0 * (0.2126 * 0.3 + 0.7152 * 0.45 + 0.0722 * 0.6)).abs() < 1.5);
+    }
+    assert!(compared > 12 * 4 * 3000);
+}

@@ -5,6 +5,7 @@
 //!
 //! Shaders live in `shaders/` and are compiled into the binary.
 
+pub(crate) mod background;
 pub mod bench;
 pub(crate) mod device;
 pub(crate) mod dot_image;

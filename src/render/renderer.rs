@@ -16,6 +16,7 @@ use bytemuck::{Pod, Zeroable};
 use image::{GrayImage, RgbImage};
 use nalgebra::{Isometry3, Matrix4};
 
+use super::background::RegionBackground;
 use super::device::{BackendChoice, Gpu, RenderError, RenderInfo};
 use super::dot_image::DotImage;
 use super::effects::{luminance, DistortionRemap, PixelNoise};
@@ -159,6 +160,8 @@ pub struct Renderer {
     target: OffscreenTarget,
     /// Triangles with the plain, board, lathe and unlit materials; unlit lines.
     pipelines: Vec<wgpu::RenderPipeline>,
+    /// The background of a frame drawn in regions (no whole-frame clear).
+    region_background: RegionBackground,
     draw_layout: wgpu::BindGroupLayout,
     frame_buffer: wgpu::Buffer,
     frame_group: wgpu::BindGroup,
@@ -330,6 +333,7 @@ impl Renderer {
             settings: *settings,
             target,
             pipelines,
+            region_background: RegionBackground::new(device),
             draw_layout,
             frame_buffer,
             frame_group,
@@ -562,6 +566,11 @@ impl Renderer {
         };
         let queue = &self.gpu.queue;
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&frame));
+        // The background in 8-bit levels, the same for the clear and a region's fill.
+        let bg = rgb8(scene.background);
+        if regions.is_some() {
+            self.region_background.set_colour(queue, bg);
+        }
         let mut pipelines = std::mem::take(&mut self.draw_pipelines);
         pipelines.clear();
         for d in &scene.draws {
@@ -595,7 +604,21 @@ impl Renderer {
                 label: Some("frame"),
             });
         {
-            let bg = scene.background;
+            let level = |v: u8| v as f64 / 255.0;
+            // A whole frame is cleared; a frame of regions keeps the attachments and has
+            // each region filled with the background (`render::background`).
+            let (colour_load, depth_load) = match regions {
+                None => (
+                    wgpu::LoadOp::Clear(wgpu::Color {
+                        r: level(bg[0]),
+                        g: level(bg[1]),
+                        b: level(bg[2]),
+                        a: 1.0,
+                    }),
+                    wgpu::LoadOp::Clear(1.0),
+                ),
+                Some(_) => (wgpu::LoadOp::Load, wgpu::LoadOp::Load),
+            };
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("frame"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -603,20 +626,20 @@ impl Renderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: bg[0],
-                            g: bg[1],
-                            b: bg[2],
-                            a: 1.0,
-                        }),
+                        load: colour_load,
                         store: wgpu::StoreOp::Store,
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &self.target.depth_view,
                     depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
+                        load: depth_load,
+                        // Kept for the next frame of regions to load (a discarded depth
+                        // would be cleared whole by wgpu before a load).
+                        store: match regions {
+                            None => wgpu::StoreOp::Discard,
+                            Some(_) => wgpu::StoreOp::Store,
+                        },
                     }),
                     stencil_ops: None,
                 }),
@@ -633,6 +656,10 @@ impl Renderer {
             }];
             for r in regions.unwrap_or(&whole) {
                 pass.set_scissor_rect(r.x0, r.y0, r.width(), r.height());
+                if regions.is_some() {
+                    self.region_background.draw(&mut pass);
+                    pass.set_bind_group(0, &self.frame_group, &[]);
+                }
                 for (d, &p) in scene.draws.iter().zip(&pipelines) {
                     pass.set_pipeline(&self.pipelines[p]);
                     pass.set_bind_group(1, &d.group, &[]);
