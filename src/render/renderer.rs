@@ -23,7 +23,7 @@ use super::effects::{luminance, DistortionRemap, PixelNoise};
 use super::mesh::{Mesh, Topology};
 use super::projection::clip_from_camera;
 use super::scene::{Rgb, Scene, MAX_BANDS, MAX_DOTS};
-use super::target::{OffscreenTarget, COLOUR_FORMAT, DEPTH_FORMAT};
+use super::target::{colour_target, depth_state, OffscreenTarget};
 use super::texture::TexturePipeline;
 use crate::geometry::Camera;
 use crate::vision::Window;
@@ -288,23 +288,13 @@ impl Renderer {
                     cull_mode: None,
                     ..Default::default()
                 },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
+                depth_stencil: Some(depth_state(wgpu::CompareFunction::Less)),
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &shader,
                     entry_point: Some(fragment),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOUR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
+                    targets: &[colour_target()],
                 }),
                 multiview_mask: None,
                 cache: None,

@@ -15,6 +15,27 @@ pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Depth format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
+/// The depth test of a pipeline drawing into the offscreen target: depth written,
+/// compared by `compare`.
+pub fn depth_state(compare: wgpu::CompareFunction) -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+/// The colour target of a pipeline drawing into the offscreen target (no blending).
+pub fn colour_target() -> Option<wgpu::ColorTargetState> {
+    Some(wgpu::ColorTargetState {
+        format: COLOUR_FORMAT,
+        blend: None,
+        write_mask: wgpu::ColorWrites::ALL,
+    })
+}
+
 /// Colour + depth attachments and the readback buffer of one image size.
 pub struct OffscreenTarget {
     pub width: u32,

@@ -6,7 +6,7 @@
 use image::{RgbImage, RgbaImage};
 
 use super::device::RenderError;
-use super::target::{COLOUR_FORMAT, DEPTH_FORMAT};
+use super::target::{colour_target, depth_state};
 
 /// The most anisotropic samples per pixel (wgpu's upper bound).
 const ANISOTROPY: u16 = 16;
@@ -128,23 +128,13 @@ impl TexturePipeline {
                 cull_mode: None,
                 ..Default::default()
             },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: Some(depth_state(wgpu::CompareFunction::Less)),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &shader,
                 entry_point: Some("fs_textured"),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOUR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets: &[colour_target()],
             }),
             multiview_mask: None,
             cache: None,
